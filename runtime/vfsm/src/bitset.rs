@@ -1,0 +1,163 @@
+//! Sets of small indices as canonical bitsets: relational states (sets of interned propositions)
+//! and sets of machine states.
+//!
+//! A relational state is a set of proposition indices. Containment (`⊆`) and edge matching are
+//! the hot operations of learning and tracking, so they are word operations here. The set keeps
+//! no trailing zero words: equality and hashing then ignore how far the vocabulary has grown,
+//! which a length-carrying bitset (whose `Eq` compares capacities) would not.
+
+use smallvec::SmallVec;
+use std::fmt;
+
+/// Words kept inline before spilling to the heap: 128 propositions without allocation.
+type Words = SmallVec<[u64; 2]>;
+
+/// A set of proposition indices, stored as a canonical bitset.
+#[derive(Clone, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct BitSet {
+    words: Words,
+}
+
+impl BitSet {
+    /// The empty set.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// A set holding exactly the given indices.
+    pub fn from_indices<I: IntoIterator<Item = u32>>(indices: I) -> Self {
+        let mut set = Self::new();
+        for index in indices {
+            set.insert(index);
+        }
+        set
+    }
+
+    /// Adds `index`; returns whether it was absent.
+    pub fn insert(&mut self, index: u32) -> bool {
+        let (word, bit) = (index as usize / 64, index % 64);
+        if self.words.len() <= word {
+            self.words.resize(word + 1, 0);
+        }
+        let mask = 1u64 << bit;
+        let absent = self.words[word] & mask == 0;
+        self.words[word] |= mask;
+        absent
+    }
+
+    /// Removes `index`; returns whether it was present.
+    pub fn remove(&mut self, index: u32) -> bool {
+        let (word, bit) = (index as usize / 64, index % 64);
+        let Some(slot) = self.words.get_mut(word) else {
+            return false;
+        };
+        let mask = 1u64 << bit;
+        let present = *slot & mask != 0;
+        *slot &= !mask;
+        self.trim();
+        present
+    }
+
+    /// Whether `index` is in the set.
+    pub fn contains(&self, index: u32) -> bool {
+        self.words
+            .get(index as usize / 64)
+            .is_some_and(|w| w & (1u64 << (index % 64)) != 0)
+    }
+
+    /// Whether every member of `self` is in `other`.
+    #[inline]
+    pub fn is_subset(&self, other: &BitSet) -> bool {
+        // Canonical form: a longer `self` has a set bit beyond `other`'s last word.
+        self.words.len() <= other.words.len()
+            && self
+                .words
+                .iter()
+                .zip(other.words.iter())
+                .all(|(a, b)| a & !b == 0)
+    }
+
+    /// Number of members.
+    pub fn len(&self) -> usize {
+        self.words.iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    /// Whether the set has no members.
+    pub fn is_empty(&self) -> bool {
+        self.words.is_empty()
+    }
+
+    /// The members in increasing order.
+    pub fn iter(&self) -> impl Iterator<Item = u32> + '_ {
+        self.words.iter().enumerate().flat_map(|(i, &word)| {
+            let mut rest = word;
+            std::iter::from_fn(move || {
+                if rest == 0 {
+                    return None;
+                }
+                let bit = rest.trailing_zeros();
+                rest &= rest - 1;
+                Some(i as u32 * 64 + bit)
+            })
+        })
+    }
+
+    /// The union of two sets.
+    pub fn union(&self, other: &BitSet) -> BitSet {
+        let (long, short) = if self.words.len() >= other.words.len() {
+            (self, other)
+        } else {
+            (other, self)
+        };
+        let mut words = long.words.clone();
+        for (w, s) in words.iter_mut().zip(short.words.iter()) {
+            *w |= s;
+        }
+        BitSet { words }
+    }
+
+    /// Maps each member through `f` (used when re-interning under a renaming).
+    pub fn map(&self, mut f: impl FnMut(u32) -> u32) -> BitSet {
+        BitSet::from_indices(self.iter().map(&mut f))
+    }
+
+    fn trim(&mut self) {
+        while self.words.last() == Some(&0) {
+            self.words.pop();
+        }
+    }
+}
+
+impl fmt::Debug for BitSet {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_set().entries(self.iter()).finish()
+    }
+}
+
+impl FromIterator<u32> for BitSet {
+    fn from_iter<T: IntoIterator<Item = u32>>(iter: T) -> Self {
+        Self::from_indices(iter)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equality_ignores_capacity() {
+        let mut a = BitSet::from_indices([3, 200]);
+        a.remove(200);
+        assert_eq!(a, BitSet::from_indices([3]));
+    }
+
+    #[test]
+    fn subset_across_lengths() {
+        let small = BitSet::from_indices([1, 2]);
+        let big = BitSet::from_indices([1, 2, 130]);
+        assert!(small.is_subset(&big));
+        assert!(!big.is_subset(&small));
+        assert!(BitSet::new().is_subset(&small));
+        assert_eq!(big.iter().collect::<Vec<_>>(), vec![1, 2, 130]);
+    }
+}

@@ -1,0 +1,707 @@
+//! The verb finite state machine: building from core paths, minimisation, tracking and the
+//! heuristic Φ.
+//!
+//! # Shape
+//!
+//! A machine is a set of states with labelled edges; a label is a relational state and an edge
+//! *matches* an observation `F` when its label is a subset of `F`. States are grouped in
+//! *tracks*: track 0 is the verb itself; further tracks are constraints added by `while` /
+//! `avoid` composition, whose only effect is that their violation states count. Each track has a
+//! start state, which is always active, so a match can begin at any step.
+//!
+//! Within a track, states carry a *phase*: a learned machine has one phase; concatenation
+//! `M1 then M2` puts M2 one phase after M1. The state where M1 accepted and M2 starts is an
+//! *entry* state: once active it stays active, as a start does. When an entry of a later phase
+//! becomes active, the tracker *commits* to it: the track's states that cannot be reached from it
+//! (M1's unfinished runs, M1's start) drop out, so M1's violations are watched only until M1 is
+//! done (otherwise `go-via = go(W) then go(T)` would count leaving the waypoint as a violation of
+//! `go(W)`). Violation and accepting states are absorbing and never drop out.
+//!
+//! # Tracking semantics
+//!
+//! The default, [`MatchMode::AllMatching`], is the paper's: each active state follows every
+//! matching edge, self-loops included. [`MatchMode::MostSpecific`] is the original
+//! implementation's: each state follows only its matching edges with the largest label.
+
+use crate::bitset::BitSet;
+use serde::{Deserialize, Serialize};
+use smallvec::SmallVec;
+use std::collections::{HashMap, VecDeque};
+
+/// A state's index in its machine.
+pub type StateId = u32;
+
+/// The active states of a machine, sorted and without repeats. Small, hashable and cheap to
+/// clone, so planners can keep it in their search nodes.
+pub type ActiveSet = SmallVec<[StateId; 8]>;
+
+/// The role a state plays in its machine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "lowercase")]
+pub enum StateKind {
+    /// A track's start state: always active.
+    Start,
+    /// An intermediate stage of the verb.
+    Stage,
+    /// A positive accepting state (`A_p`): absorbing.
+    Accepting,
+    /// A violation state (`A_n`): absorbing.
+    Violation,
+}
+
+/// Everything the tracker needs to know of one state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct StateInfo {
+    /// The state's role.
+    pub kind: StateKind,
+    /// 0 for the verb, higher for constraint tracks.
+    pub track: u16,
+    /// The concatenation phase within the track.
+    pub phase: u16,
+    /// Stays active once reached (starts and concatenation junctions).
+    pub entry: bool,
+}
+
+/// How an active state chooses among its matching edges.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MatchMode {
+    /// Follow every matching edge (the paper's definition; the default).
+    #[default]
+    AllMatching,
+    /// Follow only the matching edges with the largest label (the original implementation).
+    MostSpecific,
+}
+
+/// The outcome of a trace so far.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "lowercase")]
+pub enum Outcome {
+    /// An accepting state of the verb is active and no violation state is.
+    Success,
+    /// Neither accepted nor violated.
+    Incomplete,
+    /// A violation state is active (violation wins a tie).
+    Violation,
+}
+
+impl std::fmt::Display for Outcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Outcome::Success => "success",
+            Outcome::Incomplete => "incomplete",
+            Outcome::Violation => "violation",
+        })
+    }
+}
+
+/// The value of the heuristic Φ.
+pub type Heuristic = Option<u32>;
+
+/// A verb finite state machine. Build one with [`MachineBuilder`] or [`Machine::from_core_paths`].
+#[derive(Clone, Debug)]
+pub struct Machine {
+    states: Vec<StateInfo>,
+    edges: Vec<Vec<(BitSet, StateId)>>,
+    starts: Vec<StateId>,
+    /// Edges from each state to the verb's acceptance avoiding violation; `u32::MAX` if none.
+    distance: Vec<u32>,
+    /// For each entry state of a phase above 0: the states reachable from it.
+    commit_scope: HashMap<StateId, BitSet>,
+}
+
+const UNREACHABLE: u32 = u32::MAX;
+
+/// Collects states and edges, then finishes them into a [`Machine`].
+#[derive(Clone, Debug, Default)]
+pub struct MachineBuilder {
+    /// The states so far.
+    pub states: Vec<StateInfo>,
+    /// The edges so far, as `(from, label, to)`.
+    pub edges: Vec<(StateId, BitSet, StateId)>,
+}
+
+impl MachineBuilder {
+    /// An empty builder.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a state and returns its id.
+    pub fn add_state(&mut self, info: StateInfo) -> StateId {
+        self.states.push(info);
+        (self.states.len() - 1) as StateId
+    }
+
+    /// Adds an edge.
+    pub fn add_edge(&mut self, from: StateId, label: BitSet, to: StateId) {
+        self.edges.push((from, label, to));
+    }
+
+    /// Checks the structure and computes the tracker's tables. Each track must have exactly one
+    /// start state, and the tracks must be numbered from 0 without gaps.
+    pub fn finish(self) -> Result<Machine, String> {
+        let n = self.states.len();
+        let tracks = self.states.iter().map(|s| s.track as usize + 1).max().unwrap_or(0);
+        let mut starts = vec![None; tracks];
+        for (id, s) in self.states.iter().enumerate() {
+            if s.kind == StateKind::Start {
+                let slot = &mut starts[s.track as usize];
+                if slot.is_some() {
+                    return Err(format!("track {} has two start states", s.track));
+                }
+                *slot = Some(id as StateId);
+            }
+        }
+        let starts = starts
+            .into_iter()
+            .enumerate()
+            .map(|(t, s)| s.ok_or_else(|| format!("track {t} has no start state")))
+            .collect::<Result<Vec<_>, _>>()?;
+        if starts.is_empty() {
+            return Err("a machine needs a start state".into());
+        }
+        let mut edges: Vec<Vec<(BitSet, StateId)>> = vec![Vec::new(); n];
+        for (from, label, to) in self.edges {
+            if from as usize >= n || to as usize >= n {
+                return Err(format!("edge {from} -> {to} names a state that does not exist"));
+            }
+            if self.states[from as usize].track != self.states[to as usize].track {
+                return Err(format!("edge {from} -> {to} crosses tracks"));
+            }
+            edges[from as usize].push((label, to));
+        }
+        for out in &mut edges {
+            out.sort();
+            out.dedup();
+        }
+        let mut states = self.states;
+        // A start is an entry by definition; the flag keeps the step function branch-free.
+        for &s in &starts {
+            states[s as usize].entry = true;
+        }
+        let mut machine = Machine {
+            states,
+            edges,
+            starts,
+            distance: Vec::new(),
+            commit_scope: HashMap::new(),
+        };
+        machine.distance = machine.compute_distances();
+        machine.commit_scope = machine.compute_commit_scopes();
+        Ok(machine)
+    }
+}
+
+impl Machine {
+    /// Builds the machine of Algorithm 1 from positive and negative core paths: one trie per
+    /// label under a shared start, self-loops on intermediate stages, then minimisation.
+    pub fn from_core_paths<'a>(
+        positive: impl IntoIterator<Item = &'a [BitSet]>,
+        negative: impl IntoIterator<Item = &'a [BitSet]>,
+    ) -> Machine {
+        Self::trie(positive, negative).minimised()
+    }
+
+    /// The unminimised trie machine (exposed so tests can check that minimisation preserves
+    /// outcomes).
+    pub fn trie<'a>(
+        positive: impl IntoIterator<Item = &'a [BitSet]>,
+        negative: impl IntoIterator<Item = &'a [BitSet]>,
+    ) -> Machine {
+        let mut b = MachineBuilder::new();
+        let info = |kind| StateInfo {
+            kind,
+            track: 0,
+            phase: 0,
+            entry: false,
+        };
+        let start = b.add_state(info(StateKind::Start));
+        let accept = b.add_state(info(StateKind::Accepting));
+        let violate = b.add_state(info(StateKind::Violation));
+        for (paths, leaf) in [
+            (positive.into_iter().collect::<Vec<_>>(), accept),
+            (negative.into_iter().collect::<Vec<_>>(), violate),
+        ] {
+            // Children per trie node, for this label's trie only.
+            let mut children: HashMap<(StateId, BitSet), StateId> = HashMap::new();
+            for path in paths {
+                let Some((last, stages)) = path.split_last() else {
+                    continue;
+                };
+                let mut node = start;
+                for label in stages {
+                    node = *children.entry((node, label.clone())).or_insert_with(|| {
+                        let stage = b.add_state(info(StateKind::Stage));
+                        b.add_edge(node, label.clone(), stage);
+                        b.add_edge(stage, label.clone(), stage);
+                        stage
+                    });
+                }
+                b.add_edge(node, last.clone(), leaf);
+            }
+        }
+        // The builder's invariants hold by construction: one start, edges within track 0.
+        b.finish().unwrap_or_else(|e| unreachable!("trie construction: {e}"))
+    }
+
+    /// Number of states.
+    pub fn state_count(&self) -> usize {
+        self.states.len()
+    }
+
+    /// Number of edges, self-loops included.
+    pub fn edge_count(&self) -> usize {
+        self.edges.iter().map(Vec::len).sum()
+    }
+
+    /// The states' descriptions.
+    pub fn states(&self) -> &[StateInfo] {
+        &self.states
+    }
+
+    /// The outgoing edges of a state as `(label, target)`.
+    pub fn edges_from(&self, state: StateId) -> &[(BitSet, StateId)] {
+        &self.edges[state as usize]
+    }
+
+    /// The start state of each track; `starts()[0]` is the verb's own.
+    pub fn starts(&self) -> &[StateId] {
+        &self.starts
+    }
+
+    /// Number of tracks (1 for a verb without constraints).
+    pub fn track_count(&self) -> usize {
+        self.starts.len()
+    }
+
+    /// The active set before any observation: every track's start.
+    pub fn initial(&self) -> ActiveSet {
+        let mut a: ActiveSet = self.starts.iter().copied().collect();
+        a.sort_unstable();
+        a
+    }
+
+    /// The active set after observing `observed` from `active`. Callers feed compressed traces:
+    /// observing a state equal to the previous one again could move a stage a second time.
+    pub fn step(&self, active: &[StateId], observed: &BitSet, mode: MatchMode) -> ActiveSet {
+        let mut next = ActiveSet::new();
+        for &s in active {
+            let info = self.states[s as usize];
+            if info.entry || matches!(info.kind, StateKind::Accepting | StateKind::Violation) {
+                next.push(s);
+            }
+            let out = &self.edges[s as usize];
+            match mode {
+                MatchMode::AllMatching => {
+                    for (label, to) in out {
+                        if label.is_subset(observed) {
+                            next.push(*to);
+                        }
+                    }
+                }
+                MatchMode::MostSpecific => {
+                    let best = out
+                        .iter()
+                        .filter(|(l, _)| l.is_subset(observed))
+                        .map(|(l, _)| l.len())
+                        .max();
+                    if let Some(best) = best {
+                        for (label, to) in out {
+                            if label.len() == best && label.is_subset(observed) {
+                                next.push(*to);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        next.sort_unstable();
+        next.dedup();
+        if !self.commit_scope.is_empty() {
+            self.commit(&mut next);
+        }
+        next
+    }
+
+    /// Drops, per track, the states that the latest active entry cannot reach.
+    fn commit(&self, next: &mut ActiveSet) {
+        for track in 0..self.starts.len() as u16 {
+            let latest = next
+                .iter()
+                .filter(|&&s| {
+                    let i = self.states[s as usize];
+                    i.track == track && i.entry
+                })
+                .map(|&s| self.states[s as usize].phase)
+                .max();
+            let Some(phase) = latest.filter(|&p| p > 0) else {
+                continue;
+            };
+            let scopes: Vec<&BitSet> = next
+                .iter()
+                .filter(|&&s| {
+                    let i = self.states[s as usize];
+                    i.track == track && i.entry && i.phase == phase
+                })
+                .filter_map(|s| self.commit_scope.get(s))
+                .collect();
+            next.retain(|s| {
+                let i = self.states[*s as usize];
+                i.track != track
+                    || i.kind == StateKind::Violation
+                    || scopes.iter().any(|scope| scope.contains(*s))
+            });
+        }
+    }
+
+    /// The outcome of an active set: violation if any violation state is active, else success if
+    /// an accepting state of the verb (track 0) is, else incomplete.
+    pub fn outcome(&self, active: &[StateId]) -> Outcome {
+        let mut accepted = false;
+        for &s in active {
+            let i = self.states[s as usize];
+            match i.kind {
+                StateKind::Violation => return Outcome::Violation,
+                StateKind::Accepting if i.track == 0 => accepted = true,
+                _ => {}
+            }
+        }
+        if accepted {
+            Outcome::Success
+        } else {
+            Outcome::Incomplete
+        }
+    }
+
+    /// The heuristic Φ of an active set: `None` (infinite) once a violation state is active,
+    /// else the fewest edges from any active state of the verb to acceptance along paths that
+    /// avoid violation. 0 exactly at success.
+    ///
+    /// The spec's fallback for active sets that cannot reach acceptance ("the start's distance
+    /// plus one") is covered without the extra step: our start state is always active, so the
+    /// minimum already includes the start's distance. This keeps Φ admissible and consistent
+    /// (Φ(S) ≤ Φ(S') + 1), which A* relies on. Φ is `None` also when the machine has no path to
+    /// acceptance at all (no positive example yet).
+    pub fn heuristic(&self, active: &[StateId]) -> Heuristic {
+        let mut best = UNREACHABLE;
+        for &s in active {
+            let i = self.states[s as usize];
+            if i.kind == StateKind::Violation {
+                return None;
+            }
+            if i.track == 0 {
+                best = best.min(self.distance[s as usize]);
+            }
+        }
+        (best != UNREACHABLE).then_some(best)
+    }
+
+    /// The distance of one state to acceptance (`None` if it cannot get there).
+    pub fn distance(&self, state: StateId) -> Option<u32> {
+        let d = self.distance[state as usize];
+        (d != UNREACHABLE).then_some(d)
+    }
+
+    /// Tracks a whole trace from the initial active set and returns the final outcome. A state
+    /// equal to its predecessor is skipped, as in a compressed trace.
+    pub fn run<'a>(&self, trace: impl IntoIterator<Item = &'a BitSet>, mode: MatchMode) -> Outcome {
+        let mut tracker = Tracker::start(self, mode);
+        for observed in trace {
+            tracker.advance(observed);
+        }
+        tracker.outcome()
+    }
+
+    fn compute_distances(&self) -> Vec<u32> {
+        let n = self.states.len();
+        let mut reverse: Vec<Vec<StateId>> = vec![Vec::new(); n];
+        for (from, out) in self.edges.iter().enumerate() {
+            for &(_, to) in out {
+                if to as usize != from {
+                    reverse[to as usize].push(from as StateId);
+                }
+            }
+        }
+        let mut distance = vec![UNREACHABLE; n];
+        let mut queue = VecDeque::new();
+        for (id, s) in self.states.iter().enumerate() {
+            if s.track == 0 && s.kind == StateKind::Accepting {
+                distance[id] = 0;
+                queue.push_back(id as StateId);
+            }
+        }
+        while let Some(s) = queue.pop_front() {
+            let d = distance[s as usize];
+            for &p in &reverse[s as usize] {
+                let info = self.states[p as usize];
+                // Paths through a violation (or out of acceptance) do not count.
+                if distance[p as usize] == UNREACHABLE
+                    && !matches!(info.kind, StateKind::Violation | StateKind::Accepting)
+                {
+                    distance[p as usize] = d + 1;
+                    queue.push_back(p);
+                }
+            }
+        }
+        distance
+    }
+
+    fn reachable_from(&self, from: StateId) -> BitSet {
+        let mut seen = BitSet::new();
+        let mut stack = vec![from];
+        seen.insert(from);
+        while let Some(s) = stack.pop() {
+            for &(_, to) in &self.edges[s as usize] {
+                if seen.insert(to) {
+                    stack.push(to);
+                }
+            }
+        }
+        seen
+    }
+
+    fn compute_commit_scopes(&self) -> HashMap<StateId, BitSet> {
+        self.states
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.entry && s.phase > 0)
+            .map(|(id, _)| (id as StateId, self.reachable_from(id as StateId)))
+            .collect()
+    }
+
+    /// Removes states that cannot matter (unreachable from a start, or unable to reach a state
+    /// whose activity changes the outcome), then merges equivalent states: the coarsest
+    /// partition such that merged states have the same description and, for every label, edges
+    /// into the same classes (Moore-style partition refinement, which yields the minimal DFA on
+    /// a deterministic machine and a bisimulation quotient on a nondeterministic one; both keep
+    /// every trace's outcome). Starts are never merged with other states.
+    pub fn minimised(&self) -> Machine {
+        let keep = self.useful_states();
+        let n = self.states.len();
+        // Intern labels so signatures compare numbers, not bitsets.
+        let mut label_ids: HashMap<&BitSet, u32> = HashMap::new();
+        let edges: Vec<Vec<(u32, StateId)>> = (0..n)
+            .map(|s| {
+                self.edges[s]
+                    .iter()
+                    .filter(|(_, to)| keep.contains(*to))
+                    .map(|(l, to)| {
+                        let next_id = label_ids.len() as u32;
+                        (*label_ids.entry(l).or_insert(next_id), *to)
+                    })
+                    .collect()
+            })
+            .collect();
+        let live: Vec<usize> = (0..n).filter(|&s| keep.contains(s as StateId)).collect();
+
+        let mut class = vec![u32::MAX; n];
+        {
+            let mut ids: HashMap<(StateInfo, Option<usize>), u32> = HashMap::new();
+            for &s in &live {
+                let info = self.states[s];
+                // Each start in a class of its own.
+                let key = (info, (info.kind == StateKind::Start).then_some(s));
+                let next_id = ids.len() as u32;
+                class[s] = *ids.entry(key).or_insert(next_id);
+            }
+        }
+        let mut classes = live.iter().map(|&s| class[s]).max().map_or(0, |m| m + 1);
+        loop {
+            let mut ids: HashMap<(u32, Vec<(u32, u32)>), u32> = HashMap::new();
+            let mut next = vec![u32::MAX; n];
+            for &s in &live {
+                let mut sig: Vec<(u32, u32)> =
+                    edges[s].iter().map(|&(l, to)| (l, class[to as usize])).collect();
+                sig.sort_unstable();
+                sig.dedup();
+                let next_id = ids.len() as u32;
+                next[s] = *ids.entry((class[s], sig)).or_insert(next_id);
+            }
+            let refined = ids.len() as u32;
+            class = next;
+            if refined == classes {
+                break;
+            }
+            classes = refined;
+        }
+
+        // Number classes in breadth-first order from the starts, for readable output.
+        let mut order: HashMap<u32, StateId> = HashMap::new();
+        let mut representative: Vec<usize> = Vec::new();
+        let mut queue: VecDeque<usize> = self.starts.iter().map(|&s| s as usize).collect();
+        for &s in &self.starts {
+            order.insert(class[s as usize], order.len() as StateId);
+            representative.push(s as usize);
+        }
+        while let Some(s) = queue.pop_front() {
+            for &(_, to) in &edges[s] {
+                let c = class[to as usize];
+                if let std::collections::hash_map::Entry::Vacant(e) = order.entry(c) {
+                    e.insert(representative.len() as StateId);
+                    representative.push(to as usize);
+                    queue.push_back(to as usize);
+                }
+            }
+        }
+        let mut b = MachineBuilder::new();
+        for &r in &representative {
+            b.add_state(self.states[r]);
+        }
+        for (new_from, &r) in representative.iter().enumerate() {
+            for (label, to) in &self.edges[r] {
+                if let Some(&new_to) = order.get(&class[*to as usize]) {
+                    if keep.contains(*to) {
+                        b.add_edge(new_from as StateId, label.clone(), new_to);
+                    }
+                }
+            }
+        }
+        b.finish()
+            .unwrap_or_else(|e| unreachable!("minimisation keeps every start: {e}"))
+    }
+
+    /// States reachable from a start that can reach a state that matters: acceptance of the verb
+    /// or violation of any track. Starts and entries are always kept.
+    fn useful_states(&self) -> BitSet {
+        let n = self.states.len();
+        let mut reachable = BitSet::new();
+        for &s in &self.starts {
+            reachable = reachable.union(&self.reachable_from(s));
+        }
+        let mut reverse: Vec<Vec<StateId>> = vec![Vec::new(); n];
+        for (from, out) in self.edges.iter().enumerate() {
+            for &(_, to) in out {
+                reverse[to as usize].push(from as StateId);
+            }
+        }
+        let mut useful = BitSet::new();
+        let mut stack: Vec<StateId> = Vec::new();
+        for (id, s) in self.states.iter().enumerate() {
+            let matters = s.kind == StateKind::Violation
+                || (s.kind == StateKind::Accepting && s.track == 0)
+                || s.entry;
+            if matters && useful.insert(id as StateId) {
+                stack.push(id as StateId);
+            }
+        }
+        while let Some(s) = stack.pop() {
+            for &p in &reverse[s as usize] {
+                if useful.insert(p) {
+                    stack.push(p);
+                }
+            }
+        }
+        BitSet::from_indices(
+            (0..n as StateId).filter(|&s| reachable.contains(s) && useful.contains(s)),
+        )
+    }
+
+    /// Rewrites every label through `f` (used for role renaming under composition).
+    pub fn map_labels(&self, mut f: impl FnMut(&BitSet) -> BitSet) -> Machine {
+        let mut b = self.to_builder();
+        for (_, label, _) in &mut b.edges {
+            *label = f(label);
+        }
+        b.finish()
+            .unwrap_or_else(|e| unreachable!("relabelling keeps structure: {e}"))
+    }
+
+    /// A builder holding this machine's states and edges.
+    pub fn to_builder(&self) -> MachineBuilder {
+        let mut b = MachineBuilder::new();
+        b.states = self.states.clone();
+        for (from, out) in self.edges.iter().enumerate() {
+            for (label, to) in out {
+                b.add_edge(from as StateId, label.clone(), *to);
+            }
+        }
+        b
+    }
+}
+
+/// Follows a trace through a machine one observation at a time, ignoring an observation equal
+/// to the previous one (traces are compressed).
+#[derive(Clone, Debug)]
+pub struct Tracker<'m> {
+    machine: &'m Machine,
+    active: ActiveSet,
+    mode: MatchMode,
+    last: Option<BitSet>,
+}
+
+impl<'m> Tracker<'m> {
+    /// A tracker at the machine's initial active set.
+    pub fn start(machine: &'m Machine, mode: MatchMode) -> Self {
+        Tracker {
+            machine,
+            active: machine.initial(),
+            mode,
+            last: None,
+        }
+    }
+
+    /// Observes one relational state.
+    pub fn advance(&mut self, observed: &BitSet) -> Outcome {
+        if self.last.as_ref() != Some(observed) {
+            self.active = self.machine.step(&self.active, observed, self.mode);
+            self.last = Some(observed.clone());
+        }
+        self.outcome()
+    }
+
+    /// The outcome so far.
+    pub fn outcome(&self) -> Outcome {
+        self.machine.outcome(&self.active)
+    }
+
+    /// The heuristic Φ of the current active set.
+    pub fn heuristic(&self) -> Heuristic {
+        self.machine.heuristic(&self.active)
+    }
+
+    /// The active states.
+    pub fn active(&self) -> &[StateId] {
+        &self.active
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn s(ix: &[u32]) -> BitSet {
+        BitSet::from_indices(ix.iter().copied())
+    }
+
+    #[test]
+    fn trie_shares_prefixes_and_minimises_suffixes() {
+        let p1 = vec![s(&[0]), s(&[1]), s(&[2])];
+        let p2 = vec![s(&[3]), s(&[1]), s(&[2])];
+        let trie = Machine::trie([p1.as_slice(), p2.as_slice()], []);
+        let min = trie.minimised();
+        // start, A_p, A_n(pruned), two first stages, one shared second stage.
+        assert!(min.state_count() < trie.state_count());
+        assert_eq!(min.run(&p1, MatchMode::AllMatching), Outcome::Success);
+        assert_eq!(min.run(&p2, MatchMode::AllMatching), Outcome::Success);
+        assert_eq!(min.run(&[s(&[1]), s(&[2])], MatchMode::AllMatching), Outcome::Incomplete);
+    }
+
+    #[test]
+    fn run_up_is_recognised_and_violation_wins() {
+        let pos = vec![s(&[1]), s(&[2])];
+        let neg = vec![s(&[2]), s(&[3])];
+        let m = Machine::from_core_paths([pos.as_slice()], [neg.as_slice()]);
+        let run = |t: &[BitSet]| m.run(t, MatchMode::AllMatching);
+        assert_eq!(run(&[s(&[0]), s(&[0, 1]), s(&[2])]), Outcome::Success);
+        assert_eq!(run(&[s(&[1]), s(&[2]), s(&[3])]), Outcome::Violation);
+        let mut t = Tracker::start(&m, MatchMode::AllMatching);
+        assert_eq!(t.heuristic(), Some(2));
+        t.advance(&s(&[1]));
+        assert_eq!(t.heuristic(), Some(1));
+        t.advance(&s(&[2]));
+        assert_eq!(t.heuristic(), Some(0));
+        t.advance(&s(&[3]));
+        assert_eq!(t.heuristic(), None);
+    }
+}
