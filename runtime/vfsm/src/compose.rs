@@ -194,7 +194,9 @@ impl Parser<'_> {
                 self.expect(Token::Close, "`)`")?;
                 Ok(e)
             }
-            Some(Token::Word(verb)) if !["then", "or", "while", "and", "avoid"].contains(&verb.as_str()) => {
+            Some(Token::Word(verb))
+                if !["then", "or", "while", "and", "avoid"].contains(&verb.as_str()) =>
+            {
                 self.pos += 1;
                 self.expect(Token::Open, &format!("`(` after `{verb}`"))?;
                 let mut args = Vec::new();
@@ -212,7 +214,9 @@ impl Parser<'_> {
                             self.pos += 1;
                             break;
                         }
-                        _ => return Err(self.error(format!("expected `,` or `)` in `{verb}(...)`"))),
+                        _ => {
+                            return Err(self.error(format!("expected `,` or `)` in `{verb}(...)`")))
+                        }
                     }
                 }
                 Ok(Expr::Call { verb, args })
@@ -472,7 +476,8 @@ mod tests {
 
     #[test]
     fn parses_precedence() {
-        let d = Definition::parse("x(A,B,C) = go(A,B) then go(A,C) or go(A,C) while stay(A)").unwrap();
+        let d =
+            Definition::parse("x(A,B,C) = go(A,B) then go(A,C) or go(A,C) while stay(A)").unwrap();
         match d.body {
             Expr::Or(l, r) => {
                 assert!(matches!(*l, Expr::Then(..)));

@@ -14,7 +14,11 @@ fn escape(s: &str) -> String {
 pub fn to_dot(model: &VerbModel) -> String {
     let m = model.machine();
     let mut out = String::new();
-    let _ = writeln!(out, "digraph \"{}\" {{", escape(&model.signature().to_string()));
+    let _ = writeln!(
+        out,
+        "digraph \"{}\" {{",
+        escape(&model.signature().to_string())
+    );
     let _ = writeln!(out, "  rankdir=LR;\n  node [fontname=\"Helvetica\"];\n  edge [fontname=\"Helvetica\", fontsize=10];");
     for (id, s) in m.states().iter().enumerate() {
         let (shape, color, kind) = match s.kind {
@@ -24,7 +28,11 @@ pub fn to_dot(model: &VerbModel) -> String {
             StateKind::Accepting => ("doublecircle", "darkgreen", "accepting"),
             StateKind::Violation => ("doubleoctagon", "red", "violation"),
         };
-        let track = if s.track > 0 { format!(" t{}", s.track) } else { String::new() };
+        let track = if s.track > 0 {
+            format!(" t{}", s.track)
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             out,
             "  s{id} [label=\"{id}\\n{kind}{track}\", shape={shape}, color={color}, fontcolor={color}];"
@@ -33,8 +41,16 @@ pub fn to_dot(model: &VerbModel) -> String {
     for from in 0..m.state_count() as u32 {
         for (label, to) in m.edges_from(from) {
             let props = model.table().render_set(label, model.signature());
-            let text = if props.is_empty() { "∅".to_string() } else { props.join("\\n") };
-            let _ = writeln!(out, "  s{from} -> s{to} [label=\"{}\"];", escape(&text).replace("\\\\n", "\\n"));
+            let text = if props.is_empty() {
+                "∅".to_string()
+            } else {
+                props.join("\\n")
+            };
+            let _ = writeln!(
+                out,
+                "  s{from} -> s{to} [label=\"{}\"];",
+                escape(&text).replace("\\\\n", "\\n")
+            );
         }
     }
     out.push_str("}\n");

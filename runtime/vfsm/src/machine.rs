@@ -142,7 +142,12 @@ impl MachineBuilder {
     /// start state, and the tracks must be numbered from 0 without gaps.
     pub fn finish(self) -> Result<Machine, String> {
         let n = self.states.len();
-        let tracks = self.states.iter().map(|s| s.track as usize + 1).max().unwrap_or(0);
+        let tracks = self
+            .states
+            .iter()
+            .map(|s| s.track as usize + 1)
+            .max()
+            .unwrap_or(0);
         let mut starts = vec![None; tracks];
         for (id, s) in self.states.iter().enumerate() {
             if s.kind == StateKind::Start {
@@ -164,7 +169,9 @@ impl MachineBuilder {
         let mut edges: Vec<Vec<(BitSet, StateId)>> = vec![Vec::new(); n];
         for (from, label, to) in self.edges {
             if from as usize >= n || to as usize >= n {
-                return Err(format!("edge {from} -> {to} names a state that does not exist"));
+                return Err(format!(
+                    "edge {from} -> {to} names a state that does not exist"
+                ));
             }
             if self.states[from as usize].track != self.states[to as usize].track {
                 return Err(format!("edge {from} -> {to} crosses tracks"));
@@ -242,7 +249,8 @@ impl Machine {
             }
         }
         // The builder's invariants hold by construction: one start, edges within track 0.
-        b.finish().unwrap_or_else(|e| unreachable!("trie construction: {e}"))
+        b.finish()
+            .unwrap_or_else(|e| unreachable!("trie construction: {e}"))
     }
 
     /// Number of states.
@@ -511,8 +519,10 @@ impl Machine {
             let mut ids: HashMap<(u32, Vec<(u32, u32)>), u32> = HashMap::new();
             let mut next = vec![u32::MAX; n];
             for &s in &live {
-                let mut sig: Vec<(u32, u32)> =
-                    edges[s].iter().map(|&(l, to)| (l, class[to as usize])).collect();
+                let mut sig: Vec<(u32, u32)> = edges[s]
+                    .iter()
+                    .map(|&(l, to)| (l, class[to as usize]))
+                    .collect();
                 sig.sort_unstable();
                 sig.dedup();
                 let next_id = ids.len() as u32;
@@ -684,7 +694,10 @@ mod tests {
         assert!(min.state_count() < trie.state_count());
         assert_eq!(min.run(&p1, MatchMode::AllMatching), Outcome::Success);
         assert_eq!(min.run(&p2, MatchMode::AllMatching), Outcome::Success);
-        assert_eq!(min.run(&[s(&[1]), s(&[2])], MatchMode::AllMatching), Outcome::Incomplete);
+        assert_eq!(
+            min.run(&[s(&[1]), s(&[2])], MatchMode::AllMatching),
+            Outcome::Incomplete
+        );
     }
 
     #[test]

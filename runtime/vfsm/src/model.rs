@@ -169,8 +169,18 @@ impl VerbModel {
             definition: self.definition.clone(),
             match_mode: self.mode,
             examples: SavedExamples {
-                positive: self.examples.positive.iter().map(|t| self.render_trace(t)).collect(),
-                negative: self.examples.negative.iter().map(|t| self.render_trace(t)).collect(),
+                positive: self
+                    .examples
+                    .positive
+                    .iter()
+                    .map(|t| self.render_trace(t))
+                    .collect(),
+                negative: self
+                    .examples
+                    .negative
+                    .iter()
+                    .map(|t| self.render_trace(t))
+                    .collect(),
                 incomplete: self
                     .examples
                     .incomplete
@@ -182,7 +192,9 @@ impl VerbModel {
                 states: m.states().to_vec(),
                 edges: (0..m.state_count() as u32)
                     .flat_map(|from| {
-                        m.edges_from(from).iter().map(move |(label, to)| (from, label, *to))
+                        m.edges_from(from)
+                            .iter()
+                            .map(move |(label, to)| (from, label, *to))
                     })
                     .map(|(from, label, to)| SavedEdge {
                         from,

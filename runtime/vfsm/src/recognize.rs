@@ -59,7 +59,13 @@ pub fn candidate_bindings(
     }
     let mut out = Vec::new();
     let mut chosen: Vec<usize> = Vec::new();
-    fn rec(k: usize, n: usize, chosen: &mut Vec<usize>, objects: &[String], out: &mut Vec<Binding>) {
+    fn rec(
+        k: usize,
+        n: usize,
+        chosen: &mut Vec<usize>,
+        objects: &[String],
+        out: &mut Vec<Binding>,
+    ) {
         if chosen.len() == k {
             out.push(Binding {
                 objects: chosen.iter().map(|&i| objects[i].clone()).collect(),

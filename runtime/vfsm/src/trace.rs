@@ -1,7 +1,7 @@
 //! Labels, compressed traces, containment and lifting.
 
-use crate::error::VfsmError;
 use crate::bitset::BitSet;
+use crate::error::VfsmError;
 use crate::vocab::{Atom, Proposition, Signature};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -114,11 +114,13 @@ impl Binding {
                     reason: format!("`{part}` is not `Role=object`"),
                 });
             };
-            let r = signature.role_index(role.trim()).ok_or_else(|| VfsmError::UnknownRole {
-                role: role.trim().into(),
-                proposition: text.into(),
-                signature: signature.to_string(),
-            })?;
+            let r = signature
+                .role_index(role.trim())
+                .ok_or_else(|| VfsmError::UnknownRole {
+                    role: role.trim().into(),
+                    proposition: text.into(),
+                    signature: signature.to_string(),
+                })?;
             objects[r] = Some(object.trim().to_string());
         }
         let objects = objects
@@ -193,7 +195,11 @@ mod tests {
     use super::*;
 
     fn t(states: &[&[u32]]) -> Trace {
-        Trace::new(states.iter().map(|s| BitSet::from_indices(s.iter().copied())))
+        Trace::new(
+            states
+                .iter()
+                .map(|s| BitSet::from_indices(s.iter().copied())),
+        )
     }
 
     #[test]
@@ -214,10 +220,14 @@ mod tests {
     fn lifts_under_binding() {
         let sig = Signature::parse("deliver(Robot,Object,Target)").unwrap();
         let b = Binding::parse("Robot=r, Object=block2, Target=goal", &sig).unwrap();
-        let ground: Vec<Atom> = ["InFrontOf(r,block2)", "InFrontOf(r,block1)", "At(block2,goal)"]
-            .iter()
-            .map(|s| Atom::parse(s).unwrap())
-            .collect();
+        let ground: Vec<Atom> = [
+            "InFrontOf(r,block2)",
+            "InFrontOf(r,block1)",
+            "At(block2,goal)",
+        ]
+        .iter()
+        .map(|s| Atom::parse(s).unwrap())
+        .collect();
         let lifted = b.lift(&ground);
         assert_eq!(lifted.len(), 2);
         assert_eq!(lifted[0].roles, vec![0, 1]);

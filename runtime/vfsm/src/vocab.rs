@@ -1,7 +1,7 @@
 //! Atoms, verb signatures and the proposition table that interns role-level propositions.
 
-use crate::error::VfsmError;
 use crate::bitset::BitSet;
+use crate::error::VfsmError;
 use std::collections::HashMap;
 use std::fmt;
 
@@ -168,8 +168,7 @@ impl PropositionTable {
             }
             _ => {}
         }
-        self.arity
-            .insert(prop.predicate.clone(), prop.roles.len());
+        self.arity.insert(prop.predicate.clone(), prop.roles.len());
         let i = u32::try_from(self.props.len()).map_err(|_| VfsmError::TooManyPropositions)?;
         self.props.push(prop.clone());
         self.index.insert(prop, i);
@@ -178,20 +177,19 @@ impl PropositionTable {
 
     /// Interns a role-level atom such as `At(Robot,Target)` against a signature.
     pub fn intern_atom(&mut self, atom: &Atom, signature: &Signature) -> Result<u32, VfsmError> {
-        let roles = atom
-            .args
-            .iter()
-            .map(|name| {
-                signature
-                    .role_index(name)
-                    .map(|i| i as u16)
-                    .ok_or_else(|| VfsmError::UnknownRole {
-                        role: name.clone(),
-                        proposition: atom.to_string(),
-                        signature: signature.to_string(),
+        let roles =
+            atom.args
+                .iter()
+                .map(|name| {
+                    signature.role_index(name).map(|i| i as u16).ok_or_else(|| {
+                        VfsmError::UnknownRole {
+                            role: name.clone(),
+                            proposition: atom.to_string(),
+                            signature: signature.to_string(),
+                        }
                     })
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+                })
+                .collect::<Result<Vec<_>, _>>()?;
         self.intern(Proposition {
             predicate: atom.predicate.clone(),
             roles,

@@ -1,0 +1,291 @@
+//! Property tests for the invariants of `shared/spec/vfsm.md`.
+//!
+//! Generated positive traces use propositions 0..6; every state of a generated violation trace
+//! also holds the marker proposition 6. So no negative core path can match inside a positive
+//! trace, and "stored positive paths end in success" holds without exception; positive paths
+//! may match inside negative traces, where violation wins the tie.
+
+use enact_vfsm::compose::{alternate, concatenate, conjoin};
+use enact_vfsm::{
+    BitSet, ExampleSets, Label, Machine, MatchMode, Outcome, Signature, StateKind, Trace, Tracker,
+    VerbModel,
+};
+use proptest::prelude::*;
+
+const MARKER: u32 = 6;
+const CASES: u32 = 256;
+
+fn state(max: u32) -> impl Strategy<Value = BitSet> {
+    proptest::collection::btree_set(0..max, 0..4).prop_map(BitSet::from_indices)
+}
+
+fn trace(max: u32, len: std::ops::Range<usize>) -> impl Strategy<Value = Trace> {
+    proptest::collection::vec(state(max), len).prop_map(Trace::new)
+}
+
+fn negative_trace() -> impl Strategy<Value = Trace> {
+    proptest::collection::vec(state(MARKER), 1..5).prop_map(|states| {
+        Trace::new(states.into_iter().map(|mut s| {
+            s.insert(MARKER);
+            s
+        }))
+    })
+}
+
+fn labelled() -> impl Strategy<Value = (Trace, Label)> {
+    prop_oneof![
+        3 => trace(MARKER, 1..6).prop_map(|t| (t, Label::Success)),
+        2 => negative_trace().prop_map(|t| (t, Label::Violation)),
+        1 => trace(MARKER + 1, 1..6).prop_map(|t| (t, Label::Incomplete)),
+    ]
+}
+
+fn examples() -> impl Strategy<Value = Vec<(Trace, Label)>> {
+    proptest::collection::vec(labelled(), 1..12)
+}
+
+fn learn(examples: &[(Trace, Label)]) -> ExampleSets {
+    let mut sets = ExampleSets::new();
+    for (t, l) in examples {
+        sets.update(t.clone(), *l);
+    }
+    sets
+}
+
+fn machine_of(sets: &ExampleSets) -> Machine {
+    Machine::from_core_paths(
+        sets.positive.iter().map(Trace::states),
+        sets.negative.iter().map(Trace::states),
+    )
+}
+
+fn outcome(m: &Machine, t: &Trace, mode: MatchMode) -> Outcome {
+    m.run(t.states(), mode)
+}
+
+fn combine(a: Outcome, b: Outcome) -> Outcome {
+    // Violation > success > incomplete, the tracker's tie rule.
+    use Outcome::*;
+    match (a, b) {
+        (Violation, _) | (_, Violation) => Violation,
+        (Success, _) | (_, Success) => Success,
+        _ => Incomplete,
+    }
+}
+
+fn sorted(mut v: Vec<Trace>) -> Vec<Trace> {
+    v.sort();
+    v
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(CASES))]
+
+    #[test]
+    fn stored_core_paths_end_with_their_label(ex in examples()) {
+        let sets = learn(&ex);
+        let m = machine_of(&sets);
+        for p in &sets.positive {
+            prop_assert_eq!(outcome(&m, p, MatchMode::AllMatching), Outcome::Success);
+        }
+        for n in &sets.negative {
+            prop_assert_eq!(outcome(&m, n, MatchMode::AllMatching), Outcome::Violation);
+        }
+    }
+
+    #[test]
+    fn every_training_trace_ends_with_its_label(ex in examples()) {
+        let m = machine_of(&learn(&ex));
+        for (t, l) in &ex {
+            let got = outcome(&m, t, MatchMode::AllMatching);
+            match l {
+                Label::Success => prop_assert_eq!(got, Outcome::Success),
+                Label::Violation => prop_assert_eq!(got, Outcome::Violation),
+                Label::Incomplete => {}
+            }
+        }
+    }
+
+    #[test]
+    fn core_paths_are_an_antichain_of_minimal_traces(ex in examples()) {
+        let sets = learn(&ex);
+        for set in [&sets.positive, &sets.negative] {
+            for (i, a) in set.iter().enumerate() {
+                for (j, b) in set.iter().enumerate() {
+                    if i != j {
+                        prop_assert!(!a.is_explained_by(b), "{:?} explained by {:?}", a, b);
+                    }
+                }
+            }
+        }
+        // Every success trace is explained by some positive core path.
+        for (t, l) in &ex {
+            if *l == Label::Success {
+                prop_assert!(sets.positive.iter().any(|c| t.is_explained_by(c)));
+            }
+        }
+        prop_assert_eq!(
+            sets.incomplete.len(),
+            ex.iter().filter(|(_, l)| *l == Label::Incomplete).count()
+        );
+    }
+
+    #[test]
+    fn learning_is_order_insensitive(ex in examples(), seed in any::<u64>(), probes in proptest::collection::vec(trace(MARKER + 1, 1..7), 8)) {
+        let mut shuffled = ex.clone();
+        // Fisher-Yates with a simple LCG: the permutation is part of the generated case.
+        let mut x = seed | 1;
+        for i in (1..shuffled.len()).rev() {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            shuffled.swap(i, (x >> 33) as usize % (i + 1));
+        }
+        let (a, b) = (learn(&ex), learn(&shuffled));
+        prop_assert_eq!(sorted(a.positive.clone()), sorted(b.positive.clone()));
+        prop_assert_eq!(sorted(a.negative.clone()), sorted(b.negative.clone()));
+        let (ma, mb) = (machine_of(&a), machine_of(&b));
+        prop_assert_eq!(ma.state_count(), mb.state_count());
+        for p in &probes {
+            prop_assert_eq!(outcome(&ma, p, MatchMode::AllMatching), outcome(&mb, p, MatchMode::AllMatching));
+        }
+    }
+
+    #[test]
+    fn minimisation_preserves_outcomes(ex in examples(), probes in proptest::collection::vec(trace(MARKER + 1, 1..8), 16)) {
+        let sets = learn(&ex);
+        let pos: Vec<&[BitSet]> = sets.positive.iter().map(Trace::states).collect();
+        let neg: Vec<&[BitSet]> = sets.negative.iter().map(Trace::states).collect();
+        let trie = Machine::trie(pos.iter().copied(), neg.iter().copied());
+        let min = trie.minimised();
+        prop_assert!(min.state_count() <= trie.state_count());
+        // At most one accepting and one violation state once minimised.
+        let count = |k| min.states().iter().filter(|s| s.kind == k).count();
+        prop_assert!(count(StateKind::Accepting) <= 1);
+        prop_assert!(count(StateKind::Violation) <= 1);
+        for mode in [MatchMode::AllMatching, MatchMode::MostSpecific] {
+            for p in probes.iter().chain(&sets.positive).chain(&sets.negative) {
+                prop_assert_eq!(outcome(&trie, p, mode), outcome(&min, p, mode));
+            }
+        }
+        // Minimising again changes nothing.
+        prop_assert_eq!(min.minimised().state_count(), min.state_count());
+    }
+
+    #[test]
+    fn containment_laws(a in trace(5, 1..6), b in trace(5, 1..6), c in trace(5, 1..6), cut in 0usize..6, len in 1usize..6) {
+        prop_assert!(!a.contains(&a), "containment is strict");
+        prop_assert!(!(a.contains(&b) && b.contains(&a)), "antisymmetric");
+        if a.contains(&b) && b.contains(&c) {
+            prop_assert!(a.contains(&c), "transitive");
+        }
+        if b.contains(&a) {
+            prop_assert!(a.len() < b.len());
+        }
+        // Every proper window of a trace, with states shrunk, is contained in it.
+        if cut < a.len() {
+            let end = (cut + len).min(a.len());
+            if end - cut < a.len() {
+                let window: Vec<BitSet> = a.states()[cut..end]
+                    .iter()
+                    .map(|s| s.iter().skip(1).collect())
+                    .collect();
+                let window = Trace::new(window);
+                if window.len() == end - cut {
+                    prop_assert!(a.contains(&window));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn heuristic_is_zero_exactly_at_success_and_consistent(ex in examples(), probe in trace(MARKER + 1, 1..10)) {
+        let sets = learn(&ex);
+        let m = machine_of(&sets);
+        let shortest = sets.positive.iter().map(Trace::len).min();
+        let mut t = Tracker::start(&m, MatchMode::AllMatching);
+        prop_assert_eq!(t.heuristic(), shortest.map(|n| n as u32));
+        let mut before = t.heuristic();
+        for s in probe.states() {
+            let o = t.advance(s);
+            let phi = t.heuristic();
+            prop_assert_eq!(phi == Some(0), o == Outcome::Success);
+            prop_assert_eq!(phi.is_none(), o == Outcome::Violation || shortest.is_none());
+            if let (Some(b), Some(a)) = (before, phi) {
+                prop_assert!(b <= a + 1, "consistent: {} then {}", b, a);
+            }
+            prop_assert_eq!(enact_vfsm::reward(o), if o == Outcome::Success { 0.0 } else { -1.0 });
+            before = phi;
+        }
+    }
+
+    #[test]
+    fn alternation_is_the_union(e1 in examples(), e2 in examples(), probes in proptest::collection::vec(trace(MARKER + 1, 1..8), 16)) {
+        let (m1, m2) = (machine_of(&learn(&e1)), machine_of(&learn(&e2)));
+        let or = alternate(&m1, &m2);
+        for p in &probes {
+            let mode = MatchMode::AllMatching;
+            prop_assert_eq!(outcome(&or, p, mode), combine(outcome(&m1, p, mode), outcome(&m2, p, mode)));
+        }
+    }
+
+    #[test]
+    fn while_and_avoid_act_as_constraints(e1 in examples(), e2 in examples(), probes in proptest::collection::vec(trace(MARKER + 1, 1..8), 16)) {
+        let (m1, m2) = (machine_of(&learn(&e1)), machine_of(&learn(&e2)));
+        let during = conjoin(&m1, &m2, false);
+        let avoid = conjoin(&m1, &m2, true);
+        let mode = MatchMode::AllMatching;
+        for p in &probes {
+            let (o1, o2) = (outcome(&m1, p, mode), outcome(&m2, p, mode));
+            let want = if o1 == Outcome::Violation || o2 == Outcome::Violation { Outcome::Violation } else { o1 };
+            prop_assert_eq!(outcome(&during, p, mode), want);
+            // Avoiding m2: carrying it out (an accepting state active, whatever its violations) violates.
+            let mut t2 = Tracker::start(&m2, mode);
+            for s in p.states() { t2.advance(s); }
+            let did_m2 = t2.active().iter().any(|&s| m2.states()[s as usize].kind == StateKind::Accepting);
+            let want = if o1 == Outcome::Violation || did_m2 { Outcome::Violation } else { o1 };
+            prop_assert_eq!(outcome(&avoid, p, mode), want);
+        }
+    }
+
+    #[test]
+    fn concatenation_runs_the_second_verb_after_the_first(e1 in examples(), e2 in examples(), probes in proptest::collection::vec(trace(MARKER + 1, 1..10), 16)) {
+        let (m1, m2) = (machine_of(&learn(&e1)), machine_of(&learn(&e2)));
+        let then = concatenate(&m1, &m2);
+        let mode = MatchMode::AllMatching;
+        for p in &probes {
+            // Reference: track m1 until it first ends (success or violation); on success, run m2
+            // on the rest of the trace.
+            let states = p.states();
+            let mut t1 = Tracker::start(&m1, mode);
+            let mut want = Outcome::Incomplete;
+            for (k, s) in states.iter().enumerate() {
+                match t1.advance(s) {
+                    Outcome::Incomplete => continue,
+                    Outcome::Violation => want = Outcome::Violation,
+                    Outcome::Success => want = m2.run(&states[k + 1..], mode),
+                }
+                break;
+            }
+            prop_assert_eq!(outcome(&then, p, mode), want, "probe {:?}", p);
+        }
+    }
+
+    #[test]
+    fn saving_and_loading_preserves_outcomes(ex in examples(), probes in proptest::collection::vec(trace(MARKER + 1, 1..8), 8)) {
+        let sig = Signature::parse("v(A,B)").unwrap();
+        let mut model = VerbModel::new(sig);
+        let render = |t: &Trace| -> Vec<Vec<String>> {
+            t.states().iter().map(|s| s.iter().map(|i| format!("P{i}(A,B)")).collect()).collect()
+        };
+        for (t, l) in &ex {
+            model.learn(&render(t), *l).unwrap();
+        }
+        let loaded = VerbModel::from_json(&model.to_json()).unwrap();
+        prop_assert_eq!(loaded.machine().state_count(), model.machine().state_count());
+        prop_assert_eq!(loaded.examples().positive.len(), model.examples().positive.len());
+        for p in &probes {
+            let a = model.outcome(&model.observe_trace(&render(p)).unwrap());
+            let b = loaded.outcome(&loaded.observe_trace(&render(p)).unwrap());
+            prop_assert_eq!(a, b);
+        }
+    }
+}
