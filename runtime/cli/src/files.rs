@@ -1,0 +1,113 @@
+//! Reading and writing the user's files, with the file and line in every error.
+
+use anyhow::{anyhow, Context, Result};
+use enact_vfsm::{Atom, Label, VerbModel};
+use serde::Deserialize;
+use std::io::Write;
+use std::path::Path;
+
+/// One trace as written in a `.json` file or on one line of a `.jsonl` file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TraceRecord {
+    /// The teacher's label; required for learning, ignored for checking.
+    #[serde(default)]
+    pub label: Option<Label>,
+    /// The propositions true at each step.
+    pub states: Vec<Vec<String>>,
+    /// Free text for the reader of the file.
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub comment: Option<String>,
+}
+
+/// A trace with the place it came from, for error messages.
+pub struct Located<T> {
+    /// `file:line`.
+    pub place: String,
+    /// The value.
+    pub value: T,
+}
+
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+}
+
+/// Reads a JSON Lines file of traces; blank lines and lines starting with `#` are skipped.
+pub fn read_traces_jsonl(path: &Path) -> Result<Vec<Located<TraceRecord>>> {
+    parse_traces_jsonl(&read(path)?, &path.display().to_string())
+}
+
+/// Parses JSON Lines text of traces; `name` is used in error messages.
+pub fn parse_traces_jsonl(text: &str, name: &str) -> Result<Vec<Located<TraceRecord>>> {
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let trimmed = line.trim();
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            continue;
+        }
+        let place = format!("{name}:{}", i + 1);
+        let record: TraceRecord =
+            serde_json::from_str(trimmed).map_err(|e| anyhow!("{place}: {e}"))?;
+        out.push(Located {
+            place,
+            value: record,
+        });
+    }
+    Ok(out)
+}
+
+/// Reads one trace from a JSON file.
+pub fn read_trace(path: &Path) -> Result<Located<TraceRecord>> {
+    let text = read(path)?;
+    let record: TraceRecord =
+        serde_json::from_str(&text).map_err(|e| anyhow!("{}:{}: {e}", path.display(), e.line()))?;
+    Ok(Located {
+        place: path.display().to_string(),
+        value: record,
+    })
+}
+
+/// Parses the ground fluents of a trace, naming the step of a bad one.
+pub fn ground_steps(trace: &Located<TraceRecord>) -> Result<Vec<Vec<Atom>>> {
+    trace
+        .value
+        .states
+        .iter()
+        .enumerate()
+        .map(|(i, step)| {
+            step.iter()
+                .map(|f| Atom::parse(f))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| anyhow!("{}: step {}: {e}", trace.place, i + 1))
+        })
+        .collect()
+}
+
+/// Reads a saved verb model.
+pub fn read_model(path: &Path) -> Result<VerbModel> {
+    let text = read(path)?;
+    VerbModel::from_json(&text).map_err(|e| anyhow!("{}: {e}", path.display()))
+}
+
+/// Writes a file atomically: a temporary file in the same folder, synced, then renamed over the
+/// target. A crash leaves either the old file or the new one, never half of either.
+pub fn write_atomic(path: &Path, contents: &str) -> Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)
+        .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;
+    tmp.write_all(contents.as_bytes())
+        .and_then(|()| tmp.as_file().sync_all())
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    tmp.persist(path)
+        .map_err(|e| anyhow!("cannot replace {}: {}", path.display(), e.error))?;
+    Ok(())
+}
+
+/// Saves a verb model atomically.
+pub fn write_model(path: &Path, model: &VerbModel) -> Result<()> {
+    write_atomic(path, &(model.to_json() + "\n"))
+}
