@@ -33,6 +33,21 @@ impl BitSet {
         set
     }
 
+    /// A set from its 64-bit words (bit `i % 64` of word `i / 64`), as it crosses the plugin
+    /// boundary; trailing zero words are dropped.
+    pub fn from_words(words: &[u64]) -> Self {
+        let mut set = BitSet {
+            words: words.iter().copied().collect(),
+        };
+        set.trim();
+        set
+    }
+
+    /// The 64-bit words, without trailing zero words.
+    pub fn words(&self) -> &[u64] {
+        &self.words
+    }
+
     /// Adds `index`; returns whether it was absent.
     pub fn insert(&mut self, index: u32) -> bool {
         let (word, bit) = (index as usize / 64, index % 64);

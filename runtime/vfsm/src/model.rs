@@ -90,6 +90,20 @@ impl VerbModel {
         self.mode = mode;
     }
 
+    /// Interns a role-level proposition (checking its roles against the signature and its
+    /// predicate's arity), returning its index in this verb's table.
+    pub fn intern(&mut self, prop: crate::vocab::Proposition) -> Result<u32, VfsmError> {
+        if let Some(&r) = prop.roles.iter().find(|&&r| r as usize >= self.signature.roles.len()) {
+            return Err(VfsmError::InvalidModel(format!(
+                "proposition `{}` names role {r}, but {} has {} role(s)",
+                prop.predicate,
+                self.signature,
+                self.signature.roles.len()
+            )));
+        }
+        self.table.intern(prop)
+    }
+
     /// Parses a trace written as role-level proposition strings, interning new propositions.
     pub fn intern_trace<S: AsRef<str>>(&mut self, states: &[Vec<S>]) -> Result<Trace, VfsmError> {
         let sets = states
