@@ -93,7 +93,11 @@ impl VerbModel {
     /// Interns a role-level proposition (checking its roles against the signature and its
     /// predicate's arity), returning its index in this verb's table.
     pub fn intern(&mut self, prop: crate::vocab::Proposition) -> Result<u32, VfsmError> {
-        if let Some(&r) = prop.roles.iter().find(|&&r| r as usize >= self.signature.roles.len()) {
+        if let Some(&r) = prop
+            .roles
+            .iter()
+            .find(|&&r| r as usize >= self.signature.roles.len())
+        {
             return Err(VfsmError::InvalidModel(format!(
                 "proposition `{}` names role {r}, but {} has {} role(s)",
                 prop.predicate,

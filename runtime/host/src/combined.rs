@@ -1,0 +1,55 @@
+//! The combined model that the host offers planners (the `combined-model` import).
+//!
+//! A run that hosts a planner installs an implementation with
+//! [`set_combined_model`](crate::Instance::set_combined_model); a planner called without one
+//! traps with a message saying so.
+
+use crate::bindings::enact::plugin::combined_model::{self, Node, Transition};
+use crate::sandbox::HostState;
+
+/// The search problem a planner sees: Algorithm 2's product of a world and a verb machine.
+pub trait CombinedModel: Send {
+    /// The node to plan from.
+    fn root(&mut self) -> Node;
+    /// The number of actions.
+    fn action_count(&mut self) -> u32;
+    /// One simulated step; an error names what was wrong (an unknown node, say).
+    fn step(&mut self, origin: Node, action: u32, seed: u64) -> Result<Transition, String>;
+    /// Φ at a node.
+    fn heuristic(&mut self, target: Node) -> Result<Option<u32>, String>;
+    /// Nodes the planner no longer needs.
+    fn release(&mut self, nodes: Vec<Node>);
+}
+
+fn missing() -> wasmtime::Error {
+    wasmtime::Error::msg("this run provides no combined model to plan in")
+}
+
+impl HostState {
+    fn combined(&mut self) -> wasmtime::Result<&mut Box<dyn CombinedModel>> {
+        self.combined.as_mut().ok_or_else(missing)
+    }
+}
+
+impl combined_model::Host for HostState {
+    fn root(&mut self) -> wasmtime::Result<Node> {
+        Ok(self.combined()?.root())
+    }
+    fn action_count(&mut self) -> wasmtime::Result<u32> {
+        Ok(self.combined()?.action_count())
+    }
+    fn step(&mut self, origin: Node, action: u32, seed: u64) -> wasmtime::Result<Transition> {
+        self.combined()?
+            .step(origin, action, seed)
+            .map_err(wasmtime::Error::msg)
+    }
+    fn heuristic(&mut self, target: Node) -> wasmtime::Result<Option<u32>> {
+        self.combined()?
+            .heuristic(target)
+            .map_err(wasmtime::Error::msg)
+    }
+    fn release(&mut self, nodes: Vec<Node>) -> wasmtime::Result<()> {
+        self.combined()?.release(nodes);
+        Ok(())
+    }
+}

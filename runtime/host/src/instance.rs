@@ -1,0 +1,435 @@
+//! The engine, loaded components, and sandboxed instances with guarded calls.
+
+use crate::bindings::enact::plugin::types::PluginError;
+use crate::bindings::enact::plugin::{combined_model, log};
+use crate::bindings::exports::enact::plugin::{
+    fluent_extractor, planner, verb_learner, world_model,
+};
+use crate::error::HostError;
+use crate::kind::Kind;
+use crate::sandbox::{HostState, Sandbox};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::Duration;
+use wasmtime::component::{Component, HasSelf, Instance as WasmInstance, InstancePre, Linker};
+use wasmtime::{Config, Engine, Store, Trap};
+
+/// How often the epoch advances; deadlines are counted in these ticks.
+const TICK: Duration = Duration::from_millis(2);
+
+/// The wasm engine, the host's imports, and the clock that enforces deadlines.
+pub struct Runtime {
+    engine: Engine,
+    linker: Linker<HostState>,
+    stop: Arc<AtomicBool>,
+    ticker: Option<JoinHandle<()>>,
+}
+
+fn engine_error(e: impl std::fmt::Display) -> HostError {
+    HostError::Engine(e.to_string())
+}
+
+impl Runtime {
+    /// Sets up the engine (component model, epoch interruption) and the host's imports: WASI
+    /// 0.2 (sandboxed per instance), logging, and the combined model for planners.
+    pub fn new() -> Result<Runtime, HostError> {
+        let mut config = Config::new();
+        config.wasm_component_model(true).epoch_interruption(true);
+        let engine = Engine::new(&config).map_err(engine_error)?;
+        let mut linker: Linker<HostState> = Linker::new(&engine);
+        wasmtime_wasi::p2::add_to_linker_sync(&mut linker).map_err(engine_error)?;
+        log::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
+            .map_err(engine_error)?;
+        combined_model::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
+            .map_err(engine_error)?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let ticker = {
+            let (engine, stop) = (engine.clone(), stop.clone());
+            std::thread::Builder::new()
+                .name("enact-epoch".into())
+                .spawn(move || {
+                    while !stop.load(Ordering::Relaxed) {
+                        std::thread::sleep(TICK);
+                        engine.increment_epoch();
+                    }
+                })
+                .map_err(engine_error)?
+        };
+        Ok(Runtime {
+            engine,
+            linker,
+            stop,
+            ticker: Some(ticker),
+        })
+    }
+
+    /// The engine.
+    pub fn engine(&self) -> &Engine {
+        &self.engine
+    }
+
+    /// Compiles a component from bytes and finds the plugin kinds it implements.
+    pub fn load_bytes(&self, name: &str, bytes: &[u8]) -> Result<Loaded, HostError> {
+        let plugin = name.to_string();
+        if !bytes.starts_with(b"\0asm") {
+            let shown: String = String::from_utf8_lossy(&bytes[..bytes.len().min(16)])
+                .chars()
+                .map(|c| if c.is_control() { '.' } else { c })
+                .collect();
+            return Err(HostError::NotWasm {
+                plugin,
+                reason: format!(
+                    "it does not start with the wasm magic number (it starts with `{shown}`)"
+                ),
+            });
+        }
+        // Bytes 4..8 are the version and layer: 1.0 for a core module, 0x0d.1 for a component.
+        if bytes.get(4..8) == Some(&[1, 0, 0, 0]) {
+            return Err(HostError::NotComponent { plugin });
+        }
+        let component = Component::new(&self.engine, bytes).map_err(|e| HostError::Compile {
+            plugin: plugin.clone(),
+            reason: format!("{e:#}"),
+        })?;
+        let pre = self
+            .linker
+            .instantiate_pre(&component)
+            .map_err(|e| HostError::Imports {
+                plugin: plugin.clone(),
+                reason: format!("{e:#}"),
+            })?;
+        let mut kinds = Vec::new();
+        let mut mismatches = Vec::new();
+        for kind in Kind::ALL {
+            match check_kind(kind, &pre) {
+                Ok(()) => kinds.push(kind),
+                Err(reason) => mismatches.push((kind, reason)),
+            }
+        }
+        Ok(Loaded {
+            name: plugin,
+            pre,
+            kinds,
+            mismatches,
+        })
+    }
+
+    /// Reads and compiles a component file.
+    pub fn load_file(&self, path: &Path) -> Result<Loaded, HostError> {
+        let bytes = std::fs::read(path).map_err(|source| HostError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| path.display().to_string());
+        self.load_bytes(&name, &bytes)
+    }
+}
+
+impl Drop for Runtime {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.ticker.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn check_kind(kind: Kind, pre: &InstancePre<HostState>) -> Result<(), String> {
+    let result = match kind {
+        Kind::WorldModel => world_model::GuestIndices::new(pre).map(drop),
+        Kind::FluentExtractor => fluent_extractor::GuestIndices::new(pre).map(drop),
+        Kind::VerbLearner => verb_learner::GuestIndices::new(pre).map(drop),
+        Kind::Planner => planner::GuestIndices::new(pre).map(drop),
+    };
+    result.map_err(|e| format!("{e:#}"))
+}
+
+/// A compiled component and the plugin kinds it implements.
+#[derive(Clone)]
+pub struct Loaded {
+    name: String,
+    pre: InstancePre<HostState>,
+    kinds: Vec<Kind>,
+    mismatches: Vec<(Kind, String)>,
+}
+
+impl Loaded {
+    /// The plugin's name (its file name, or its built-in name).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The kinds it implements (usually one).
+    pub fn kinds(&self) -> &[Kind] {
+        &self.kinds
+    }
+
+    /// Why it is not each of the other kinds.
+    pub fn mismatches(&self) -> &[(Kind, String)] {
+        &self.mismatches
+    }
+
+    /// Refuses a component that does not implement `kind`, saying what is missing.
+    pub fn expect(&self, kind: Kind) -> Result<(), HostError> {
+        if self.kinds.contains(&kind) {
+            return Ok(());
+        }
+        let reason = self
+            .mismatches
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .map(|(_, r)| r.clone())
+            .unwrap_or_default();
+        Err(HostError::WrongKind {
+            plugin: self.name.clone(),
+            expected: kind,
+            reason,
+        })
+    }
+
+    /// The error for a component that implements no kind at all.
+    pub fn no_kind_error(&self) -> HostError {
+        HostError::NoKind {
+            plugin: self.name.clone(),
+            reasons: self.mismatches.clone(),
+        }
+    }
+}
+
+/// The exports of one plugin kind, loaded from an instance.
+pub trait Exports: Sized {
+    /// The kind.
+    const KIND: Kind;
+    /// Looks the exports up in a fresh instance.
+    fn load(
+        pre: &InstancePre<HostState>,
+        store: &mut Store<HostState>,
+        instance: &WasmInstance,
+    ) -> wasmtime::Result<Self>;
+    /// Calls the kind's `init` with the plugin's settings.
+    fn init(
+        &self,
+        store: &mut Store<HostState>,
+        config: &[(String, String)],
+    ) -> wasmtime::Result<Result<(), PluginError>>;
+}
+
+macro_rules! exports_of {
+    ($module:ident, $kind:expr) => {
+        impl Exports for $module::Guest {
+            const KIND: Kind = $kind;
+            fn load(
+                pre: &InstancePre<HostState>,
+                store: &mut Store<HostState>,
+                instance: &WasmInstance,
+            ) -> wasmtime::Result<Self> {
+                $module::GuestIndices::new(pre)?.load(store, instance)
+            }
+            fn init(
+                &self,
+                store: &mut Store<HostState>,
+                config: &[(String, String)],
+            ) -> wasmtime::Result<Result<(), PluginError>> {
+                self.call_init(store, &config.to_vec())
+            }
+        }
+    };
+}
+
+exports_of!(world_model, Kind::WorldModel);
+exports_of!(fluent_extractor, Kind::FluentExtractor);
+exports_of!(verb_learner, Kind::VerbLearner);
+exports_of!(planner, Kind::Planner);
+
+/// A running, sandboxed instance of a plugin of one kind.
+///
+/// Every call is guarded: a deadline, the memory limit, and errors that name the plugin. After
+/// a call fails with a trap, the instance is discarded and the next call runs on a fresh one
+/// (initialised with the same settings); [`generation`](Self::generation) counts the restarts,
+/// so handles into the old instance's state can be recognised as gone.
+pub struct Instance<E: Exports> {
+    name: String,
+    pre: InstancePre<HostState>,
+    sandbox: Sandbox,
+    config: Vec<(String, String)>,
+    store: Store<HostState>,
+    exports: E,
+    broken: bool,
+    generation: u64,
+}
+
+fn ticks(deadline: Duration) -> u64 {
+    (deadline.as_nanos() / TICK.as_nanos()).max(1) as u64 + 1
+}
+
+impl<E: Exports> Instance<E> {
+    /// Instantiates `loaded` as a plugin of `E`'s kind and calls its `init` with `config`.
+    pub fn new(
+        loaded: &Loaded,
+        sandbox: Sandbox,
+        config: Vec<(String, String)>,
+    ) -> Result<Self, HostError> {
+        loaded.expect(E::KIND)?;
+        let (store, exports) = Self::start(&loaded.name, &loaded.pre, &sandbox, &config)?;
+        Ok(Instance {
+            name: loaded.name.clone(),
+            pre: loaded.pre.clone(),
+            sandbox,
+            config,
+            store,
+            exports,
+            broken: false,
+            generation: 0,
+        })
+    }
+
+    fn start(
+        name: &str,
+        pre: &InstancePre<HostState>,
+        sandbox: &Sandbox,
+        config: &[(String, String)],
+    ) -> Result<(Store<HostState>, E), HostError> {
+        let state = HostState::new(name, sandbox)?;
+        let mut store = Store::new(pre.engine(), state);
+        store.limiter(|s| &mut s.limiter);
+        store.set_epoch_deadline(ticks(sandbox.call_deadline));
+        let started = pre
+            .instantiate(&mut store)
+            .and_then(|instance| E::load(pre, &mut store, &instance));
+        let exports = match started {
+            Ok(e) => e,
+            Err(e) => return Err(classify(name, "instantiate", sandbox, &store, e)),
+        };
+        store.set_epoch_deadline(ticks(sandbox.call_deadline));
+        match exports.init(&mut store, config) {
+            Ok(Ok(())) => Ok((store, exports)),
+            Ok(Err(e)) => Err(refused(name, "init", e)),
+            Err(e) => Err(classify(name, "init", sandbox, &store, e)),
+        }
+    }
+
+    /// The plugin's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// How many times the instance was replaced after a failure.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// Installs the combined model that a planner's `combined-model` imports reach.
+    pub fn set_combined_model(&mut self, model: Box<dyn crate::combined::CombinedModel>) {
+        self.store.data_mut().combined = Some(model);
+    }
+
+    /// Runs one call into the plugin under its deadline and memory limit.
+    pub fn call<R>(
+        &mut self,
+        call: &str,
+        f: impl FnOnce(&E, &mut Store<HostState>) -> wasmtime::Result<R>,
+    ) -> Result<R, HostError> {
+        if self.broken {
+            let (mut store, exports) =
+                Self::start(&self.name, &self.pre, &self.sandbox, &self.config)?;
+            store.data_mut().combined = self.store.data_mut().combined.take();
+            self.store = store;
+            self.exports = exports;
+            self.broken = false;
+            self.generation += 1;
+            tracing::info!(plugin = %self.name, generation = self.generation, "plugin restarted after a failure");
+        }
+        self.store.data_mut().limiter.refused = false;
+        self.store
+            .set_epoch_deadline(ticks(self.sandbox.call_deadline));
+        match f(&self.exports, &mut self.store) {
+            Ok(r) => Ok(r),
+            Err(e) => {
+                // A trapped instance may not be entered again.
+                self.broken = true;
+                Err(classify(&self.name, call, &self.sandbox, &self.store, e))
+            }
+        }
+    }
+
+    /// Runs a call whose result is the plugin's own `result<T, plugin-error>`.
+    pub fn call_fallible<R>(
+        &mut self,
+        call: &str,
+        f: impl FnOnce(&E, &mut Store<HostState>) -> wasmtime::Result<Result<R, PluginError>>,
+    ) -> Result<R, HostError> {
+        let name = self.name.clone();
+        self.call(call, f)?.map_err(|e| refused(&name, call, e))
+    }
+}
+
+/// A plugin's own error as a host error.
+pub(crate) fn refused(plugin: &str, call: &str, e: PluginError) -> HostError {
+    let message = match e {
+        PluginError::InvalidConfig(m) => format!("invalid configuration: {m}"),
+        PluginError::InvalidInput(m) => format!("invalid input: {m}"),
+        PluginError::Failed(m) => m,
+    };
+    HostError::Plugin {
+        plugin: plugin.to_string(),
+        call: call.to_string(),
+        message,
+    }
+}
+
+fn classify(
+    plugin: &str,
+    call: &str,
+    sandbox: &Sandbox,
+    store: &Store<HostState>,
+    e: wasmtime::Error,
+) -> HostError {
+    let (plugin, call) = (plugin.to_string(), call.to_string());
+    if matches!(e.downcast_ref::<Trap>(), Some(Trap::Interrupt)) {
+        return HostError::Deadline {
+            plugin,
+            call,
+            limit: sandbox.call_deadline,
+        };
+    }
+    if store.data().limiter.refused {
+        return HostError::OutOfMemory {
+            plugin,
+            call,
+            limit_mib: sandbox.memory_limit >> 20,
+        };
+    }
+    let mut message = match e.downcast_ref::<Trap>() {
+        Some(trap) => trap.to_string(),
+        None => format!("{e:#}"),
+    };
+    let stderr = store.data().stderr_tail();
+    if !stderr.is_empty() {
+        message.push_str(&format!(" (plugin stderr: {stderr})"));
+    }
+    HostError::Trap {
+        plugin,
+        call,
+        message,
+    }
+}
+
+impl log::Host for HostState {
+    fn log(&mut self, level: log::Level, message: String) {
+        let plugin = self.plugin.as_str();
+        match level {
+            log::Level::Trace => tracing::trace!(plugin, "{message}"),
+            log::Level::Debug => tracing::debug!(plugin, "{message}"),
+            log::Level::Info => tracing::info!(plugin, "{message}"),
+            log::Level::Warn => tracing::warn!(plugin, "{message}"),
+            log::Level::Error => tracing::error!(plugin, "{message}"),
+        }
+    }
+}
+
+impl crate::bindings::enact::plugin::types::Host for HostState {}

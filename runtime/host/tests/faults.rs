@@ -1,0 +1,188 @@
+//! Fault tests: plugins that trap, loop, exhaust memory, export the wrong interface, or are not
+//! wasm at all. Each fails with an error naming the plugin, and the host carries on.
+
+use enact_builtin_plugins::component_path;
+use enact_host::{FluentExtractor, HostError, Kind, ObjectDecl, Runtime, Sandbox, WorldVocabulary};
+use std::time::Duration;
+
+fn vocabulary() -> WorldVocabulary {
+    WorldVocabulary {
+        objects: vec![ObjectDecl {
+            name: "robot".into(),
+            class: "robot".into(),
+        }],
+        attributes: vec!["x".into(), "y".into()],
+        actions: vec!["stop".into()],
+    }
+}
+
+fn misbehaving(runtime: &Runtime, fault: &str, sandbox: Sandbox) -> FluentExtractor {
+    let loaded = runtime
+        .load_file(&component_path("misbehaving_extractor"))
+        .unwrap();
+    FluentExtractor::new(&loaded, sandbox, vec![("fault".into(), fault.into())]).unwrap()
+}
+
+#[test]
+fn a_trap_is_reported_with_the_panic_and_the_next_call_works() {
+    let runtime = Runtime::new().unwrap();
+    let mut x = misbehaving(&runtime, "trap", Sandbox::default());
+    x.declare(&vocabulary()).unwrap();
+    match x.extract(None, &[0.0, 0.0]) {
+        Err(HostError::Trap {
+            plugin,
+            call,
+            message,
+        }) => {
+            assert_eq!(plugin, "misbehaving_extractor.wasm");
+            assert_eq!(call, "extract");
+            assert!(message.contains("deliberate trap"), "{message}");
+        }
+        other => panic!("expected a trap, got {other:?}"),
+    }
+    // The instance is replaced: the next call runs on a fresh one.
+    assert_eq!(x.declare(&vocabulary()).unwrap().len(), 1);
+}
+
+#[test]
+fn an_endless_loop_is_stopped_at_its_deadline() {
+    let runtime = Runtime::new().unwrap();
+    let sandbox = Sandbox {
+        call_deadline: Duration::from_millis(300),
+        ..Sandbox::default()
+    };
+    let mut x = misbehaving(&runtime, "loop", sandbox);
+    x.declare(&vocabulary()).unwrap();
+    let err = x.extract(None, &[0.0, 0.0]).unwrap_err();
+    assert!(
+        matches!(&err, HostError::Deadline { plugin, limit, .. } if plugin == "misbehaving_extractor.wasm" && *limit == Duration::from_millis(300)),
+        "{err:?}"
+    );
+    assert!(
+        err.to_string().contains("within its deadline of 300ms"),
+        "{err}"
+    );
+    assert_eq!(x.declare(&vocabulary()).unwrap().len(), 1);
+}
+
+#[test]
+fn unbounded_allocation_hits_the_memory_limit() {
+    let runtime = Runtime::new().unwrap();
+    let sandbox = Sandbox {
+        memory_limit: 64 << 20,
+        ..Sandbox::default()
+    };
+    let mut x = misbehaving(&runtime, "hog", sandbox);
+    x.declare(&vocabulary()).unwrap();
+    let err = x.extract(None, &[0.0, 0.0]).unwrap_err();
+    assert!(
+        matches!(&err, HostError::OutOfMemory { plugin, limit_mib: 64, .. } if plugin == "misbehaving_extractor.wasm"),
+        "{err:?}"
+    );
+    assert_eq!(x.declare(&vocabulary()).unwrap().len(), 1);
+}
+
+#[test]
+fn a_mistyped_export_is_refused_with_what_is_wrong() {
+    let runtime = Runtime::new().unwrap();
+    let loaded = runtime
+        .load_file(&component_path("wrong_interface"))
+        .unwrap();
+    assert!(loaded.kinds().is_empty());
+    let err = FluentExtractor::new(&loaded, Sandbox::default(), vec![])
+        .err()
+        .unwrap();
+    let text = err.to_string();
+    assert!(
+        matches!(
+            err,
+            HostError::WrongKind {
+                expected: Kind::FluentExtractor,
+                ..
+            }
+        ),
+        "{text}"
+    );
+    assert!(text.contains("wrong_interface.wasm"), "{text}");
+    assert!(
+        text.contains("init") || text.contains("declare") || text.contains("extract"),
+        "{text}"
+    );
+    let all = loaded.no_kind_error().to_string();
+    for kind in ["world-model", "fluent-extractor", "verb-learner", "planner"] {
+        assert!(all.contains(&format!("not a {kind} plugin")), "{all}");
+    }
+}
+
+#[test]
+fn files_that_are_not_components_are_refused() {
+    let runtime = Runtime::new().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let text = dir.path().join("notes.wasm");
+    std::fs::write(&text, "this is not wasm").unwrap();
+    let err = runtime.load_file(&text).err().unwrap();
+    assert!(
+        matches!(&err, HostError::NotWasm { plugin, .. } if plugin == "notes.wasm"),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("`this is not wasm`"), "{err}");
+
+    let core = dir.path().join("core.wasm");
+    std::fs::write(&core, b"\0asm\x01\0\0\0").unwrap();
+    let err = runtime.load_file(&core).err().unwrap();
+    assert!(matches!(err, HostError::NotComponent { .. }), "{err:?}");
+    assert!(err.to_string().contains("wasm32-wasip2"));
+
+    let missing = runtime
+        .load_file(&dir.path().join("missing.wasm"))
+        .err()
+        .unwrap();
+    assert!(matches!(missing, HostError::Read { .. }));
+
+    // A truncated component: the right header, then nothing.
+    let cut = dir.path().join("cut.wasm");
+    let bytes = std::fs::read(component_path("near_extractor")).unwrap();
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let err = runtime.load_file(&cut).err().unwrap();
+    assert!(
+        matches!(&err, HostError::Compile { plugin, .. } if plugin == "cut.wasm"),
+        "{err:?}"
+    );
+
+    // The runtime still loads and runs a good plugin afterwards.
+    let good = runtime
+        .load_file(&component_path("near_extractor"))
+        .unwrap();
+    assert_eq!(good.kinds(), &[Kind::FluentExtractor]);
+}
+
+#[test]
+fn a_bad_configuration_is_refused_at_instantiation() {
+    let runtime = Runtime::new().unwrap();
+    let loaded = runtime
+        .load_file(&component_path("near_extractor"))
+        .unwrap();
+    let err = FluentExtractor::new(
+        &loaded,
+        Sandbox::default(),
+        vec![("threshold".into(), "-1".into())],
+    )
+    .err()
+    .unwrap();
+    assert!(
+        err.to_string()
+            .contains("refused `init`: invalid configuration: `threshold` must be positive"),
+        "{err}"
+    );
+    let err = FluentExtractor::new(
+        &loaded,
+        Sandbox::default(),
+        vec![("treshold".into(), "1".into())],
+    )
+    .err()
+    .unwrap();
+    assert!(
+        err.to_string().contains("unknown setting `treshold`"),
+        "{err}"
+    );
+}
