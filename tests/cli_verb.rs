@@ -398,10 +398,17 @@ fn malformed_input_names_file_and_line_and_exits_2() {
     let v99 = saved.replacen("\"version\": 1", "\"version\": 99", 1);
     fs::write(d.join("v99.json"), v99).unwrap();
     write_trace(d, "t.json", &[&["At(Robot,Target)"]]);
-    fails_with(
-        &enact(&["verb", "check", "v99.json", "t.json"], d),
-        "v99.json: verb model format version 99 is not supported",
-    );
+    for engine in ["wasm", "native"] {
+        let o = enact(
+            &["verb", "check", "v99.json", "t.json", "--engine", engine],
+            d,
+        );
+        fails_with(&o, "v99.json: ");
+        fails_with(
+            &o,
+            "verb model format version 99 is not supported (this release reads version 1)",
+        );
+    }
     fails_with(
         &enact(&["verb", "show", "t.json"], d),
         "t.json: malformed verb model JSON: not a verb model",
@@ -487,4 +494,176 @@ fn malformed_input_names_file_and_line_and_exits_2() {
         "cannot parse",
     );
     assert!(!d.join("v.json").exists());
+}
+
+#[test]
+fn the_plugin_and_the_native_engine_learn_the_same_model() {
+    let dir = workspace();
+    let d = dir.path();
+    for engine in ["wasm", "native"] {
+        let out = format!("go-{engine}.json");
+        let o = enact(
+            &[
+                "verb",
+                "learn",
+                "go.jsonl",
+                "--signature",
+                "go(Robot,Target)",
+                "-o",
+                &out,
+                "--engine",
+                engine,
+            ],
+            d,
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let o = enact(
+            &[
+                "verb",
+                "compose",
+                "go-via(R,W,T) = go(R,W) then go(R,T)",
+                "--with",
+                &out,
+                "-o",
+                &format!("via-{engine}.json"),
+                "--engine",
+                engine,
+            ],
+            d,
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    for name in ["go", "via"] {
+        let wasm = fs::read_to_string(d.join(format!("{name}-wasm.json"))).unwrap();
+        let native = fs::read_to_string(d.join(format!("{name}-native.json"))).unwrap();
+        assert_eq!(wasm, native, "{name}: the saved forms differ");
+    }
+    let journey = repo().join("worlds/traces/visit-place1-then-place2.json");
+    fs::create_dir(d.join("models")).unwrap();
+    fs::copy(d.join("go-wasm.json"), d.join("models/go.json")).unwrap();
+    let outputs: Vec<String> = ["wasm", "native"]
+        .iter()
+        .map(|e| {
+            stdout(&enact(
+                &[
+                    "recognize",
+                    "--models",
+                    "models",
+                    journey.to_str().unwrap(),
+                    "--all",
+                    "--engine",
+                    e,
+                ],
+                d,
+            ))
+        })
+        .collect();
+    assert_eq!(outputs[0], outputs[1]);
+    assert!(
+        outputs[0].contains("go           violation  step 4"),
+        "{}",
+        outputs[0]
+    );
+}
+
+#[test]
+fn a_users_own_learner_component_is_used_and_a_wrong_one_refused() {
+    let dir = workspace();
+    let d = dir.path();
+    let own = enact_builtin_plugins::component_path("enact_verb_learner");
+    let o = enact(
+        &[
+            "verb",
+            "learn",
+            "go.jsonl",
+            "--signature",
+            "go(Robot,Target)",
+            "-o",
+            "go.json",
+            "--learner",
+            own.to_str().unwrap(),
+        ],
+        d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let wrong = enact_builtin_plugins::component_path("near_extractor");
+    let o = enact(
+        &[
+            "verb",
+            "learn",
+            "go.jsonl",
+            "--signature",
+            "go(Robot,Target)",
+            "-o",
+            "go2.json",
+            "--learner",
+            wrong.to_str().unwrap(),
+        ],
+        d,
+    );
+    fails_with(&o, "plugin `near_extractor.wasm` is not a verb-learner plugin: no exported instance named `enact:plugin/verb-learner@0.1.0`");
+    assert!(!d.join("go2.json").exists());
+}
+
+#[test]
+fn plugins_list_and_check() {
+    let dir = workspace();
+    let d = dir.path();
+    let o = enact(&["plugins", "list"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let list = stdout(&o);
+    assert!(
+        list.lines().any(|l| l.starts_with("vfsm-learner")
+            && l.contains("verb-learner")
+            && l.contains("enact:plugin@0.1.0")),
+        "{list}"
+    );
+
+    let near = enact_builtin_plugins::component_path("near_extractor");
+    let o = enact(
+        &[
+            "plugins",
+            "check",
+            near.to_str().unwrap(),
+            "--config",
+            "threshold=0.7",
+        ],
+        d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("a fluent-extractor plugin"),
+        "{}",
+        stdout(&o)
+    );
+    assert!(
+        stdout(&o).contains("Near(robot,block), Near(block,robot)"),
+        "{}",
+        stdout(&o)
+    );
+
+    let wrong = enact_builtin_plugins::component_path("wrong_interface");
+    let o = enact(&["plugins", "check", wrong.to_str().unwrap()], d);
+    fails_with(&o, "implements no plugin kind");
+    fails_with(
+        &o,
+        "instance export `enact:plugin/fluent-extractor@0.1.0` does not have export `init`",
+    );
+
+    fs::write(d.join("notes.wasm"), "hello").unwrap();
+    fails_with(
+        &enact(&["plugins", "check", "notes.wasm"], d),
+        "plugin `notes.wasm` is not a WebAssembly file",
+    );
+    let o = enact(
+        &[
+            "plugins",
+            "check",
+            near.to_str().unwrap(),
+            "--config",
+            "threshold=zero",
+        ],
+        d,
+    );
+    fails_with(&o, "setting `threshold` = `zero`");
 }

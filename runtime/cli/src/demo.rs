@@ -2,11 +2,11 @@
 //! recognise recorded journeys. Everything it reads is built into the binary, so it runs from any
 //! folder.
 
+use crate::backend::{EngineChoice, Verbs};
 use crate::files;
 use crate::verb;
 use anyhow::Result;
-use enact_vfsm::{dot, recognize, Outcome, Signature, VerbModel};
-use std::collections::HashMap;
+use enact_vfsm::{Outcome, Signature, VerbModel};
 use std::path::Path;
 
 const GO_TRACES: &str = include_str!("../../../worlds/traces/go.jsonl");
@@ -23,11 +23,20 @@ const JOURNEYS: [(&str, &str); 2] = [
 const GO_VIA: &str = "go-via(R,W,T) = go(R,W) then go(R,T)";
 
 /// Runs the demo; with `out`, also saves the models and their DOT drawings there.
-pub fn run(out: Option<&Path>) -> Result<()> {
-    println!("== Teaching go(Robot,Target) from recorded traces (worlds/traces/go.jsonl)\n");
-    let mut go = VerbModel::new(Signature::parse("go(Robot,Target)")?);
+pub fn run(engine: &EngineChoice, out: Option<&Path>) -> Result<()> {
+    let mut verbs = Verbs::open(engine)?;
+    let where_ = match engine {
+        EngineChoice::Builtin => {
+            "the built-in verb-learner component, sandboxed in wasmtime".to_string()
+        }
+        EngineChoice::File(p) => format!("the verb-learner component {}", p.display()),
+        EngineChoice::Native => "the verb model linked natively".to_string(),
+    };
+    println!("== Teaching go(Robot,Target) from recorded traces (worlds/traces/go.jsonl)");
+    println!("   (learning runs in {where_})\n");
+    let go = verbs.create(&Signature::parse("go(Robot,Target)")?)?;
     let records = files::parse_traces_jsonl(GO_TRACES, "worlds/traces/go.jsonl")?;
-    for step in verb::learn_records(&mut go, &records)? {
+    for step in verb::learn_records(&mut verbs, go, &records)? {
         let line = step.place.rsplit(':').next().unwrap_or("?");
         println!(
             "  trace {line:>2}  {:<10}  {:<40} machine: {} states",
@@ -37,15 +46,16 @@ pub fn run(out: Option<&Path>) -> Result<()> {
         );
     }
     println!("\n== What the agent learned\n");
-    print!("{}", verb::show_text(&go));
+    let go_model = VerbModel::from_json(&verbs.save(go)?)?;
+    print!("{}", verb::show_text(&go_model));
 
     println!("\n== Defining a verb from it: {GO_VIA}\n");
-    let models = HashMap::from([("go".to_string(), go.clone())]);
-    let go_via = verb::compose_models(GO_VIA, &models)?;
+    let via = verbs.compose(GO_VIA, &[go])?;
+    let via_model = VerbModel::from_json(&verbs.save(via)?)?;
     println!(
         "  go-via has {} states and {} edges; it improves whenever go is taught more.",
-        go_via.machine().state_count(),
-        go_via.machine().edge_count()
+        via_model.machine().state_count(),
+        via_model.machine().edge_count()
     );
 
     println!("\n== Recognising recorded journeys (every binding of objects to roles is tried)\n");
@@ -57,29 +67,27 @@ pub fn run(out: Option<&Path>) -> Result<()> {
         };
         let steps = files::ground_steps(&located)?;
         println!("  {name}:");
-        for model in [&go, &go_via] {
-            let results = recognize(model, &steps, None, 1000)?;
+        for v in [go, via] {
+            let signature = verbs.signature(v).clone();
+            let results = verb::recognize_verb(&mut verbs, v, &steps, None)?;
             let decided: Vec<_> = results
                 .iter()
                 .filter(|r| r.outcome != Outcome::Incomplete)
                 .collect();
             if decided.is_empty() {
-                println!(
-                    "    {:<12} incomplete under every binding",
-                    model.signature().name
-                );
+                println!("    {:<12} incomplete under every binding", signature.name);
             }
             for r in decided {
-                println!("    {}", verb::recognition_line(model, r));
+                println!("    {}", verb::recognition_line(&signature, r));
             }
         }
     }
     if let Some(dir) = out {
         std::fs::create_dir_all(dir)?;
-        files::write_model(&dir.join("go.json"), &go)?;
-        files::write_model(&dir.join("go-via.json"), &go_via)?;
-        files::write_atomic(&dir.join("go.dot"), &dot::to_dot(&go))?;
-        files::write_atomic(&dir.join("go-via.dot"), &dot::to_dot(&go_via))?;
+        for (v, name) in [(go, "go"), (via, "go-via")] {
+            files::write_atomic(&dir.join(format!("{name}.json")), &(verbs.save(v)? + "\n"))?;
+            files::write_atomic(&dir.join(format!("{name}.dot")), &verbs.dot(v)?)?;
+        }
         println!(
             "\nsaved go.json, go-via.json and their .dot drawings in {}",
             dir.display()

@@ -106,8 +106,3 @@ pub fn write_atomic(path: &Path, contents: &str) -> Result<()> {
         .map_err(|e| anyhow!("cannot replace {}: {}", path.display(), e.error))?;
     Ok(())
 }
-
-/// Saves a verb model atomically.
-pub fn write_model(path: &Path, model: &VerbModel) -> Result<()> {
-    write_atomic(path, &(model.to_json() + "\n"))
-}

@@ -1,10 +1,13 @@
 //! `enact`: teach a robot verbs, compose them, check and recognise traces.
 
+mod backend;
 mod demo;
 mod files;
+mod plugins;
 mod verb;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use backend::EngineChoice;
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use enact_vfsm::MatchMode;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -20,6 +23,35 @@ struct Cli {
     command: Command,
 }
 
+/// Where verb models are learned and tracked.
+#[derive(Args, Clone)]
+struct EngineArgs {
+    /// `wasm`: in the verb-learner component (the default); `native`: linked into the binary.
+    #[arg(long, value_enum, default_value_t = Engine::Wasm, global = true)]
+    engine: Engine,
+    /// Use this verb-learner component instead of the built-in one.
+    #[arg(long, value_name = "FILE.wasm", global = true)]
+    learner: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Engine {
+    /// The verb-learner WebAssembly component.
+    Wasm,
+    /// The verb model linked natively.
+    Native,
+}
+
+impl EngineArgs {
+    fn choice(&self) -> EngineChoice {
+        match (self.engine, &self.learner) {
+            (Engine::Native, _) => EngineChoice::Native,
+            (Engine::Wasm, Some(path)) => EngineChoice::File(path.clone()),
+            (Engine::Wasm, None) => EngineChoice::Builtin,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Learn a verb from recorded traces, show it, compose go-via from it, recognise journeys.
@@ -27,10 +59,19 @@ enum Command {
         /// Also save the learned models and their DOT drawings in this folder.
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        engine: EngineArgs,
     },
     /// Learn, show, check and compose verb models.
+    Verb {
+        #[command(subcommand)]
+        command: VerbCommand,
+        #[command(flatten)]
+        engine: EngineArgs,
+    },
+    /// List the built-in plugins, or check a plugin component.
     #[command(subcommand)]
-    Verb(VerbCommand),
+    Plugins(PluginsCommand),
     /// Say which verbs a trace of ground fluents completes, violates or leaves incomplete.
     Recognize {
         /// A folder of verb models (*.json).
@@ -44,7 +85,30 @@ enum Command {
         /// Print every binding that completes or violates a verb, not only the best.
         #[arg(long)]
         all: bool,
+        #[command(flatten)]
+        engine: EngineArgs,
     },
+}
+
+#[derive(Subcommand)]
+enum PluginsCommand {
+    /// The plugins built into this binary: name, kind, WIT version.
+    List,
+    /// Load a component, say which plugin kind it implements (or exactly why it implements
+    /// none), and exercise it once.
+    Check {
+        /// The component.
+        file: PathBuf,
+        /// A setting passed to the plugin's `init` (repeatable).
+        #[arg(long = "config", value_name = "KEY=VALUE", value_parser = parse_setting)]
+        config: Vec<(String, String)>,
+    },
+}
+
+fn parse_setting(s: &str) -> Result<(String, String), String> {
+    s.split_once('=')
+        .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+        .ok_or_else(|| format!("`{s}` is not KEY=VALUE"))
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -108,38 +172,47 @@ enum VerbCommand {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Demo { out } => demo::run(out.as_deref()),
+        Command::Demo { out, engine } => demo::run(&engine.choice(), out.as_deref()),
         Command::Recognize {
             models,
             trace,
             bind,
             all,
-        } => verb::recognize_cmd(&models, &trace, bind.as_deref(), all),
-        Command::Verb(v) => match v {
-            VerbCommand::Learn {
-                traces,
-                signature,
-                from,
-                match_mode,
-                output,
-            } => verb::learn(
-                &traces,
-                signature.as_deref(),
-                from.as_deref(),
-                match_mode.map(|m| match m {
-                    Mode::All => MatchMode::AllMatching,
-                    Mode::MostSpecific => MatchMode::MostSpecific,
-                }),
-                &output,
-            ),
-            VerbCommand::Show { model, dot } => verb::show(&model, dot),
-            VerbCommand::Check { model, trace, json } => verb::check(&model, &trace, json),
-            VerbCommand::Compose {
-                definition,
-                with,
-                output,
-            } => verb::compose_cmd(&definition, &with, &output),
-        },
+            engine,
+        } => verb::recognize_cmd(&engine.choice(), &models, &trace, bind.as_deref(), all),
+        Command::Plugins(PluginsCommand::List) => plugins::list(),
+        Command::Plugins(PluginsCommand::Check { file, config }) => plugins::check(&file, &config),
+        Command::Verb { command, engine } => {
+            let engine = engine.choice();
+            match command {
+                VerbCommand::Learn {
+                    traces,
+                    signature,
+                    from,
+                    match_mode,
+                    output,
+                } => verb::learn(
+                    &engine,
+                    &traces,
+                    signature.as_deref(),
+                    from.as_deref(),
+                    match_mode.map(|m| match m {
+                        Mode::All => MatchMode::AllMatching,
+                        Mode::MostSpecific => MatchMode::MostSpecific,
+                    }),
+                    &output,
+                ),
+                VerbCommand::Show { model, dot } => verb::show(&engine, &model, dot),
+                VerbCommand::Check { model, trace, json } => {
+                    verb::check(&engine, &model, &trace, json)
+                }
+                VerbCommand::Compose {
+                    definition,
+                    with,
+                    output,
+                } => verb::compose_cmd(&engine, &definition, &with, &output),
+            }
+        }
     }
 }
 

@@ -14,7 +14,13 @@ pub fn list() -> Result<()> {
     for b in enact_builtin_plugins::BUILTIN {
         let loaded = runtime.load_bytes(b.name, b.wasm)?;
         let kinds: Vec<String> = loaded.kinds().iter().map(|k| k.to_string()).collect();
-        println!("{:<16} {:<16} {:<20} {}", b.name, kinds.join(","), WIT_PACKAGE, b.description);
+        println!(
+            "{:<16} {:<16} {:<20} {}",
+            b.name,
+            kinds.join(","),
+            WIT_PACKAGE,
+            b.description
+        );
     }
     Ok(())
 }
@@ -26,9 +32,18 @@ fn sample_world() -> (WorldVocabulary, Vec<f64>) {
         class: class.into(),
     };
     let vocabulary = WorldVocabulary {
-        objects: vec![object("robot", "robot"), object("block", "block"), object("goal", "place")],
+        objects: vec![
+            object("robot", "robot"),
+            object("block", "block"),
+            object("goal", "place"),
+        ],
         attributes: vec!["x".into(), "y".into(), "heading".into()],
-        actions: vec!["forward".into(), "left".into(), "right".into(), "stop".into()],
+        actions: vec![
+            "forward".into(),
+            "left".into(),
+            "right".into(),
+            "stop".into(),
+        ],
     };
     let state = vec![0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 3.0, 4.0, 0.0];
     (vocabulary, state)
@@ -46,12 +61,20 @@ fn exercise(loaded: &Loaded, kind: Kind, config: &[(String, String)]) -> Result<
                     let args: Vec<&str> = d
                         .args
                         .iter()
-                        .map(|&a| vocabulary.objects.get(a as usize).map_or("?", |o| o.name.as_str()))
+                        .map(|&a| {
+                            vocabulary
+                                .objects
+                                .get(a as usize)
+                                .map_or("?", |o| o.name.as_str())
+                        })
                         .collect();
                     format!("{}({})", d.predicate, args.join(","))
                 })
             };
-            let true_now: Vec<String> = enact_vfsm::BitSet::from_words(&bits).iter().map(names).collect();
+            let true_now: Vec<String> = enact_vfsm::BitSet::from_words(&bits)
+                .iter()
+                .map(names)
+                .collect();
             Ok(format!(
                 "declares {} fluent(s) for a sample world of robot, block, goal; true in its sample state: {}",
                 declared.len(),
@@ -62,7 +85,10 @@ fn exercise(loaded: &Loaded, kind: Kind, config: &[(String, String)]) -> Result<
             let mut l = VerbLearner::new(loaded, Sandbox::default(), config.to_vec())?;
             let v = l.create("go(Robot,Target)")?;
             let s = l.summary(v)?;
-            Ok(format!("created verb go(Robot,Target): machine of {} state(s)", s.states))
+            Ok(format!(
+                "created verb go(Robot,Target): machine of {} state(s)",
+                s.states
+            ))
         }
         // Exercising these needs a scenario or a combined model; loading checked their types.
         Kind::WorldModel | Kind::Planner => Ok("exports type-checked".into()),
@@ -78,7 +104,11 @@ pub fn check(path: &Path, config: &[(String, String)]) -> Result<()> {
     }
     for &kind in loaded.kinds() {
         let detail = exercise(&loaded, kind, config)?;
-        println!("{}: a {kind} plugin ({}); {detail}", loaded.name(), kind.world());
+        println!(
+            "{}: a {kind} plugin ({}); {detail}",
+            loaded.name(),
+            kind.world()
+        );
     }
     Ok(())
 }

@@ -1,13 +1,14 @@
 //! `enact verb ...` and `enact recognize`: learn, show, check, compose and recognise verbs.
 
+use crate::backend::{self, EngineChoice, VerbId, Verbs};
 use crate::files::{self, Located, TraceRecord};
 use anyhow::{anyhow, bail, Context, Result};
+use enact_vfsm::recognize::{candidate_bindings, objects_of, track_ground, VerbTracking};
 use enact_vfsm::{
-    compose, dot, recognize, Binding, Definition, Label, MatchMode, Outcome, Recognition,
-    Signature, StateKind, UpdateEffect, VerbModel,
+    Binding, Label, MatchMode, Outcome, Proposition, Recognition, Signature, StateKind,
+    UpdateEffect, VerbModel,
 };
 use serde::Serialize;
-use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -23,29 +24,46 @@ pub struct LearnStep {
     pub states_after: usize,
 }
 
-/// Learns from located traces into `model`; returns one report per trace.
+/// Learns from located traces into verb `v`; returns one report per trace.
 pub fn learn_records(
-    model: &mut VerbModel,
+    verbs: &mut Verbs,
+    v: VerbId,
     records: &[Located<TraceRecord>],
 ) -> Result<Vec<LearnStep>> {
+    let signature = verbs.signature(v).clone();
     let mut report = Vec::new();
     for r in records {
         let label = r
             .value
             .label
             .ok_or_else(|| anyhow!("{}: a trace for learning needs a \"label\"", r.place))?;
-        let effect = model
-            .learn(&r.value.states, label)
+        let trace = r
+            .value
+            .states
+            .iter()
+            .map(|step| backend::propositions(&signature, step))
+            .collect::<Result<Vec<_>, _>>()
             .map_err(|e| anyhow!("{}: {e}", r.place))?;
+        let effect = verbs
+            .learn(v, &trace, label)
+            .map_err(|e| anyhow!("{}: {e:#}", r.place))?;
         tracing::debug!(place = %r.place, %label, ?effect, "update");
         report.push(LearnStep {
             place: r.place.clone(),
             label,
             effect,
-            states_after: model.machine().state_count(),
+            states_after: verbs.state_count(v)?,
         });
     }
     Ok(report)
+}
+
+/// The saved form with the tracker's match mode set, when one is asked for.
+fn with_mode(saved: String, mode: Option<MatchMode>) -> Result<String> {
+    let Some(mode) = mode else { return Ok(saved) };
+    let mut value: serde_json::Value = serde_json::from_str(&saved)?;
+    value["match_mode"] = serde_json::to_value(mode)?;
+    Ok(serde_json::to_string_pretty(&value)?)
 }
 
 /// Describes an update's effect for people.
@@ -63,25 +81,26 @@ pub fn describe(effect: UpdateEffect) -> String {
 
 /// `enact verb learn`.
 pub fn learn(
+    engine: &EngineChoice,
     traces: &Path,
     signature: Option<&str>,
     from: Option<&Path>,
     mode: Option<MatchMode>,
     out: &Path,
 ) -> Result<()> {
-    let mut model = match (from, signature) {
-        (Some(path), _) => files::read_model(path)?,
+    let mut verbs = Verbs::open(engine)?;
+    let v = match (from, signature) {
+        (Some(path), _) => backend::load_file(&mut verbs, path)?,
         (None, Some(sig)) => {
-            VerbModel::new(Signature::parse(sig).with_context(|| "in --signature".to_string())?)
+            verbs.create(&Signature::parse(sig).with_context(|| "in --signature".to_string())?)?
         }
         (None, None) => bail!("give the verb's --signature (or --from an existing model)"),
     };
-    if let Some(mode) = mode {
-        model.set_match_mode(mode);
-    }
     let records = files::read_traces_jsonl(traces)?;
-    let report = learn_records(&mut model, &records)?;
-    files::write_model(out, &model)?;
+    let report = learn_records(&mut verbs, v, &records)?;
+    let saved = with_mode(verbs.save(v)?, mode)?;
+    let model = VerbModel::from_json(&saved)?;
+    files::write_atomic(out, &(saved + "\n"))?;
     let ex = model.examples();
     println!(
         "learned {} from {} trace(s): {} positive and {} negative core path(s), {} incomplete trace(s); machine of {} states and {} edges; saved to {}",
@@ -182,15 +201,39 @@ pub fn show_text(model: &VerbModel) -> String {
     out
 }
 
-/// `enact verb show`.
-pub fn show(path: &Path, as_dot: bool) -> Result<()> {
+/// `enact verb show`: the text is rendered from the saved form; the DOT drawing comes from the
+/// engine.
+pub fn show(engine: &EngineChoice, path: &Path, as_dot: bool) -> Result<()> {
     let model = files::read_model(path)?;
     if as_dot {
-        print!("{}", dot::to_dot(&model));
+        let mut verbs = Verbs::open(engine)?;
+        let v = backend::load_file(&mut verbs, path)?;
+        print!("{}", verbs.dot(v)?);
     } else {
         print!("{}", show_text(&model));
     }
     Ok(())
+}
+
+/// One verb of a [`Verbs`] as a [`VerbTracking`].
+pub struct Tracked<'a> {
+    /// The engine.
+    pub verbs: &'a mut Verbs,
+    /// The verb.
+    pub verb: VerbId,
+}
+
+impl VerbTracking for Tracked<'_> {
+    type Error = anyhow::Error;
+    fn initial(&mut self) -> Result<Vec<u32>> {
+        self.verbs.initial(self.verb)
+    }
+    fn step(&mut self, active: &[u32], observed: &[Proposition]) -> Result<Vec<u32>> {
+        self.verbs.step(self.verb, active, observed)
+    }
+    fn outcome(&mut self, active: &[u32]) -> Result<Outcome> {
+        self.verbs.outcome(self.verb, active)
+    }
 }
 
 #[derive(Serialize)]
@@ -210,29 +253,43 @@ struct CheckReport {
 }
 
 /// `enact verb check`.
-pub fn check(model_path: &Path, trace_path: &Path, json: bool) -> Result<()> {
-    let model = files::read_model(model_path)?;
+pub fn check(
+    engine: &EngineChoice,
+    model_path: &Path,
+    trace_path: &Path,
+    json: bool,
+) -> Result<()> {
+    let mut verbs = Verbs::open(engine)?;
+    let v = backend::load_file(&mut verbs, model_path)?;
+    let signature = verbs.signature(v).clone();
     let trace = files::read_trace(trace_path)?;
-    let mut tracker = model.tracker();
+    let mut active = verbs.initial(v)?;
+    let mut previous: Option<Vec<Proposition>> = None;
     let mut steps = Vec::new();
     for (i, props) in trace.value.states.iter().enumerate() {
-        let observed = model
-            .table()
-            .parse_state_known(props, model.signature())
+        let mut observed = backend::propositions(&signature, props)
             .map_err(|e| anyhow!("{}: step {}: {e}", trace.place, i + 1))?;
-        let outcome = tracker.advance(&observed);
+        observed.sort();
+        observed.dedup();
+        // Traces are compressed: a repeated state does not move the machine.
+        if previous.as_ref() != Some(&observed) {
+            active = verbs.step(v, &active, &observed)?;
+        }
+        let mut shown: Vec<String> = props.clone();
+        shown.sort();
         steps.push(StepReport {
             step: i + 1,
-            observed: model.table().render_set(&observed, model.signature()),
-            active: tracker.active().to_vec(),
-            outcome,
-            heuristic: tracker.heuristic(),
+            observed: shown,
+            active: active.clone(),
+            outcome: verbs.outcome(v, &active)?,
+            heuristic: verbs.heuristic(v, &active)?,
         });
+        previous = Some(observed);
     }
-    let outcome = tracker.outcome();
+    let outcome = verbs.outcome(v, &active)?;
     if json {
         let report = CheckReport {
-            verb: model.signature().to_string(),
+            verb: signature.to_string(),
             outcome,
             steps,
         };
@@ -252,40 +309,45 @@ pub fn check(model_path: &Path, trace_path: &Path, json: bool) -> Result<()> {
     Ok(())
 }
 
-/// Loads models keyed by verb name; two files for one verb are refused.
-pub fn load_models(paths: &[PathBuf]) -> Result<HashMap<String, VerbModel>> {
-    let mut models = HashMap::new();
-    let mut from: HashMap<String, PathBuf> = HashMap::new();
+/// Loads model files into `verbs`; two files for one verb are refused.
+pub fn load_models(verbs: &mut Verbs, paths: &[PathBuf]) -> Result<Vec<VerbId>> {
+    let mut seen: Vec<(String, PathBuf)> = Vec::new();
+    let mut ids = Vec::new();
     for p in paths {
-        let m = files::read_model(p)?;
-        let name = m.signature().name.clone();
-        if let Some(other) = from.insert(name.clone(), p.clone()) {
+        let v = backend::load_file(verbs, p)?;
+        let name = verbs.signature(v).name.clone();
+        if let Some((_, other)) = seen.iter().find(|(n, _)| *n == name) {
             bail!(
                 "{} and {} both hold verb `{name}`",
                 other.display(),
                 p.display()
             );
         }
-        models.insert(name, m);
+        seen.push((name, p.clone()));
+        ids.push(v);
     }
-    Ok(models)
-}
-
-/// Composes a verb from a definition.
-pub fn compose_models(definition: &str, models: &HashMap<String, VerbModel>) -> Result<VerbModel> {
-    let def = Definition::parse(definition)?;
-    compose(&def, models).map_err(|e| {
-        let mut known: Vec<&String> = models.keys().collect();
-        known.sort();
-        anyhow!("{e} (models given: {known:?})")
-    })
+    Ok(ids)
 }
 
 /// `enact verb compose`.
-pub fn compose_cmd(definition: &str, with: &[PathBuf], out: &Path) -> Result<()> {
-    let models = load_models(with)?;
-    let model = compose_models(definition, &models)?;
-    files::write_model(out, &model)?;
+pub fn compose_cmd(
+    engine: &EngineChoice,
+    definition: &str,
+    with: &[PathBuf],
+    out: &Path,
+) -> Result<()> {
+    let mut verbs = Verbs::open(engine)?;
+    let parts = load_models(&mut verbs, with)?;
+    let known: Vec<String> = parts
+        .iter()
+        .map(|&p| verbs.signature(p).to_string())
+        .collect();
+    let v = verbs
+        .compose(definition, &parts)
+        .map_err(|e| anyhow!("{e:#} (models given: {})", known.join(", ")))?;
+    let saved = verbs.save(v)?;
+    let model = VerbModel::from_json(&saved)?;
+    files::write_atomic(out, &(saved + "\n"))?;
     println!(
         "composed {}: machine of {} states and {} edges; saved to {}",
         model.signature(),
@@ -311,54 +373,82 @@ pub fn model_files(dir: &Path) -> Result<Vec<PathBuf>> {
 }
 
 /// One line of recognition output.
-pub fn recognition_line(model: &VerbModel, r: &Recognition) -> String {
+pub fn recognition_line(signature: &Signature, r: &Recognition) -> String {
     let step = r.step.map_or("-".to_string(), |s| (s + 1).to_string());
     let binding = if r.outcome == Outcome::Incomplete {
         "under no binding".to_string()
     } else {
-        r.binding.display(model.signature())
+        r.binding.display(signature)
     };
     format!(
         "{:<12} {:<10} step {:<4} {}",
-        model.signature().name,
+        signature.name,
         r.outcome.to_string(),
         step,
         binding
     )
 }
 
+/// Every recognition of one verb in a ground trace, best first: successes by step, then
+/// violations by step, then incomplete.
+pub fn recognize_verb(
+    verbs: &mut Verbs,
+    v: VerbId,
+    steps: &[Vec<enact_vfsm::Atom>],
+    bind: Option<&str>,
+) -> Result<Vec<Recognition>> {
+    let signature = verbs.signature(v).clone();
+    let bindings = match bind {
+        Some(b) => {
+            vec![Binding::parse(b, &signature).with_context(|| format!("--bind for {signature}"))?]
+        }
+        None => {
+            let objects = objects_of(steps);
+            let probe = VerbModel::new(signature.clone());
+            candidate_bindings(
+                &probe,
+                &objects,
+                enact_vfsm::recognize::DEFAULT_BINDING_LIMIT,
+            )?
+        }
+    };
+    let mut out = Vec::new();
+    for b in &bindings {
+        out.push(track_ground(&mut Tracked { verbs, verb: v }, steps, b)?);
+    }
+    out.sort_by_key(|r| (r.outcome, r.step));
+    Ok(out)
+}
+
 /// `enact recognize`.
-pub fn recognize_cmd(dir: &Path, trace_path: &Path, bind: Option<&str>, all: bool) -> Result<()> {
-    let models = load_models(&model_files(dir)?)?;
+pub fn recognize_cmd(
+    engine: &EngineChoice,
+    dir: &Path,
+    trace_path: &Path,
+    bind: Option<&str>,
+    all: bool,
+) -> Result<()> {
+    let mut verbs = Verbs::open(engine)?;
+    let mut ids = load_models(&mut verbs, &model_files(dir)?)?;
+    ids.sort_by_key(|&v| verbs.signature(v).name.clone());
     let trace = files::read_trace(trace_path)?;
     let steps = files::ground_steps(&trace)?;
-    let mut names: Vec<&String> = models.keys().collect();
-    names.sort();
-    for name in names {
-        let model = &models[name];
-        let binding = bind
-            .map(|b| Binding::parse(b, model.signature()))
-            .transpose()
-            .with_context(|| format!("--bind for {}", model.signature()))?;
-        let results = recognize(
-            model,
-            &steps,
-            binding.as_ref(),
-            enact_vfsm::recognize::DEFAULT_BINDING_LIMIT,
-        )?;
+    for v in ids {
+        let signature = verbs.signature(v).clone();
+        let results = recognize_verb(&mut verbs, v, &steps, bind)?;
         let Some(best) = results.first() else {
             println!(
                 "{:<12} incomplete (the trace has fewer objects than the verb has roles)",
-                name
+                signature.name
             );
             continue;
         };
         if all {
             for r in results.iter().filter(|r| r.outcome != Outcome::Incomplete) {
-                println!("{}", recognition_line(model, r));
+                println!("{}", recognition_line(&signature, r));
             }
         } else {
-            println!("{}", recognition_line(model, best));
+            println!("{}", recognition_line(&signature, best));
         }
     }
     Ok(())

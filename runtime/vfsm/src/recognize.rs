@@ -6,7 +6,7 @@ use crate::error::VfsmError;
 use crate::machine::Outcome;
 use crate::model::VerbModel;
 use crate::trace::Binding;
-use crate::vocab::Atom;
+use crate::vocab::{Atom, Proposition};
 
 /// What one verb made of a trace under one binding.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -84,33 +84,81 @@ pub fn candidate_bindings(
     Ok(out)
 }
 
-/// Tracks a ground trace under one binding.
-pub fn recognize_with(model: &VerbModel, steps: &[Vec<Atom>], binding: &Binding) -> Recognition {
-    let mut tracker = model.tracker();
+/// Something that tracks relational states through a verb machine: a [`VerbModel`] here, or a
+/// verb held by a plugin in the runtime.
+pub trait VerbTracking {
+    /// What can go wrong.
+    type Error;
+    /// The active set before any observation.
+    fn initial(&mut self) -> Result<Vec<u32>, Self::Error>;
+    /// The active set after observing `observed` (role-level propositions).
+    fn step(&mut self, active: &[u32], observed: &[Proposition]) -> Result<Vec<u32>, Self::Error>;
+    /// The outcome of an active set.
+    fn outcome(&mut self, active: &[u32]) -> Result<Outcome, Self::Error>;
+}
+
+impl VerbTracking for &VerbModel {
+    type Error = std::convert::Infallible;
+    fn initial(&mut self) -> Result<Vec<u32>, Self::Error> {
+        Ok(self.machine().initial().to_vec())
+    }
+    fn step(&mut self, active: &[u32], observed: &[Proposition]) -> Result<Vec<u32>, Self::Error> {
+        let set: BitSet = observed
+            .iter()
+            .filter_map(|p| self.table().lookup(p))
+            .collect();
+        Ok(self
+            .machine()
+            .step(active, &set, self.match_mode())
+            .to_vec())
+    }
+    fn outcome(&mut self, active: &[u32]) -> Result<Outcome, Self::Error> {
+        Ok(self.machine().outcome(active))
+    }
+}
+
+/// Tracks a ground trace under one binding, skipping repeated relational states.
+pub fn track_ground<T: VerbTracking>(
+    tracker: &mut T,
+    steps: &[Vec<Atom>],
+    binding: &Binding,
+) -> Result<Recognition, T::Error> {
+    let mut active = tracker.initial()?;
+    let mut previous: Option<Vec<Proposition>> = None;
     let mut first_success = None;
     for (i, atoms) in steps.iter().enumerate() {
-        let observed: BitSet = binding
-            .lift(atoms)
-            .iter()
-            .filter_map(|p| model.table().lookup(p))
-            .collect();
-        match tracker.advance(&observed) {
+        let mut observed = binding.lift(atoms);
+        observed.sort();
+        observed.dedup();
+        if previous.as_ref() != Some(&observed) {
+            active = tracker.step(&active, &observed)?;
+            previous = Some(observed);
+        }
+        match tracker.outcome(&active)? {
             // Violation is absorbing and wins: nothing later can change it.
             Outcome::Violation => {
-                return Recognition {
+                return Ok(Recognition {
                     binding: binding.clone(),
                     outcome: Outcome::Violation,
                     step: Some(i),
-                }
+                })
             }
             Outcome::Success if first_success.is_none() => first_success = Some(i),
             _ => {}
         }
     }
-    Recognition {
+    Ok(Recognition {
         binding: binding.clone(),
-        outcome: tracker.outcome(),
+        outcome: tracker.outcome(&active)?,
         step: first_success,
+    })
+}
+
+/// Tracks a ground trace under one binding.
+pub fn recognize_with(model: &VerbModel, steps: &[Vec<Atom>], binding: &Binding) -> Recognition {
+    match track_ground(&mut &*model, steps, binding) {
+        Ok(r) => r,
+        Err(never) => match never {},
     }
 }
 

@@ -100,6 +100,28 @@ impl Signature {
     pub fn role_index(&self, role: &str) -> Option<usize> {
         self.roles.iter().position(|r| r == role)
     }
+
+    /// Reads a role-level atom such as `At(Robot,Target)` as a proposition over this
+    /// signature's roles.
+    pub fn proposition(&self, atom: &Atom) -> Result<Proposition, VfsmError> {
+        let roles = atom
+            .args
+            .iter()
+            .map(|name| {
+                self.role_index(name)
+                    .map(|i| i as u16)
+                    .ok_or_else(|| VfsmError::UnknownRole {
+                        role: name.clone(),
+                        proposition: atom.to_string(),
+                        signature: self.to_string(),
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Proposition {
+            predicate: atom.predicate.clone(),
+            roles,
+        })
+    }
 }
 
 impl fmt::Display for Signature {
@@ -221,6 +243,11 @@ impl PropositionTable {
         let before = scratch.len();
         let set = scratch.parse_state(props, signature)?;
         Ok(set.iter().filter(|&i| (i as usize) < before).collect())
+    }
+
+    /// Every interned proposition, in index order.
+    pub fn propositions(&self) -> &[Proposition] {
+        &self.props
     }
 
     /// Renders a proposition over the signature's role names.
