@@ -1,1 +1,202 @@
-fn main() {}
+//! The cost of the plugin boundary.
+//!
+//! - `call/extract_64_floats`: one host→plugin call of the example fluent extractor with a
+//!   realistic per-step payload: a 64-float state in (16 objects × x, y, heading, radius) and a
+//!   240-bit fluent set out (`Near` over the 240 ordered pairs).
+//! - `call/verb_step_256_bits`: one `verb.step` call with a 256-bit observed set.
+//! - `track/*`: tracking throughput on a machine of about 1,000 states, natively and inside the
+//!   verb-learner component (the whole observation stream in one `verb.run` call, and one
+//!   `verb.step` call per observation). At the end the ratios are printed.
+//!
+//! Run with `cargo bench -p enact-host --bench boundary`.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use enact_builtin_plugins::{builtin, component_path};
+use enact_host::learner::{Label, Proposition};
+use enact_host::{FluentExtractor, ObjectDecl, Runtime, Sandbox, VerbLearner, WorldVocabulary};
+use enact_vfsm::{BitSet, ExampleSets, Machine, MatchMode, Trace, Tracker};
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+const PROPS: u32 = 64;
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn state(&mut self, size: usize) -> BitSet {
+        (0..size)
+            .map(|_| (self.next() % u64::from(PROPS)) as u32)
+            .collect()
+    }
+}
+
+/// The same data as `enact-vfsm`'s tracking benchmark: 110 core paths of length 10.
+fn workload() -> (Vec<Trace>, Vec<BitSet>) {
+    let mut rng = Rng(7);
+    let mut sets = ExampleSets::new();
+    while sets.positive.len() < 110 {
+        sets.update(
+            Trace::new((0..10).map(|_| rng.state(4))),
+            enact_vfsm::Label::Success,
+        );
+    }
+    let observations = sets
+        .positive
+        .iter()
+        .flat_map(|t| t.states().to_vec())
+        .map(|s| s.union(&rng.state(2)))
+        .collect();
+    (sets.positive, observations)
+}
+
+fn extractor(runtime: &Runtime) -> (FluentExtractor, Vec<f64>) {
+    let loaded = runtime
+        .load_file(&component_path("near_extractor"))
+        .expect("example plugin");
+    let mut x = FluentExtractor::new(
+        &loaded,
+        Sandbox::default(),
+        vec![("threshold".into(), "2.0".into())],
+    )
+    .expect("instantiate");
+    let vocabulary = WorldVocabulary {
+        objects: (0..16)
+            .map(|i| ObjectDecl {
+                name: format!("o{i}"),
+                class: "thing".into(),
+            })
+            .collect(),
+        attributes: ["x", "y", "heading", "radius"].map(String::from).to_vec(),
+        actions: vec!["stop".into()],
+    };
+    assert_eq!(x.declare(&vocabulary).expect("declare").len(), 240);
+    let state: Vec<f64> = (0..64).map(|i| (i % 7) as f64 * 0.6).collect();
+    (x, state)
+}
+
+fn learner_with_machine(
+    runtime: &Runtime,
+    paths: &[Trace],
+) -> (VerbLearner, enact_host::VerbHandle) {
+    let b = builtin("vfsm-learner").expect("built-in learner");
+    let loaded = runtime.load_bytes(b.name, b.wasm).expect("load");
+    let mut l = VerbLearner::new(&loaded, Sandbox::default(), vec![]).expect("instantiate");
+    let v = l.create("bench(A,B)").expect("create");
+    let props: Vec<Proposition> = (0..PROPS)
+        .map(|i| Proposition {
+            predicate: format!("P{i}"),
+            roles: vec![0, 1],
+        })
+        .collect();
+    l.declare(v, &props).expect("declare");
+    for p in paths {
+        let words: Vec<Vec<u64>> = p.states().iter().map(|s| s.words().to_vec()).collect();
+        l.update(v, &words, Label::Success).expect("update");
+    }
+    (l, v)
+}
+
+fn boundary(c: &mut Criterion) {
+    let runtime = Runtime::new().expect("runtime");
+    let (paths, observations) = workload();
+    let native = Machine::from_core_paths(paths.iter().map(Trace::states), []);
+    let (mut learner, verb) = learner_with_machine(&runtime, &paths);
+    assert_eq!(
+        learner.summary(verb).expect("summary").states as usize,
+        native.state_count()
+    );
+    let words: Vec<Vec<u64>> = observations.iter().map(|o| o.words().to_vec()).collect();
+    let (mut x, state) = extractor(&runtime);
+
+    let mut calls = c.benchmark_group("call");
+    calls.bench_function("extract_64_floats", |b| {
+        b.iter(|| black_box(x.extract(None, black_box(&state)).expect("extract")))
+    });
+    let active = learner.initial(verb).expect("initial");
+    let observed = vec![u64::MAX, 0, 0, 0];
+    calls.bench_function("verb_step_256_bits", |b| {
+        b.iter(|| {
+            black_box(
+                learner
+                    .step(verb, &active, black_box(&observed))
+                    .expect("step"),
+            )
+        })
+    });
+    calls.finish();
+
+    let mut track = c.benchmark_group("track");
+    track.throughput(Throughput::Elements(observations.len() as u64));
+    track.bench_function(BenchmarkId::new("native", native.state_count()), |b| {
+        b.iter(|| black_box(track_native(&native, &observations)))
+    });
+    track.bench_function(
+        BenchmarkId::new("wasm_one_call", native.state_count()),
+        |b| b.iter(|| black_box(learner.run(verb, &words).expect("run"))),
+    );
+    track.bench_function(
+        BenchmarkId::new("wasm_call_per_step", native.state_count()),
+        |b| b.iter(|| black_box(track_per_step(&mut learner, verb, &words))),
+    );
+    track.finish();
+
+    // Ratios from a direct measurement (criterion reports each figure, not their ratio).
+    let time = |f: &mut dyn FnMut()| {
+        let mut best = Duration::MAX;
+        for _ in 0..30 {
+            let t = Instant::now();
+            f();
+            best = best.min(t.elapsed());
+        }
+        best.as_secs_f64()
+    };
+    let n = observations.len() as f64;
+    let t_native = time(&mut || {
+        black_box(track_native(&native, &observations));
+    });
+    let t_one = time(&mut || {
+        black_box(learner.run(verb, &words).expect("run"));
+    });
+    let t_each = time(&mut || {
+        black_box(track_per_step(&mut learner, verb, &words));
+    });
+    println!(
+        "tracking a {}-state machine, {} observations: native {:.0} ns/advance; wasm one call {:.0} ns/advance ({:.2}x native); wasm one call per step {:.0} ns/advance ({:.1}x native)",
+        native.state_count(),
+        observations.len(),
+        t_native / n * 1e9,
+        t_one / n * 1e9,
+        t_one / t_native,
+        t_each / n * 1e9,
+        t_each / t_native
+    );
+}
+
+fn track_native(machine: &Machine, observations: &[BitSet]) -> enact_vfsm::Outcome {
+    let mut t = Tracker::start(machine, MatchMode::AllMatching);
+    for o in observations {
+        t.advance(o);
+    }
+    t.outcome()
+}
+
+fn track_per_step(
+    learner: &mut VerbLearner,
+    verb: enact_host::VerbHandle,
+    words: &[Vec<u64>],
+) -> usize {
+    let mut active = learner.initial(verb).expect("initial");
+    for w in words {
+        active = learner.step(verb, &active, w).expect("step");
+    }
+    active.len()
+}
+
+criterion_group!(benches, boundary);
+criterion_main!(benches);
