@@ -8,8 +8,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// Components built from `plugins/`: (file stem, shipped in the binary).
-const COMPONENTS: [(&str, bool); 4] = [
+const COMPONENTS: [(&str, bool); 6] = [
     ("enact_verb_learner", true),
+    ("enact_worlds_component", true),
+    ("enact_spatial_fluents", true),
     ("near_extractor", false),
     ("misbehaving_extractor", false),
     ("wrong_interface", false),
@@ -27,6 +29,10 @@ fn main() {
         "plugins/verb-learner",
         "plugins/examples",
         "plugins/fixtures",
+        "plugins/spatial-fluents",
+        "worlds/model/src",
+        "worlds/model/Cargo.toml",
+        "worlds/component",
         "wit",
         "runtime/vfsm/src",
         "runtime/vfsm/Cargo.toml",

@@ -21,6 +21,9 @@ struct VerbState {
     model: RefCell<VerbModel>,
     /// `declared[i]` is the model's index of the host's proposition `i`.
     declared: RefCell<Vec<u32>>,
+    /// Whether `declared` maps every index to itself (the usual case for a verb the host
+    /// created), so index sets can be taken word for word.
+    identity: std::cell::Cell<bool>,
 }
 
 fn invalid(e: impl ToString) -> PluginError {
@@ -32,11 +35,16 @@ impl VerbState {
         VerbState {
             model: RefCell::new(model),
             declared: RefCell::new(Vec::new()),
+            identity: std::cell::Cell::new(true),
         }
     }
 
     fn translate(&self, words: &[u64]) -> BitSet {
         let declared = self.declared.borrow();
+        // Word for word when no bit can lie beyond the declared propositions.
+        if self.identity.get() && words.len() <= declared.len() / 64 {
+            return BitSet::from_words(words);
+        }
         index_set::iter(words)
             .filter_map(|i| declared.get(i as usize).copied())
             .collect()
@@ -96,6 +104,8 @@ impl GuestVerb for VerbState {
                     .map_err(invalid)
             })
             .collect::<Result<Vec<_>, _>>()?;
+        self.identity
+            .set(map.iter().enumerate().all(|(i, &m)| i as u32 == m));
         *self.declared.borrow_mut() = map;
         Ok(())
     }
@@ -149,11 +159,13 @@ impl GuestVerb for VerbState {
         self.model.borrow().machine().heuristic(&self.checked_active(&active))
     }
 
-    fn run(&self, trace: Vec<Vec<u64>>) -> Outcome {
+    fn run(&self, states: Vec<u64>, stride: u32) -> Outcome {
         let model = self.model.borrow();
         let mut tracker = model.tracker();
-        for words in &trace {
-            tracker.advance(&self.translate(words));
+        if stride > 0 {
+            for words in states.chunks(stride as usize) {
+                tracker.advance(&self.translate(words));
+            }
         }
         outcome(tracker.outcome())
     }

@@ -17,11 +17,23 @@ pub struct Builtin {
 }
 
 /// The built-in plugins.
-pub const BUILTIN: &[Builtin] = &[Builtin {
-    name: "vfsm-learner",
-    description: "the VFSM verb learner (enact-vfsm as a component)",
-    wasm: ENACT_VERB_LEARNER,
-}];
+pub const BUILTIN: &[Builtin] = &[
+    Builtin {
+        name: "vfsm-learner",
+        description: "the VFSM verb learner (enact-vfsm as a component)",
+        wasm: ENACT_VERB_LEARNER,
+    },
+    Builtin {
+        name: "worlds",
+        description: "the stochastic 2D and deterministic 3D worlds (rapier3d)",
+        wasm: ENACT_WORLDS_COMPONENT,
+    },
+    Builtin {
+        name: "spatial-fluents",
+        description: "spatial relations: contact, bearings, distance change, holding, at",
+        wasm: ENACT_SPATIAL_FLUENTS,
+    },
+];
 
 /// A built-in plugin by name.
 pub fn builtin(name: &str) -> Option<&'static Builtin> {

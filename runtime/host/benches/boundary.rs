@@ -112,6 +112,7 @@ fn boundary(c: &mut Criterion) {
         native.state_count()
     );
     let words: Vec<Vec<u64>> = observations.iter().map(|o| o.words().to_vec()).collect();
+    let (packed, stride) = enact_host::learner::pack(&words);
     let (mut x, state) = extractor(&runtime);
 
     let mut calls = c.benchmark_group("call");
@@ -138,7 +139,7 @@ fn boundary(c: &mut Criterion) {
     });
     track.bench_function(
         BenchmarkId::new("wasm_one_call", native.state_count()),
-        |b| b.iter(|| black_box(learner.run(verb, &words).expect("run"))),
+        |b| b.iter(|| black_box(learner.run(verb, &packed, stride).expect("run"))),
     );
     track.bench_function(
         BenchmarkId::new("wasm_call_per_step", native.state_count()),
@@ -161,7 +162,7 @@ fn boundary(c: &mut Criterion) {
         black_box(track_native(&native, &observations));
     });
     let t_one = time(&mut || {
-        black_box(learner.run(verb, &words).expect("run"));
+        black_box(learner.run(verb, &packed, stride).expect("run"));
     });
     let t_each = time(&mut || {
         black_box(track_per_step(&mut learner, verb, &words));

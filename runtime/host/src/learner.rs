@@ -158,11 +158,16 @@ impl VerbLearner {
         })
     }
 
-    /// Tracks a whole trace in one call.
-    pub fn run(&mut self, v: VerbHandle, trace: &[Vec<u64>]) -> Result<Outcome, HostError> {
+    /// Tracks a whole trace in one call; the trace is packed into one list (see [`pack`]).
+    pub fn run(
+        &mut self,
+        v: VerbHandle,
+        states: &[u64],
+        stride: u32,
+    ) -> Result<Outcome, HostError> {
         let r = self.resource(v, "verb.run")?;
         self.instance
-            .call("verb.run", |g, s| g.verb().call_run(s, r, trace))
+            .call("verb.run", |g, s| g.verb().call_run(s, r, states, stride))
     }
 
     /// The machine in DOT.
@@ -194,4 +199,14 @@ impl VerbLearner {
         self.verbs[v.index] = None;
         self.instance.call("verb.drop", |_, s| r.resource_drop(s))
     }
+}
+
+/// Packs index sets into one list with a common stride, for [`VerbLearner::run`].
+pub fn pack(states: &[Vec<u64>]) -> (Vec<u64>, u32) {
+    let stride = states.iter().map(Vec::len).max().unwrap_or(0).max(1);
+    let mut out = vec![0u64; stride * states.len()];
+    for (i, s) in states.iter().enumerate() {
+        out[i * stride..i * stride + s.len()].copy_from_slice(s);
+    }
+    (out, stride as u32)
 }

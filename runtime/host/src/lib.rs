@@ -15,6 +15,7 @@ pub mod instance;
 pub mod kind;
 pub mod learner;
 pub mod sandbox;
+pub mod world;
 
 pub use bindings::enact::plugin::types::{FluentDecl, ObjectDecl, WorldVocabulary};
 pub use combined::CombinedModel;
@@ -24,3 +25,4 @@ pub use instance::{Instance, Loaded, Runtime};
 pub use kind::{Kind, WIT_PACKAGE};
 pub use learner::{VerbHandle, VerbLearner};
 pub use sandbox::{DirGrant, Grants, NetworkGrant, Sandbox};
+pub use world::WorldModel;

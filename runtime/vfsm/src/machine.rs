@@ -294,6 +294,20 @@ impl Machine {
     /// observing a state equal to the previous one again could move a stage a second time.
     pub fn step(&self, active: &[StateId], observed: &BitSet, mode: MatchMode) -> ActiveSet {
         let mut next = ActiveSet::new();
+        self.step_into(active, observed, mode, &mut next);
+        next
+    }
+
+    /// Like [`step`](Self::step), writing into `next` (cleared first) so that a tracker can reuse
+    /// one buffer instead of allocating per observation.
+    pub fn step_into(
+        &self,
+        active: &[StateId],
+        observed: &BitSet,
+        mode: MatchMode,
+        next: &mut ActiveSet,
+    ) {
+        next.clear();
         for &s in active {
             let info = self.states[s as usize];
             if info.entry || matches!(info.kind, StateKind::Accepting | StateKind::Violation) {
@@ -327,9 +341,8 @@ impl Machine {
         next.sort_unstable();
         next.dedup();
         if !self.commit_scope.is_empty() {
-            self.commit(&mut next);
+            self.commit(next);
         }
-        next
     }
 
     /// Drops, per track, the states that the latest active entry cannot reach.
@@ -636,6 +649,7 @@ impl Machine {
 pub struct Tracker<'m> {
     machine: &'m Machine,
     active: ActiveSet,
+    scratch: ActiveSet,
     mode: MatchMode,
     last: Option<BitSet>,
 }
@@ -646,6 +660,7 @@ impl<'m> Tracker<'m> {
         Tracker {
             machine,
             active: machine.initial(),
+            scratch: ActiveSet::new(),
             mode,
             last: None,
         }
@@ -654,8 +669,13 @@ impl<'m> Tracker<'m> {
     /// Observes one relational state.
     pub fn advance(&mut self, observed: &BitSet) -> Outcome {
         if self.last.as_ref() != Some(observed) {
-            self.active = self.machine.step(&self.active, observed, self.mode);
-            self.last = Some(observed.clone());
+            self.machine
+                .step_into(&self.active, observed, self.mode, &mut self.scratch);
+            std::mem::swap(&mut self.active, &mut self.scratch);
+            match &mut self.last {
+                Some(last) => last.clone_from(observed),
+                None => self.last = Some(observed.clone()),
+            }
         }
         self.outcome()
     }

@@ -1,0 +1,334 @@
+//! Spatial relations between objects, computed from their attributes (object-oriented MDP).
+//!
+//! For every *subject* (an object of class `agent`, `enemy` or `robot`) and every other object
+//! `b` (walls excepted for the bearing and distance relations):
+//!
+//! | fluent | holds when |
+//! |---|---|
+//! | `Collision(a,b)` (2D), `Contact(a,b)` (3D) | the gap between their outlines in the plane is at most [`CONTACT_GAP`] |
+//! | `InFrontOf(a,b)` | `b`'s bearing from `a`, relative to `a`'s heading, is within ±π/4 (not while in contact) |
+//! | `LeftOf(a,b)` | that bearing is in (π/4, 3π/4] (not while in contact) |
+//! | `RightOf(a,b)` | that bearing is in [−3π/4, −π/4) (not while in contact) |
+//! | `Behind(a,b)` | otherwise (not while in contact) |
+//! | `DistanceDecreased(a,b)` | the centres came closer by more than [`DISTANCE_EPSILON`] since the previous state |
+//! | `DistanceIncreased(a,b)` | they moved apart by more than [`DISTANCE_EPSILON`] |
+//! | `DistanceConstant(a,b)` | neither (change fluents are not reported at the first step) |
+//!
+//! In the 3D world also: `Holding(r,o)` when robot `r` holds block `o`; `Carrying(r,o)` when it
+//! holds it and moved more than [`MOVE_EPSILON`] since the previous state; `At(o,l)` when robot
+//! or free block `o` has its centre over location `l`'s footprint.
+//!
+//! Outlines: circles in 2D; in 3D robots and blocks are circles of their larger half extent,
+//! walls are their rotated rectangles.
+
+use crate::Vocabulary;
+use std::f64::consts::{FRAC_PI_4, PI};
+
+/// Largest gap between outlines that counts as contact (m).
+pub const CONTACT_GAP: f64 = 0.05;
+/// Smallest change of centre distance that counts as closer or farther (m per step).
+pub const DISTANCE_EPSILON: f64 = 0.02;
+/// Smallest displacement that counts as moving (m per step).
+pub const MOVE_EPSILON: f64 = 0.01;
+
+/// A ground fluent: a predicate over object indices.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct GroundFluent {
+    /// The predicate.
+    pub predicate: &'static str,
+    /// Object indices.
+    pub args: Vec<u32>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Relation {
+    Contact,
+    InFrontOf,
+    LeftOf,
+    RightOf,
+    Behind,
+    Decreased,
+    Increased,
+    Constant,
+    Holding,
+    Carrying,
+    At,
+}
+
+/// The extractor for one world vocabulary: its declared fluents and how to compute them.
+#[derive(Clone, Debug)]
+pub struct Extractor {
+    three_d: bool,
+    stride: usize,
+    classes: Vec<String>,
+    at: [usize; 8],
+    declared: Vec<(Relation, usize, usize)>,
+    fluents: Vec<GroundFluent>,
+}
+
+// Attribute slots: x, y, heading, radius/half_x, half_y, held_by, z, half_z.
+const AX: usize = 0;
+const AY: usize = 1;
+const AH: usize = 2;
+const AR: usize = 3;
+const AHY: usize = 4;
+const AHELD: usize = 5;
+
+fn is_subject(class: &str) -> bool {
+    matches!(class, "agent" | "enemy" | "robot")
+}
+
+impl Extractor {
+    /// Declares the fluents of a world from its vocabulary. The 3D world is recognised by its
+    /// `z` attribute. Fails if an attribute the relations need is missing.
+    pub fn new(vocabulary: &Vocabulary) -> Result<Extractor, String> {
+        let need = |name: &str| {
+            vocabulary
+                .attribute(name)
+                .ok_or_else(|| format!("the world has no `{name}` attribute"))
+        };
+        let three_d = vocabulary.attribute("z").is_some();
+        let at = if three_d {
+            [
+                need("x")?,
+                need("y")?,
+                need("heading")?,
+                need("half_x")?,
+                need("half_y")?,
+                need("held_by")?,
+                need("z")?,
+                need("half_z")?,
+            ]
+        } else {
+            let r = need("radius")?;
+            [
+                need("x")?,
+                need("y")?,
+                need("heading")?,
+                r,
+                r,
+                usize::MAX,
+                usize::MAX,
+                usize::MAX,
+            ]
+        };
+        let classes: Vec<String> = vocabulary.objects.iter().map(|(_, c)| c.clone()).collect();
+        let n = classes.len();
+        let mut declared = Vec::new();
+        for a in (0..n).filter(|&a| is_subject(&classes[a])) {
+            for b in (0..n).filter(|&b| b != a && classes[b] != "location") {
+                declared.push((Relation::Contact, a, b));
+                if classes[b] == "wall" {
+                    continue;
+                }
+                for r in [
+                    Relation::InFrontOf,
+                    Relation::LeftOf,
+                    Relation::RightOf,
+                    Relation::Behind,
+                    Relation::Decreased,
+                    Relation::Increased,
+                    Relation::Constant,
+                ] {
+                    declared.push((r, a, b));
+                }
+            }
+            if three_d {
+                for b in (0..n).filter(|&b| classes[b] == "location") {
+                    for r in [
+                        Relation::InFrontOf,
+                        Relation::LeftOf,
+                        Relation::RightOf,
+                        Relation::Behind,
+                        Relation::Decreased,
+                        Relation::Increased,
+                        Relation::Constant,
+                    ] {
+                        declared.push((r, a, b));
+                    }
+                }
+                for b in (0..n).filter(|&b| classes[b] == "block") {
+                    declared.push((Relation::Holding, a, b));
+                    declared.push((Relation::Carrying, a, b));
+                }
+            }
+        }
+        if three_d {
+            for o in (0..n).filter(|&o| matches!(classes[o].as_str(), "robot" | "block")) {
+                for l in (0..n).filter(|&l| classes[l] == "location") {
+                    declared.push((Relation::At, o, l));
+                }
+            }
+        }
+        let fluents = declared
+            .iter()
+            .map(|&(r, a, b)| GroundFluent {
+                predicate: match r {
+                    Relation::Contact if three_d => "Contact",
+                    Relation::Contact => "Collision",
+                    Relation::InFrontOf => "InFrontOf",
+                    Relation::LeftOf => "LeftOf",
+                    Relation::RightOf => "RightOf",
+                    Relation::Behind => "Behind",
+                    Relation::Decreased => "DistanceDecreased",
+                    Relation::Increased => "DistanceIncreased",
+                    Relation::Constant => "DistanceConstant",
+                    Relation::Holding => "Holding",
+                    Relation::Carrying => "Carrying",
+                    Relation::At => "At",
+                },
+                args: vec![a as u32, b as u32],
+            })
+            .collect();
+        Ok(Extractor {
+            three_d,
+            stride: vocabulary.attributes.len(),
+            classes,
+            at,
+            declared,
+            fluents,
+        })
+    }
+
+    /// The declared fluents; [`extract`](Self::extract) answers with indices into this list.
+    pub fn fluents(&self) -> &[GroundFluent] {
+        &self.fluents
+    }
+
+    fn get(&self, state: &[f64], o: usize, slot: usize) -> f64 {
+        state[o * self.stride + self.at[slot]]
+    }
+
+    fn centre_distance(&self, s: &[f64], a: usize, b: usize) -> f64 {
+        (self.get(s, b, AX) - self.get(s, a, AX)).hypot(self.get(s, b, AY) - self.get(s, a, AY))
+    }
+
+    fn radius(&self, s: &[f64], o: usize) -> f64 {
+        self.get(s, o, AR).max(self.get(s, o, AHY))
+    }
+
+    /// The gap between the outlines of subject `a` and object `b` in the plane.
+    fn gap(&self, s: &[f64], a: usize, b: usize) -> f64 {
+        if self.classes[b] == "wall" {
+            // Point-to-rotated-rectangle distance from a's centre, minus a's radius.
+            let (dx, dy) = (
+                self.get(s, a, AX) - self.get(s, b, AX),
+                self.get(s, a, AY) - self.get(s, b, AY),
+            );
+            let h = self.get(s, b, AH);
+            let (lx, ly) = (dx * h.cos() + dy * h.sin(), -dx * h.sin() + dy * h.cos());
+            let ox = (lx.abs() - self.get(s, b, AR)).max(0.0);
+            let oy = (ly.abs() - self.get(s, b, AHY)).max(0.0);
+            return ox.hypot(oy) - self.radius(s, a);
+        }
+        self.centre_distance(s, a, b) - self.radius(s, a) - self.radius(s, b)
+    }
+
+    fn held_by(&self, s: &[f64], o: usize) -> f64 {
+        if self.three_d {
+            self.get(s, o, AHELD)
+        } else {
+            0.0
+        }
+    }
+
+    /// The indices of the fluents true in `current`, given the previous state (`None` at the
+    /// first step, when change fluents are not reported). Fails on a state of the wrong length.
+    pub fn extract(&self, previous: Option<&[f64]>, current: &[f64]) -> Result<Vec<u32>, String> {
+        let expected = self.classes.len() * self.stride;
+        for s in std::iter::once(current).chain(previous) {
+            if s.len() != expected {
+                return Err(format!(
+                    "a state of {} values; the world has {expected}",
+                    s.len()
+                ));
+            }
+        }
+        let mut out = Vec::new();
+        for (i, &(r, a, b)) in self.declared.iter().enumerate() {
+            let holds = match r {
+                Relation::Contact => self.gap(current, a, b) <= CONTACT_GAP,
+                Relation::InFrontOf | Relation::LeftOf | Relation::RightOf | Relation::Behind => {
+                    let contact =
+                        self.classes[b] != "location" && self.gap(current, a, b) <= CONTACT_GAP;
+                    !contact && self.band(current, a, b) == r
+                }
+                Relation::Decreased | Relation::Increased | Relation::Constant => match previous {
+                    None => false,
+                    Some(p) => {
+                        let change =
+                            self.centre_distance(current, a, b) - self.centre_distance(p, a, b);
+                        let seen = if change < -DISTANCE_EPSILON {
+                            Relation::Decreased
+                        } else if change > DISTANCE_EPSILON {
+                            Relation::Increased
+                        } else {
+                            Relation::Constant
+                        };
+                        seen == r
+                    }
+                },
+                Relation::Holding => self.held_by(current, b) == (a + 1) as f64,
+                Relation::Carrying => {
+                    self.held_by(current, b) == (a + 1) as f64
+                        && previous.is_some_and(|p| {
+                            (self.get(current, a, AX) - self.get(p, a, AX))
+                                .hypot(self.get(current, a, AY) - self.get(p, a, AY))
+                                > MOVE_EPSILON
+                        })
+                }
+                Relation::At => {
+                    self.held_by(current, a) == 0.0 && {
+                        let (dx, dy) = (
+                            self.get(current, a, AX) - self.get(current, b, AX),
+                            self.get(current, a, AY) - self.get(current, b, AY),
+                        );
+                        let h = self.get(current, b, AH);
+                        let (lx, ly) = (dx * h.cos() + dy * h.sin(), -dx * h.sin() + dy * h.cos());
+                        lx.abs() <= self.get(current, b, AR)
+                            && ly.abs() <= self.get(current, b, AHY)
+                    }
+                }
+            };
+            if holds {
+                out.push(i as u32);
+            }
+        }
+        Ok(out)
+    }
+
+    fn band(&self, s: &[f64], a: usize, b: usize) -> Relation {
+        let bearing = (self.get(s, b, AY) - self.get(s, a, AY))
+            .atan2(self.get(s, b, AX) - self.get(s, a, AX));
+        let rel = crate::wrap_angle(bearing - self.get(s, a, AH));
+        if rel.abs() <= FRAC_PI_4 {
+            Relation::InFrontOf
+        } else if rel > FRAC_PI_4 && rel <= 3.0 * PI / 4.0 {
+            Relation::LeftOf
+        } else if rel < -FRAC_PI_4 && rel >= -3.0 * PI / 4.0 {
+            Relation::RightOf
+        } else {
+            Relation::Behind
+        }
+    }
+
+    /// Renders fluent `i` over object names.
+    pub fn render(&self, i: u32, vocabulary: &Vocabulary) -> String {
+        match self.fluents.get(i as usize) {
+            None => format!("#{i}"),
+            Some(f) => {
+                let args: Vec<&str> = f
+                    .args
+                    .iter()
+                    .map(|&o| {
+                        vocabulary
+                            .objects
+                            .get(o as usize)
+                            .map_or("?", |(n, _)| n.as_str())
+                    })
+                    .collect();
+                format!("{}({})", f.predicate, args.join(","))
+            }
+        }
+    }
+}

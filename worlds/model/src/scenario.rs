@@ -1,0 +1,200 @@
+//! Scenario files: a start configuration of one world and a verb command.
+//!
+//! ```toml
+//! world = "2d"                      # "2d" (stochastic) or "3d" (deterministic)
+//! description = "a place ahead-left, 2.5 m away"
+//!
+//! [command]
+//! verb = "go"
+//! binding = { Robot = "agent", Target = "place1" }
+//!
+//! [[object]]
+//! name = "agent"
+//! class = "agent"
+//! x = 0.0
+//! y = 0.0
+//! heading = 0.0                     # radians, counter-clockwise from +x
+//!
+//! [[object]]
+//! name = "place1"
+//! class = "place"
+//! x = [1.5, 2.5]                    # a range: sampled uniformly from the reset seed
+//! y = 1.0
+//!
+//! [enemy]                           # intercept: the enemy's known path
+//! object = "enemy"
+//! goal = [3.0, 0.0]
+//! speed = 0.6                       # m/s
+//! ```
+//!
+//! Units are metres, radians and seconds. Attributes an object does not give take its class's
+//! default (see [`crate::world2d`] and [`crate::world3d`]).
+
+use crate::error::WorldError;
+use rand::RngExt;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// Which world a scenario is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum WorldKind {
+    /// The stochastic top-down world (after Wubble World 2D).
+    #[serde(rename = "2d")]
+    TwoD,
+    /// The deterministic 3D world (after the paper's Gazebo world).
+    #[serde(rename = "3d")]
+    ThreeD,
+}
+
+/// An attribute value: exact, or a range sampled uniformly from the seed.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum Value {
+    /// An exact value.
+    Exact(f64),
+    /// `[low, high]`.
+    Range([f64; 2]),
+}
+
+impl Value {
+    /// The value for a run with this random stream.
+    pub fn sample(&self, rng: &mut impl rand::Rng) -> f64 {
+        match *self {
+            Value::Exact(v) => v,
+            Value::Range([lo, hi]) if hi > lo => rng.random_range(lo..hi),
+            Value::Range([lo, _]) => lo,
+        }
+    }
+}
+
+/// One object of a scenario. (Unknown attribute names are refused by [`Scenario::parse`],
+/// which knows the world's layout; serde's `deny_unknown_fields` does not combine with
+/// `flatten`.)
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+pub struct ObjectSpec {
+    /// Unique name.
+    pub name: String,
+    /// Class (`agent`, `enemy`, `place`, `obstacle`, `block` in 2D; `robot`, `block`,
+    /// `location`, `wall` in 3D).
+    pub class: String,
+    /// Attributes by name (`x`, `y`, `heading`, `radius`, `z`, `half_x`, ...).
+    #[serde(flatten)]
+    pub attributes: BTreeMap<String, Value>,
+}
+
+/// The verb the teacher asks for, with its binding of roles to objects.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Command {
+    /// The verb's name.
+    pub verb: String,
+    /// Role name to object name.
+    pub binding: BTreeMap<String, String>,
+}
+
+/// The scripted enemy's known path: straight to `goal` at `speed`.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnemySpec {
+    /// The enemy object.
+    pub object: String,
+    /// Where it heads.
+    pub goal: [f64; 2],
+    /// How fast (m/s).
+    pub speed: f64,
+}
+
+/// A scenario file.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// The world.
+    pub world: WorldKind,
+    /// What the layout is, for people.
+    #[serde(default)]
+    pub description: String,
+    /// The verb command.
+    pub command: Command,
+    /// The objects.
+    #[serde(rename = "object")]
+    pub objects: Vec<ObjectSpec>,
+    /// The enemy's path, for `intercept`.
+    #[serde(default)]
+    pub enemy: Option<EnemySpec>,
+}
+
+impl Scenario {
+    /// Parses and checks a scenario. Syntax and type errors carry the line and column.
+    pub fn parse(text: &str) -> Result<Scenario, WorldError> {
+        let scenario: Scenario =
+            toml::from_str(text).map_err(|e| WorldError::Scenario(e.to_string()))?;
+        scenario.check()?;
+        Ok(scenario)
+    }
+
+    fn check(&self) -> Result<(), WorldError> {
+        let bad = |m: String| Err(WorldError::Scenario(m));
+        if self.objects.is_empty() {
+            return bad("a scenario needs at least one object".into());
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            if self.objects[..i].iter().any(|p| p.name == o.name) {
+                return bad(format!("two objects are called `{}`", o.name));
+            }
+            let classes = crate::classes(self.world);
+            if !classes.contains(&o.class.as_str()) {
+                return bad(format!(
+                    "object `{}` has class `{}`; the {} world knows {}",
+                    o.name,
+                    o.class,
+                    crate::world_name(self.world),
+                    classes.join(", ")
+                ));
+            }
+            let attrs = crate::attributes(self.world);
+            if let Some(a) = o.attributes.keys().find(|a| !attrs.contains(&a.as_str())) {
+                return bad(format!(
+                    "object `{}` has attribute `{a}`; the {} world's attributes are {}",
+                    o.name,
+                    crate::world_name(self.world),
+                    attrs.join(", ")
+                ));
+            }
+            for (a, v) in &o.attributes {
+                if let Value::Range([lo, hi]) = v {
+                    if lo > hi || !lo.is_finite() || !hi.is_finite() {
+                        return bad(format!(
+                            "object `{}`: range {a} = [{lo}, {hi}] is empty",
+                            o.name
+                        ));
+                    }
+                }
+            }
+        }
+        for (role, object) in &self.command.binding {
+            if self.index_of(object).is_none() {
+                return bad(format!(
+                    "the command binds {role} to `{object}`, which is not an object"
+                ));
+            }
+        }
+        if let Some(e) = &self.enemy {
+            match self.index_of(&e.object) {
+                None => return bad(format!("the enemy `{}` is not an object", e.object)),
+                Some(i) if self.objects[i].class != "enemy" => {
+                    return bad(format!("the enemy `{}` is not of class `enemy`", e.object))
+                }
+                _ => {}
+            }
+            if !(e.speed >= 0.0) {
+                return bad("the enemy's speed must be zero or more".into());
+            }
+        }
+        Ok(())
+    }
+
+    /// The index of an object by name.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.objects.iter().position(|o| o.name == name)
+    }
+}

@@ -1,0 +1,189 @@
+//! The stochastic top-down world, after Wubble World 2D.
+//!
+//! - Agents and enemies are circles of radius 0.25 m with a heading; places and obstacles are
+//!   fixed circles of radius 0.5 m; blocks are pushable circles of radius 0.25 m.
+//! - Actions combine forward/back with left/right (never forward+back or left+right), plus
+//!   `none`: nine in all. Forward and back move the controlled agent (the first object of class
+//!   `agent`) at 1.5 m/s; left and right turn it at π rad/s. One action lasts 10 physics ticks of
+//!   15 ms (0.15 s): 0.225 m and 27° at most.
+//! - Noise, drawn from the seed the caller passes: the speed of a move is scaled by
+//!   `1 + N(0, 0.1)` and the heading change of every action but `none` gets `N(0, 0.05 rad)`.
+//! - The enemy moves straight for its goal at its speed (its known path), without noise.
+//! - Contacts come from rapier3d with motion locked to the plane; the world is rebuilt from the
+//!   state at every step.
+
+use crate::scenario::Scenario;
+use crate::{rng, wrap_angle};
+use rand_distr::{Distribution, Normal};
+use rapier3d::prelude::*;
+
+/// The classes of the 2D world.
+pub const CLASSES: &[&str] = &["agent", "enemy", "place", "obstacle", "block"];
+/// The attribute layout: position (m), heading (rad), radius (m), and for the enemy its goal
+/// and speed (m/s; zero for other objects).
+pub const ATTRIBUTES: &[&str] = &["x", "y", "heading", "radius", "goal_x", "goal_y", "speed"];
+/// The actions.
+pub const ACTIONS: &[&str] = &[
+    "none",
+    "forward",
+    "back",
+    "left",
+    "right",
+    "forward-left",
+    "forward-right",
+    "back-left",
+    "back-right",
+];
+
+/// Physics ticks per action.
+pub const TICKS: usize = 10;
+/// Length of one tick (s).
+pub const TICK: f64 = 0.015;
+/// Forward and backward speed (m/s).
+pub const SPEED: f64 = 1.5;
+/// Turning rate (rad/s).
+pub const TURN_RATE: f64 = std::f64::consts::PI;
+/// Standard deviation of the relative speed noise.
+pub const SPEED_NOISE: f64 = 0.1;
+/// Standard deviation of the heading noise per action (rad).
+pub const HEADING_NOISE: f64 = 0.05;
+
+const STRIDE: usize = 7;
+const X: usize = 0;
+const Y: usize = 1;
+const HEADING: usize = 2;
+const RADIUS: usize = 3;
+const GOAL_X: usize = 4;
+const GOAL_Y: usize = 5;
+const ENEMY_SPEED: usize = 6;
+
+fn default_radius(class: &str) -> f64 {
+    match class {
+        "place" | "obstacle" => 0.5,
+        _ => 0.25,
+    }
+}
+
+/// (forward: -1, 0, 1; turn: -1 right, 0, 1 left) of an action.
+pub fn action_effect(action: u32) -> (f64, f64) {
+    match action {
+        1 => (1.0, 0.0),
+        2 => (-1.0, 0.0),
+        3 => (0.0, 1.0),
+        4 => (0.0, -1.0),
+        5 => (1.0, 1.0),
+        6 => (1.0, -1.0),
+        7 => (-1.0, 1.0),
+        8 => (-1.0, -1.0),
+        _ => (0.0, 0.0),
+    }
+}
+
+/// The start state.
+pub fn reset(scenario: &Scenario, seed: u64) -> Vec<f64> {
+    let mut r = rng(seed);
+    let mut state = Vec::with_capacity(scenario.objects.len() * STRIDE);
+    for o in &scenario.objects {
+        let get = |name: &str, r: &mut rand_pcg::Pcg64, default: f64| {
+            o.attributes.get(name).map_or(default, |v| v.sample(r))
+        };
+        let x = get("x", &mut r, 0.0);
+        let y = get("y", &mut r, 0.0);
+        let heading = wrap_angle(get("heading", &mut r, 0.0));
+        let radius = get("radius", &mut r, default_radius(&o.class));
+        let (mut gx, mut gy, mut speed) = (
+            get("goal_x", &mut r, 0.0),
+            get("goal_y", &mut r, 0.0),
+            get("speed", &mut r, 0.0),
+        );
+        if let Some(e) = scenario.enemy.as_ref().filter(|e| e.object == o.name) {
+            (gx, gy, speed) = (e.goal[0], e.goal[1], e.speed);
+        }
+        state.extend_from_slice(&[x, y, heading, radius, gx, gy, speed]);
+    }
+    state
+}
+
+/// One action. The caller has checked the state's length and the action's range.
+pub fn step(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f64> {
+    let mut next = state.to_vec();
+    let n = scenario.objects.len();
+    let class = |i: usize| scenario.objects[i].class.as_str();
+    let controlled = (0..n).find(|&i| class(i) == "agent");
+
+    // The noisy effect of the action on the controlled agent.
+    let (forward, turn) = action_effect(action);
+    let mut r = rng(seed);
+    let (mut speed_factor, mut heading_noise) = (1.0, 0.0);
+    if action != 0 {
+        // Both distributions have fixed, valid parameters.
+        if let (Ok(s), Ok(h)) = (
+            Normal::new(1.0, SPEED_NOISE),
+            Normal::new(0.0, HEADING_NOISE),
+        ) {
+            speed_factor = s.sample(&mut r);
+            heading_noise = h.sample(&mut r);
+        }
+    }
+    let duration = TICKS as f64 * TICK;
+    let turn_total = turn * TURN_RATE * duration + heading_noise;
+    let speed = forward * SPEED * speed_factor;
+
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::ZERO;
+    world.integration_parameters.dt = TICK as Real;
+    let mut handles = Vec::with_capacity(n);
+    for i in 0..n {
+        let s = &state[i * STRIDE..(i + 1) * STRIDE];
+        let body = match class(i) {
+            "place" | "obstacle" => RigidBodyBuilder::fixed(),
+            "block" => RigidBodyBuilder::dynamic().linear_damping(8.0),
+            _ => RigidBodyBuilder::dynamic(),
+        }
+        .translation(Vector::new(s[X] as Real, s[Y] as Real, 0.0))
+        .lock_rotations()
+        .enabled_translations(true, true, false)
+        .can_sleep(false);
+        let collider = ColliderBuilder::ball(s[RADIUS].max(0.01) as Real)
+            .friction(0.0)
+            .restitution(0.0);
+        handles.push(world.insert(body, collider).0);
+    }
+
+    let heading0 = controlled.map_or(0.0, |c| state[c * STRIDE + HEADING]);
+    for tick in 0..TICKS {
+        if let Some(c) = controlled {
+            let h = heading0 + turn_total * (tick as f64 + 0.5) / TICKS as f64;
+            let v = Vector::new((speed * h.cos()) as Real, (speed * h.sin()) as Real, 0.0);
+            world.bodies[handles[c]].set_linvel(v, true);
+        }
+        for i in (0..n).filter(|&i| class(i) == "enemy") {
+            let p = world.bodies[handles[i]].translation();
+            let s = &state[i * STRIDE..(i + 1) * STRIDE];
+            let (dx, dy) = (s[GOAL_X] - p.x as f64, s[GOAL_Y] - p.y as f64);
+            let d = dx.hypot(dy);
+            let v = if d < 1e-6 {
+                Vector::ZERO
+            } else {
+                let along = s[ENEMY_SPEED].min(d / TICK);
+                Vector::new((dx / d * along) as Real, (dy / d * along) as Real, 0.0)
+            };
+            world.bodies[handles[i]].set_linvel(v, true);
+        }
+        world.step();
+    }
+
+    for i in 0..n {
+        let p = world.bodies[handles[i]].translation();
+        let s = &mut next[i * STRIDE..(i + 1) * STRIDE];
+        let moved = (p.x as f64 - s[X], p.y as f64 - s[Y]);
+        s[X] = p.x as f64;
+        s[Y] = p.y as f64;
+        if Some(i) == controlled {
+            s[HEADING] = wrap_angle(heading0 + turn_total);
+        } else if class(i) == "enemy" && moved.0.hypot(moved.1) > 1e-6 {
+            s[HEADING] = moved.1.atan2(moved.0);
+        }
+    }
+    next
+}

@@ -1,0 +1,124 @@
+//! Every shipped scenario loads, a scripted controller reaches each `go` target in both
+//! worlds, and a broken scenario file is reported with its line and column.
+
+mod common;
+use enact_worlds::fluents::Extractor;
+use enact_worlds::{reset, step, vocabulary, wrap_angle, Scenario, WorldKind};
+
+#[test]
+fn every_shipped_scenario_loads_steps_and_extracts() {
+    let all = common::shipped();
+    let count = |part: &str| {
+        all.iter()
+            .filter(|p| p.to_string_lossy().contains(part))
+            .count()
+    };
+    assert!(count("/2d/go/") >= 12 && count("/3d/go/") >= 12);
+    for part in [
+        "/2d/go-via/",
+        "/3d/deliver/",
+        "/2d/intercept/",
+        "/2d/avoid/",
+        "/2d/follow/",
+        "/2d/meet/",
+    ] {
+        assert!(count(part) >= 3, "{part}");
+    }
+    for path in &all {
+        let s = common::load(path);
+        let v = vocabulary(&s);
+        let x = Extractor::new(&v).unwrap();
+        let start = reset(&s, 11);
+        let next = step(&s, &start, 1, 12).unwrap();
+        assert!(!x.fluents().is_empty(), "{}", path.display());
+        x.extract(Some(&start), &next).unwrap();
+        for (role, object) in &s.command.binding {
+            assert!(s.index_of(object).is_some(), "{}: {role}", path.display());
+        }
+    }
+}
+
+/// Steers toward the target: turn when it is off to a side, else go forward.
+fn controller(
+    world: WorldKind,
+    v: &enact_worlds::Vocabulary,
+    state: &[f64],
+    robot: usize,
+    target: usize,
+) -> u32 {
+    let stride = v.attributes.len();
+    let (x, y, h) = (
+        state[robot * stride],
+        state[robot * stride + 1],
+        state[robot * stride + v.attribute("heading").unwrap()],
+    );
+    let (tx, ty) = (state[target * stride], state[target * stride + 1]);
+    let rel = wrap_angle((ty - y).atan2(tx - x) - h);
+    let act = |name: &str| v.actions.iter().position(|a| a == name).unwrap() as u32;
+    match world {
+        WorldKind::TwoD if rel > 0.6 => act("left"),
+        WorldKind::TwoD if rel < -0.6 => act("right"),
+        WorldKind::TwoD if rel > 0.15 => act("forward-left"),
+        WorldKind::TwoD if rel < -0.15 => act("forward-right"),
+        WorldKind::TwoD => act("forward"),
+        WorldKind::ThreeD if rel > std::f64::consts::FRAC_PI_8 => act("turn-left"),
+        WorldKind::ThreeD if rel < -std::f64::consts::FRAC_PI_8 => act("turn-right"),
+        WorldKind::ThreeD => act("forward"),
+    }
+}
+
+#[test]
+fn a_scripted_controller_reaches_every_go_target() {
+    for path in common::shipped()
+        .iter()
+        .filter(|p| p.to_string_lossy().contains("/go/"))
+    {
+        let s = common::load(path);
+        let v = vocabulary(&s);
+        let x = Extractor::new(&v).unwrap();
+        let robot = s.index_of(&s.command.binding["Robot"]).unwrap();
+        let target = s.index_of(&s.command.binding["Target"]).unwrap();
+        let goal = match s.world {
+            WorldKind::TwoD => format!("Collision({},{})", v.objects[robot].0, v.objects[target].0),
+            WorldKind::ThreeD => format!("At({},{})", v.objects[robot].0, v.objects[target].0),
+        };
+        for seed in 0..3u64 {
+            let mut state = reset(&s, seed);
+            let mut reached = None;
+            for k in 0..30 {
+                let a = controller(s.world, &v, &state, robot, target);
+                state = step(&s, &state, a, seed * 1000 + k).unwrap();
+                if common::true_fluents(&x, &v, None, &state).contains(&goal) {
+                    reached = Some(k + 1);
+                    break;
+                }
+            }
+            assert!(
+                reached.is_some(),
+                "{} seed {seed}: {goal} not reached in 30 steps",
+                path.display()
+            );
+        }
+    }
+}
+
+#[test]
+fn a_broken_scenario_names_line_and_column() {
+    let err =
+        Scenario::parse("world = \"2d\"\n[command]\nverb = \"go\"\nbinding = { Robot = agent }\n")
+            .unwrap_err();
+    let text = err.to_string();
+    assert!(text.contains("line 4, column"), "{text}");
+    let err = Scenario::parse("world = \"4d\"\n").unwrap_err().to_string();
+    assert!(err.contains("line 1") && err.contains("4d"), "{err}");
+    let err = Scenario::parse(
+        "world = \"2d\"\n[command]\nverb = \"go\"\nbinding = { Robot = \"agent\" }\n[[object]]\nname = \"agent\"\nclass = \"agent\"\nxx = 1.0\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("attribute `xx`"), "{err}");
+    let err = Scenario::parse("world = \"2d\"\n[command]\nverb = \"go\"\nbinding = { Robot = \"ghost\" }\n[[object]]\nname = \"agent\"\nclass = \"agent\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("binds Robot to `ghost`"), "{err}");
+}
