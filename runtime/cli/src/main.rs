@@ -4,6 +4,7 @@ mod backend;
 mod demo;
 mod files;
 mod plugins;
+mod scenario;
 mod verb;
 
 use backend::EngineChoice;
@@ -69,6 +70,10 @@ enum Command {
         #[command(flatten)]
         engine: EngineArgs,
     },
+    /// Show a scenario: its start state, and for each action the next state and the true
+    /// relations.
+    #[command(subcommand)]
+    Scenario(ScenarioCommand),
     /// List the built-in plugins, or check a plugin component.
     #[command(subcommand)]
     Plugins(PluginsCommand),
@@ -87,6 +92,21 @@ enum Command {
         all: bool,
         #[command(flatten)]
         engine: EngineArgs,
+    },
+}
+
+#[derive(Subcommand)]
+enum ScenarioCommand {
+    /// Print the start state, then each action's next state and true fluents.
+    Show {
+        /// The scenario file (TOML).
+        file: PathBuf,
+        /// Seed for sampled attributes and the world's noise.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Actions to take, by name, comma-separated.
+        #[arg(long, value_delimiter = ',')]
+        actions: Vec<String>,
     },
 }
 
@@ -180,6 +200,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             all,
             engine,
         } => verb::recognize_cmd(&engine.choice(), &models, &trace, bind.as_deref(), all),
+        Command::Scenario(ScenarioCommand::Show {
+            file,
+            seed,
+            actions,
+        }) => scenario::show(&file, seed, &actions),
         Command::Plugins(PluginsCommand::List) => plugins::list(),
         Command::Plugins(PluginsCommand::Check { file, config }) => plugins::check(&file, &config),
         Command::Verb { command, engine } => {

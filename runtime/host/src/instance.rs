@@ -23,6 +23,8 @@ const TICK: Duration = Duration::from_millis(2);
 pub struct Runtime {
     engine: Engine,
     linker: Linker<HostState>,
+    /// Compiled components by content hash: compiling is the slow part of loading.
+    compiled: std::sync::Mutex<std::collections::HashMap<u64, Component>>,
     stop: Arc<AtomicBool>,
     ticker: Option<JoinHandle<()>>,
 }
@@ -60,6 +62,7 @@ impl Runtime {
         Ok(Runtime {
             engine,
             linker,
+            compiled: Default::default(),
             stop,
             ticker: Some(ticker),
         })
@@ -89,10 +92,7 @@ impl Runtime {
         if bytes.get(4..8) == Some(&[1, 0, 0, 0]) {
             return Err(HostError::NotComponent { plugin });
         }
-        let component = Component::new(&self.engine, bytes).map_err(|e| HostError::Compile {
-            plugin: plugin.clone(),
-            reason: format!("{e:#}"),
-        })?;
+        let component = self.compile(&plugin, bytes)?;
         let pre = self
             .linker
             .instantiate_pre(&component)
@@ -114,6 +114,24 @@ impl Runtime {
             kinds,
             mismatches,
         })
+    }
+
+    fn compile(&self, plugin: &str, bytes: &[u8]) -> Result<Component, HostError> {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        bytes.hash(&mut h);
+        let key = h.finish();
+        // A poisoned lock only means another thread panicked mid-insert; the map is still valid.
+        let mut cache = self.compiled.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(c) = cache.get(&key) {
+            return Ok(c.clone());
+        }
+        let component = Component::new(&self.engine, bytes).map_err(|e| HostError::Compile {
+            plugin: plugin.to_string(),
+            reason: format!("{e:#}"),
+        })?;
+        cache.insert(key, component.clone());
+        Ok(component)
     }
 
     /// Reads and compiles a component file.

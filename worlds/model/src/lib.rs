@@ -151,3 +151,13 @@ pub(crate) fn rng(seed: u64) -> rand_pcg::Pcg64 {
     use rand::SeedableRng;
     rand_pcg::Pcg64::seed_from_u64(seed)
 }
+
+/// The seed of step `step` (0-based) of a run with seed `run`: runs replay exactly, and steps
+/// of one run draw independent noise.
+pub fn step_seed(run: u64, step: u64) -> u64 {
+    // SplitMix64 of the pair.
+    let mut z = run ^ step.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}

@@ -1,0 +1,130 @@
+//! `enact scenario show`: what a scenario's world looks like, and what the relations say, step
+//! by step, before anything is taught. The world and the relations run in their components.
+
+use anyhow::{anyhow, bail, Context, Result};
+use enact_host::{FluentExtractor, Runtime, Sandbox, WorldModel, WorldVocabulary};
+use std::path::Path;
+
+fn builtin<'a>(runtime: &Runtime, name: &str) -> Result<enact_host::Loaded> {
+    let b = enact_builtin_plugins::builtin(name)
+        .ok_or_else(|| anyhow!("the built-in plugin `{name}` is missing"))?;
+    Ok(runtime.load_bytes(b.name, b.wasm)?)
+}
+
+fn rows(v: &WorldVocabulary, state: &[f64]) -> String {
+    let stride = v.attributes.len();
+    let width = v.objects.iter().map(|o| o.name.len()).max().unwrap_or(0);
+    let mut out = String::new();
+    for (i, o) in v.objects.iter().enumerate() {
+        let values: Vec<String> = v
+            .attributes
+            .iter()
+            .enumerate()
+            .map(|(a, name)| format!("{name}={:.3}", state[i * stride + a]))
+            .collect();
+        out.push_str(&format!(
+            "    {:<width$}  {:<9} {}\n",
+            o.name,
+            o.class,
+            values.join(" ")
+        ));
+    }
+    out
+}
+
+/// `enact scenario show FILE [--seed N] [--actions a,b,c]`.
+pub fn show(file: &Path, seed: u64, actions: &[String]) -> Result<()> {
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let scenario =
+        enact_worlds::Scenario::parse(&text).map_err(|e| anyhow!("{}: {e}", file.display()))?;
+    let runtime = Runtime::new()?;
+    let mut world = WorldModel::new(&builtin(&runtime, "worlds")?, Sandbox::default(), vec![])?;
+    let mut relations = FluentExtractor::new(
+        &builtin(&runtime, "spatial-fluents")?,
+        Sandbox::default(),
+        vec![],
+    )?;
+    let vocabulary = world
+        .vocabulary(&text)
+        .map_err(|e| anyhow!("{}: {e}", file.display()))?;
+    let declared = relations.declare(&vocabulary)?;
+    let indices = actions
+        .iter()
+        .map(|a| {
+            vocabulary
+                .actions
+                .iter()
+                .position(|x| x == a)
+                .map(|i| i as u32)
+                .ok_or_else(|| {
+                    anyhow!(
+                        "unknown action `{a}`; this world's actions are {}",
+                        vocabulary.actions.join(", ")
+                    )
+                })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let render = |words: &[u64]| -> String {
+        let names: Vec<String> = enact_vfsm::BitSet::from_words(words)
+            .iter()
+            .filter_map(|i| declared.get(i as usize))
+            .map(|f| {
+                let args: Vec<&str> = f
+                    .args
+                    .iter()
+                    .map(|&o| {
+                        vocabulary
+                            .objects
+                            .get(o as usize)
+                            .map_or("?", |x| x.name.as_str())
+                    })
+                    .collect();
+                format!("{}({})", f.predicate, args.join(","))
+            })
+            .collect();
+        if names.is_empty() {
+            "(none)".into()
+        } else {
+            names.join(", ")
+        }
+    };
+
+    let binding: Vec<String> = scenario
+        .command
+        .binding
+        .iter()
+        .map(|(r, o)| format!("{r}={o}"))
+        .collect();
+    println!(
+        "scenario {}: {} ({} world, seed {seed})",
+        file.display(),
+        if scenario.description.is_empty() {
+            "no description"
+        } else {
+            &scenario.description
+        },
+        enact_worlds::world_name(scenario.world)
+    );
+    println!("command: {}({})", scenario.command.verb, binding.join(", "));
+    println!("actions: {}", vocabulary.actions.join(", "));
+    println!("{} fluents declared by spatial-fluents\n", declared.len());
+    let mut state = world.reset(&text, seed)?;
+    println!("step 0 (start)");
+    print!("{}", rows(&vocabulary, &state));
+    println!("  true: {}", render(&relations.extract(None, &state)?));
+    for (k, (&action, name)) in indices.iter().zip(actions).enumerate() {
+        let next = world.step(&state, action, enact_worlds::step_seed(seed, k as u64))?;
+        println!("\nstep {}: {name}", k + 1);
+        print!("{}", rows(&vocabulary, &next));
+        println!(
+            "  true: {}",
+            render(&relations.extract(Some(&state), &next)?)
+        );
+        state = next;
+    }
+    if indices.is_empty() && !actions.is_empty() {
+        bail!("no actions");
+    }
+    Ok(())
+}
