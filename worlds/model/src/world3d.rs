@@ -3,7 +3,8 @@
 //! - A mobile robot (a 0.4 m cube by default) on a ground plane under gravity; blocks (0.2 m
 //!   cubes) it can pick up, carry and put down; locations (flat goal regions, 0.8 m square by
 //!   default, no collision); walls (fixed boxes).
-//! - Actions: `forward` (1 m/s for 0.15 s: 0.15 m), `turn-left` and `turn-right` (π/4 each),
+//! - Actions: `forward` (0.5 m: 20 ticks of 15 ms at 5/3 m/s), `turn-left` and `turn-right`
+//!   (π/4 each),
 //!   `pick-up` (the nearest block within 0.25 m of the robot's side and within ±π/4 of its
 //!   heading), `put-down` (the carried block is set on the ground just in front), `stop`.
 //! - A carried block rides on top of the robot. Contacts (blocks pushed, walls in the way) come
@@ -32,12 +33,13 @@ pub const ACTIONS: &[&str] = &[
     "stop",
 ];
 
-/// Physics ticks per action.
-pub const TICKS: usize = 10;
+/// Physics ticks per action. Coarse actions (0.5 m, π/4) keep the shipped `go` scenarios
+/// within about 8 actions, which A* with the VFSM heuristic can search within its expansion cap.
+pub const TICKS: usize = 20;
 /// Length of one tick (s).
 pub const TICK: f64 = 0.015;
-/// Forward speed (m/s).
-pub const SPEED: f64 = 1.0;
+/// Forward speed (m/s): 0.5 m per action.
+pub const SPEED: f64 = 0.5 / (TICKS as f64 * TICK);
 /// Turn per turning action (rad).
 pub const TURN: f64 = FRAC_PI_4;
 /// How far from the robot's side a block can be picked up (m).
@@ -208,7 +210,6 @@ pub fn step(scenario: &Scenario, state: &[f64], action: u32) -> Vec<f64> {
     if let Some(b) = carried {
         ride(&mut next, robot, b);
     }
-    let _ = rng; // the 3D world draws no noise
     next
 }
 

@@ -156,7 +156,8 @@ fn carried_blocks_move_with_the_robot_and_land_at_the_goal() {
         state[3]
     );
     let mut prev = state.clone();
-    for _ in 0..9 {
+    // Three 0.5 m moves bring it over the goal, 1.5 m away.
+    for _ in 0..3 {
         prev = state.clone();
         state = step(&s, &state, act("forward"), 0).unwrap();
     }
@@ -214,7 +215,7 @@ fn walls_stop_the_robot() {
     let v = vocabulary(&s);
     let x = Extractor::new(&v).unwrap();
     let mut state = reset(&s, 0);
-    for _ in 0..10 {
+    for _ in 0..4 {
         state = step(&s, &state, 0, 0).unwrap();
     }
     assert!(
