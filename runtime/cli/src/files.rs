@@ -1,25 +1,11 @@
 //! Reading and writing the user's files, with the file and line in every error.
 
 use anyhow::{anyhow, Context, Result};
-use enact_vfsm::{Atom, Label, VerbModel};
-use serde::Deserialize;
+use enact_vfsm::{Atom, VerbModel};
 use std::io::Write;
 use std::path::Path;
 
-/// One trace as written in a `.json` file or on one line of a `.jsonl` file.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TraceRecord {
-    /// The teacher's label; required for learning, ignored for checking.
-    #[serde(default)]
-    pub label: Option<Label>,
-    /// The propositions true at each step.
-    pub states: Vec<Vec<String>>,
-    /// Free text for the reader of the file.
-    #[serde(default)]
-    #[allow(dead_code)]
-    pub comment: Option<String>,
-}
+pub use enact_vfsm::TraceRecord;
 
 /// A trace with the place it came from, for error messages.
 pub struct Located<T> {
@@ -40,21 +26,15 @@ pub fn read_traces_jsonl(path: &Path) -> Result<Vec<Located<TraceRecord>>> {
 
 /// Parses JSON Lines text of traces; `name` is used in error messages.
 pub fn parse_traces_jsonl(text: &str, name: &str) -> Result<Vec<Located<TraceRecord>>> {
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let trimmed = line.trim();
-        if trimmed.is_empty() || trimmed.starts_with('#') {
-            continue;
-        }
-        let place = format!("{name}:{}", i + 1);
-        let record: TraceRecord =
-            serde_json::from_str(trimmed).map_err(|e| anyhow!("{place}: {e}"))?;
-        out.push(Located {
-            place,
-            value: record,
-        });
-    }
-    Ok(out)
+    let records =
+        enact_vfsm::parse_jsonl(text).map_err(|(line, e)| anyhow!("{name}:{line}: {e}"))?;
+    Ok(records
+        .into_iter()
+        .map(|(line, value)| Located {
+            place: format!("{name}:{line}"),
+            value,
+        })
+        .collect())
 }
 
 /// Reads one trace from a JSON file.

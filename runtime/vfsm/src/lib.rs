@@ -40,7 +40,7 @@ pub use machine::{
 };
 pub use model::VerbModel;
 pub use recognize::{recognize, Recognition};
-pub use trace::{Binding, Label, Trace};
+pub use trace::{parse_jsonl, Binding, Label, Trace, TraceRecord};
 pub use vocab::{Atom, Proposition, PropositionTable, Signature};
 
 /// The reward of a combined state (Section V-B): 0 at success, -1 otherwise.

@@ -44,6 +44,37 @@ impl FromStr for Label {
     }
 }
 
+/// One trace as written in a `.json` file or on one line of a `.jsonl` file:
+/// `{"label": "success", "states": [["InFrontOf(Robot,Target)", ...], ...]}`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TraceRecord {
+    /// The teacher's label; required for learning, ignored for checking.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<Label>,
+    /// The propositions true at each step.
+    pub states: Vec<Vec<String>>,
+    /// Free text for the reader of the file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub comment: Option<String>,
+}
+
+/// Parses JSON Lines of traces; blank lines and lines starting with `#` are skipped. Returns
+/// each record with its 1-based line number, or the line number and message of the first bad
+/// line.
+pub fn parse_jsonl(text: &str) -> Result<Vec<(usize, TraceRecord)>, (usize, String)> {
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let trimmed = line.trim();
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            continue;
+        }
+        let record = serde_json::from_str(trimmed).map_err(|e| (i + 1, e.to_string()))?;
+        out.push((i + 1, record));
+    }
+    Ok(out)
+}
+
 /// A sequence of relational states with no state equal to its predecessor.
 ///
 /// The model keeps the order of stages, not their duration, so repeats are dropped on

@@ -1,0 +1,211 @@
+//! The combined model of Algorithm 2: a world and a verb machine, stepped together.
+//!
+//! A node is a world state with the relational state it shows and the verb machine's active
+//! set. A step takes the action in the world, extracts the true fluents, lifts them under the
+//! command's binding into the verb's propositions, and moves the machine (unless the relational
+//! state repeats: traces are compressed). The reward is 0 at the verb's success and -1
+//! otherwise; success and violation are terminal; the heuristic is Φ.
+
+use crate::sim::{Relations, WorldSim};
+use crate::ExecError;
+use enact_planning::{Mdp, Transition};
+use enact_vfsm::{ActiveSet, Atom, Binding, BitSet, Outcome, VerbModel};
+use enact_worlds::fluents::GroundFluent;
+use enact_worlds::Vocabulary;
+use std::hash::{Hash, Hasher};
+
+/// Maps ground fluents to the verb's role-level propositions under a binding.
+#[derive(Clone, Debug)]
+pub struct Lifting {
+    map: Vec<Vec<u32>>,
+}
+
+impl Lifting {
+    /// Precomputes, for every declared fluent, the verb propositions it lifts to (none when an
+    /// argument is unbound or the verb never mentions the proposition).
+    pub fn new(
+        fluents: &[GroundFluent],
+        vocabulary: &Vocabulary,
+        verb: &VerbModel,
+        binding: &Binding,
+    ) -> Lifting {
+        let map = fluents
+            .iter()
+            .map(|f| {
+                let atom = Atom {
+                    predicate: f.predicate.to_string(),
+                    args: f
+                        .args
+                        .iter()
+                        .map(|&o| {
+                            vocabulary
+                                .objects
+                                .get(o as usize)
+                                .map_or(String::new(), |(n, _)| n.clone())
+                        })
+                        .collect(),
+                };
+                binding
+                    .lift([&atom])
+                    .iter()
+                    .filter_map(|p| verb.table().lookup(p))
+                    .collect()
+            })
+            .collect();
+        Lifting { map }
+    }
+
+    /// The relational state of a set of true fluents.
+    pub fn lift(&self, fluents: &BitSet) -> BitSet {
+        let mut out = BitSet::new();
+        for i in fluents.iter() {
+            for &p in self.map.get(i as usize).map_or(&[][..], Vec::as_slice) {
+                out.insert(p);
+            }
+        }
+        out
+    }
+}
+
+/// A combined state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Node {
+    /// The world state.
+    pub state: Vec<f64>,
+    /// The true fluents.
+    pub fluents: BitSet,
+    /// The verb's relational state.
+    pub relational: BitSet,
+    /// The verb machine's active states.
+    pub active: ActiveSet,
+    /// The verb's outcome so far.
+    pub outcome: Outcome,
+    /// Φ.
+    pub heuristic: Option<u32>,
+}
+
+impl Node {
+    /// The first node of an execution: the start state observed once.
+    pub fn start(verb: &VerbModel, lifting: &Lifting, state: Vec<f64>, fluents: BitSet) -> Node {
+        let m = verb.machine();
+        let relational = lifting.lift(&fluents);
+        let active = m.step(&m.initial(), &relational, verb.match_mode());
+        Node {
+            outcome: m.outcome(&active),
+            heuristic: m.heuristic(&active),
+            state,
+            fluents,
+            relational,
+            active,
+        }
+    }
+
+    /// The node after this one when the world moved to `state` showing `fluents`.
+    pub fn then(
+        &self,
+        verb: &VerbModel,
+        lifting: &Lifting,
+        state: Vec<f64>,
+        fluents: BitSet,
+    ) -> Node {
+        let m = verb.machine();
+        let relational = lifting.lift(&fluents);
+        let active = if relational == self.relational {
+            self.active.clone()
+        } else {
+            m.step(&self.active, &relational, verb.match_mode())
+        };
+        Node {
+            outcome: m.outcome(&active),
+            heuristic: m.heuristic(&active),
+            state,
+            fluents,
+            relational,
+            active,
+        }
+    }
+}
+
+/// The combined model over a world simulator, an extractor and a verb, rooted at one node.
+pub struct Combined<'a> {
+    world: &'a mut dyn WorldSim,
+    relations: &'a mut dyn Relations,
+    verb: &'a VerbModel,
+    lifting: &'a Lifting,
+    actions: u32,
+    nodes: Vec<Node>,
+}
+
+impl<'a> Combined<'a> {
+    /// A model rooted at `root`.
+    pub fn new(
+        world: &'a mut dyn WorldSim,
+        relations: &'a mut dyn Relations,
+        verb: &'a VerbModel,
+        lifting: &'a Lifting,
+        actions: u32,
+        root: Node,
+    ) -> Self {
+        Combined {
+            world,
+            relations,
+            verb,
+            lifting,
+            actions,
+            nodes: vec![root],
+        }
+    }
+
+    /// A node by id.
+    pub fn node(&self, id: u32) -> &Node {
+        &self.nodes[id as usize]
+    }
+
+    /// How many nodes the search created.
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+}
+
+impl Mdp for Combined<'_> {
+    type Node = u32;
+    type Error = ExecError;
+
+    fn root(&mut self) -> u32 {
+        0
+    }
+
+    fn action_count(&mut self) -> u32 {
+        self.actions
+    }
+
+    fn step(&mut self, origin: u32, action: u32, seed: u64) -> Result<Transition<u32>, ExecError> {
+        let from = &self.nodes[origin as usize];
+        let state = self.world.step(&from.state, action, seed)?;
+        let fluents = self.relations.extract(Some(&from.state), &state)?;
+        let next = from.then(self.verb, self.lifting, state, fluents);
+        let t = Transition {
+            next: self.nodes.len() as u32,
+            reward: enact_vfsm::reward(next.outcome),
+            terminal: next.outcome != Outcome::Incomplete,
+            heuristic: next.heuristic,
+        };
+        self.nodes.push(next);
+        Ok(t)
+    }
+
+    fn heuristic(&mut self, node: u32) -> Result<Option<u32>, ExecError> {
+        Ok(self.nodes[node as usize].heuristic)
+    }
+
+    fn fingerprint(&mut self, node: u32) -> Result<u64, ExecError> {
+        // States equal to 10 µm and 10 µrad are the same place for the search.
+        let n = &self.nodes[node as usize];
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        for v in &n.state {
+            ((v * 1e5).round() as i64).hash(&mut h);
+        }
+        n.active.hash(&mut h);
+        Ok(h.finish())
+    }
+}

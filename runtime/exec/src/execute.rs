@@ -1,0 +1,227 @@
+//! Algorithm 2: plan, act in the environment, observe, extract, track, until the verb machine
+//! is terminal or the horizon passes.
+//!
+//! The environment and the planner's model are separate world instances (the planner only
+//! simulates). The environment's step `t` draws its noise from `step_seed(seed, t)` and the
+//! planner's search `t` from its own stream of the same seed, so an execution replays exactly.
+
+use crate::combined::{Combined, Lifting, Node};
+use crate::sim::{Relations, WorldSim};
+use crate::ExecError;
+use enact_planning::{astar, mix, uct, AstarConfig, Plan, UctConfig};
+use enact_vfsm::{Binding, BitSet, Outcome, TraceRecord, VerbModel};
+use enact_worlds::fluents::GroundFluent;
+use enact_worlds::Vocabulary;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Which planner chooses the actions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PlannerChoice {
+    /// A* (deterministic worlds).
+    Astar(AstarConfig),
+    /// UCT (stochastic worlds).
+    Uct(UctConfig),
+}
+
+/// An execution's settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExecConfig {
+    /// Most steps (the paper: 30).
+    pub horizon: u32,
+    /// The planner.
+    pub planner: PlannerChoice,
+    /// The run's seed: start-state sampling, world noise, planner draws.
+    pub seed: u64,
+}
+
+/// One step of an execution.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StepRecord {
+    /// 1-based step number.
+    pub step: u32,
+    /// The action taken.
+    pub action: String,
+    /// Wall-clock time of the planner's search (ms).
+    pub planning_ms: f64,
+    /// Nodes expanded or simulations run.
+    pub expanded: u64,
+    /// The planner's intended actions from this step on.
+    pub intended: Vec<String>,
+    /// Whether the planner's plan reached the verb's success in its model.
+    pub plan_reaches_goal: bool,
+    /// The world state after the action.
+    pub state: Vec<f64>,
+    /// The true ground fluents after the action.
+    pub fluents: Vec<String>,
+    /// The verb's relational state (role-level propositions).
+    pub relational: Vec<String>,
+    /// Active machine states.
+    pub active: Vec<u32>,
+    /// The verb's outcome so far.
+    pub outcome: Outcome,
+    /// Φ after the step (`None` is infinite).
+    pub heuristic: Option<u32>,
+}
+
+/// A whole execution.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Execution {
+    /// The verb's signature.
+    pub verb: String,
+    /// The binding, `Role=object,...`.
+    pub binding: String,
+    /// The run's seed.
+    pub seed: u64,
+    /// The outcome at the end.
+    pub outcome: Outcome,
+    /// The start state.
+    pub start_state: Vec<f64>,
+    /// The true fluents at the start.
+    pub start_fluents: Vec<String>,
+    /// The relational state at the start.
+    pub start_relational: Vec<String>,
+    /// The steps taken.
+    pub steps: Vec<StepRecord>,
+}
+
+impl Execution {
+    /// The execution as a trace of role-level propositions, in the verb model's trace format.
+    pub fn trace(&self) -> TraceRecord {
+        let mut states = vec![self.start_relational.clone()];
+        states.extend(self.steps.iter().map(|s| s.relational.clone()));
+        TraceRecord {
+            label: None,
+            states,
+            comment: Some(format!("{} {} seed {}", self.verb, self.binding, self.seed)),
+        }
+    }
+
+    /// Total planning time (ms).
+    pub fn planning_ms(&self) -> f64 {
+        self.steps.iter().map(|s| s.planning_ms).sum()
+    }
+}
+
+fn names(set: &BitSet, fluents: &[GroundFluent], vocabulary: &Vocabulary) -> Vec<String> {
+    set.iter()
+        .filter_map(|i| fluents.get(i as usize))
+        .map(|f| {
+            let args: Vec<&str> = f
+                .args
+                .iter()
+                .map(|&o| {
+                    vocabulary
+                        .objects
+                        .get(o as usize)
+                        .map_or("?", |(n, _)| n.as_str())
+                })
+                .collect();
+            format!("{}({})", f.predicate, args.join(","))
+        })
+        .collect()
+}
+
+/// Runs Algorithm 2 once. `env` is acted in; `sim` is the planner's model of the same scenario.
+pub fn execute(
+    env: &mut dyn WorldSim,
+    sim: &mut dyn WorldSim,
+    relations: &mut dyn Relations,
+    verb: &VerbModel,
+    binding: &Binding,
+    config: &ExecConfig,
+) -> Result<Execution, ExecError> {
+    let vocabulary = env.vocabulary()?;
+    if sim.vocabulary()? != vocabulary {
+        return Err(ExecError::Binding(
+            "the planner's world model does not match the environment".into(),
+        ));
+    }
+    for o in &binding.objects {
+        if !vocabulary.objects.iter().any(|(n, _)| n == o) {
+            return Err(ExecError::Binding(format!(
+                "the binding names `{o}`, which is not an object of the scenario"
+            )));
+        }
+    }
+    let fluents = relations.declare(&vocabulary)?;
+    let lifting = Lifting::new(&fluents, &vocabulary, verb, binding);
+    let actions = vocabulary.actions.len() as u32;
+    let idle = vocabulary
+        .actions
+        .iter()
+        .position(|a| a == "none" || a == "stop")
+        .unwrap_or(0) as u32;
+    let render_rel = |n: &Node| verb.table().render_set(&n.relational, verb.signature());
+
+    let start = env.reset(config.seed)?;
+    let start_fluents = relations.extract(None, &start)?;
+    let mut node = Node::start(verb, &lifting, start.clone(), start_fluents.clone());
+    let mut execution = Execution {
+        verb: verb.signature().to_string(),
+        binding: binding.display(verb.signature()),
+        seed: config.seed,
+        outcome: node.outcome,
+        start_state: start,
+        start_fluents: names(&start_fluents, &fluents, &vocabulary),
+        start_relational: render_rel(&node),
+        steps: Vec::new(),
+    };
+    for t in 0..config.horizon {
+        if node.outcome != Outcome::Incomplete {
+            break;
+        }
+        let remaining = config.horizon - t;
+        let clock = Instant::now();
+        let plan: Plan = {
+            let mut model = Combined::new(sim, relations, verb, &lifting, actions, node.clone());
+            match config.planner {
+                PlannerChoice::Astar(c) => astar(
+                    &mut model,
+                    AstarConfig {
+                        max_depth: c.max_depth.min(remaining),
+                        ..c
+                    },
+                )?,
+                PlannerChoice::Uct(c) => uct(
+                    &mut model,
+                    UctConfig {
+                        max_depth: c.max_depth.min(remaining),
+                        seed: mix(config.seed ^ 0x5EED_0F_91A4, u64::from(t)),
+                        ..c
+                    },
+                )?,
+            }
+        };
+        let planning_ms = clock.elapsed().as_secs_f64() * 1e3;
+        let action = plan.actions.first().copied().unwrap_or(idle);
+        let state = env.step(
+            &node.state,
+            action,
+            enact_worlds::step_seed(config.seed, u64::from(t)),
+        )?;
+        let observed = relations.extract(Some(&node.state), &state)?;
+        node = node.then(verb, &lifting, state, observed);
+        tracing::debug!(step = t + 1, action = %vocabulary.actions[action as usize], outcome = %node.outcome, ?node.heuristic, "step");
+        execution.steps.push(StepRecord {
+            step: t + 1,
+            action: vocabulary.actions[action as usize].clone(),
+            planning_ms,
+            expanded: plan.expanded,
+            intended: plan
+                .actions
+                .iter()
+                .map(|&a| vocabulary.actions[a as usize].clone())
+                .collect(),
+            plan_reaches_goal: plan.reaches_goal,
+            state: node.state.clone(),
+            fluents: names(&node.fluents, &fluents, &vocabulary),
+            relational: render_rel(&node),
+            active: node.active.to_vec(),
+            outcome: node.outcome,
+            heuristic: node.heuristic,
+        });
+    }
+    execution.outcome = node.outcome;
+    Ok(execution)
+}

@@ -1,0 +1,37 @@
+//! # enact-exec: carrying verbs out
+//!
+//! Section V of the paper: the [`combined`] model of a world and a verb machine (world step,
+//! fluent extraction, lifting under the command's binding, verb tracking, reward, Φ), searched
+//! by A* or UCT ([`enact_planning`]), inside the [`execute`] loop of Algorithm 2. The world and
+//! the relations run either natively or in their components ([`sim`]); the [`ground_truth`]
+//! verbs are data under `worlds/verbs/`.
+
+pub mod combined;
+pub mod execute;
+pub mod ground_truth;
+pub mod sim;
+
+pub use combined::Combined;
+pub use execute::{execute, ExecConfig, Execution, PlannerChoice, StepRecord};
+pub use sim::{
+    ComponentRelations, ComponentWorld, NativeRelations, NativeWorld, Relations, WorldSim,
+};
+
+use thiserror::Error;
+
+/// What can go wrong while executing a verb.
+#[derive(Debug, Error)]
+pub enum ExecError {
+    /// A plugin failed (it names itself).
+    #[error(transparent)]
+    Plugin(#[from] enact_host::HostError),
+    /// The world refused a state or an action.
+    #[error(transparent)]
+    World(#[from] enact_worlds::WorldError),
+    /// The verb model or its binding does not fit the scenario.
+    #[error("{0}")]
+    Binding(String),
+    /// A ground-truth definition is broken.
+    #[error("ground truth: {0}")]
+    GroundTruth(String),
+}

@@ -1,0 +1,145 @@
+//! Worlds and relation extractors as the executor uses them: natively, or through their
+//! components. Both give the same bits (`enact-worlds` is deterministic across platforms).
+
+use crate::ExecError;
+use enact_host::{FluentExtractor, WorldModel};
+use enact_vfsm::BitSet;
+use enact_worlds::fluents::{Extractor, GroundFluent};
+use enact_worlds::{Scenario, Vocabulary};
+
+/// A world to act in or to simulate.
+pub trait WorldSim {
+    /// The scenario's vocabulary.
+    fn vocabulary(&mut self) -> Result<Vocabulary, ExecError>;
+    /// The start state.
+    fn reset(&mut self, seed: u64) -> Result<Vec<f64>, ExecError>;
+    /// One action; pure given the scenario.
+    fn step(&mut self, state: &[f64], action: u32, seed: u64) -> Result<Vec<f64>, ExecError>;
+}
+
+/// A relation extractor.
+pub trait Relations {
+    /// The ground fluents it reports, for a world.
+    fn declare(&mut self, vocabulary: &Vocabulary) -> Result<Vec<GroundFluent>, ExecError>;
+    /// The true fluents (indices into the declared list).
+    fn extract(&mut self, previous: Option<&[f64]>, current: &[f64]) -> Result<BitSet, ExecError>;
+}
+
+/// `enact-worlds` linked natively.
+pub struct NativeWorld {
+    /// The scenario.
+    pub scenario: Scenario,
+}
+
+impl WorldSim for NativeWorld {
+    fn vocabulary(&mut self) -> Result<Vocabulary, ExecError> {
+        Ok(enact_worlds::vocabulary(&self.scenario))
+    }
+    fn reset(&mut self, seed: u64) -> Result<Vec<f64>, ExecError> {
+        Ok(enact_worlds::reset(&self.scenario, seed))
+    }
+    fn step(&mut self, state: &[f64], action: u32, seed: u64) -> Result<Vec<f64>, ExecError> {
+        Ok(enact_worlds::step(&self.scenario, state, action, seed)?)
+    }
+}
+
+/// A world-model component and the scenario text it simulates.
+pub struct ComponentWorld {
+    /// The component instance.
+    pub world: WorldModel,
+    /// The scenario's text.
+    pub scenario: String,
+}
+
+impl WorldSim for ComponentWorld {
+    fn vocabulary(&mut self) -> Result<Vocabulary, ExecError> {
+        let v = self.world.vocabulary(&self.scenario)?;
+        Ok(Vocabulary {
+            objects: v.objects.into_iter().map(|o| (o.name, o.class)).collect(),
+            attributes: v.attributes,
+            actions: v.actions,
+        })
+    }
+    fn reset(&mut self, seed: u64) -> Result<Vec<f64>, ExecError> {
+        Ok(self.world.reset(&self.scenario, seed)?)
+    }
+    fn step(&mut self, state: &[f64], action: u32, seed: u64) -> Result<Vec<f64>, ExecError> {
+        Ok(self.world.step(state, action, seed)?)
+    }
+}
+
+/// The spatial relations linked natively.
+#[derive(Default)]
+pub struct NativeRelations {
+    extractor: Option<Extractor>,
+}
+
+impl Relations for NativeRelations {
+    fn declare(&mut self, vocabulary: &Vocabulary) -> Result<Vec<GroundFluent>, ExecError> {
+        let x = Extractor::new(vocabulary).map_err(ExecError::Binding)?;
+        let fluents = x.fluents().to_vec();
+        self.extractor = Some(x);
+        Ok(fluents)
+    }
+    fn extract(&mut self, previous: Option<&[f64]>, current: &[f64]) -> Result<BitSet, ExecError> {
+        let x = self
+            .extractor
+            .as_ref()
+            .ok_or_else(|| ExecError::Binding("relations used before `declare`".into()))?;
+        let indices = x.extract(previous, current).map_err(ExecError::Binding)?;
+        Ok(indices.into_iter().collect())
+    }
+}
+
+/// A fluent-extractor component.
+pub struct ComponentRelations {
+    /// The component instance.
+    pub extractor: FluentExtractor,
+}
+
+impl Relations for ComponentRelations {
+    fn declare(&mut self, vocabulary: &Vocabulary) -> Result<Vec<GroundFluent>, ExecError> {
+        let v = enact_host::WorldVocabulary {
+            objects: vocabulary
+                .objects
+                .iter()
+                .map(|(name, class)| enact_host::ObjectDecl {
+                    name: name.clone(),
+                    class: class.clone(),
+                })
+                .collect(),
+            attributes: vocabulary.attributes.clone(),
+            actions: vocabulary.actions.clone(),
+        };
+        // Predicates are leaked into 'static names once per declaration; declarations happen
+        // once per run and the set of predicate names is small.
+        Ok(self
+            .extractor
+            .declare(&v)?
+            .into_iter()
+            .map(|d| GroundFluent {
+                predicate: intern(&d.predicate),
+                args: d.args,
+            })
+            .collect())
+    }
+    fn extract(&mut self, previous: Option<&[f64]>, current: &[f64]) -> Result<BitSet, ExecError> {
+        Ok(BitSet::from_words(
+            &self.extractor.extract(previous, current)?,
+        ))
+    }
+}
+
+fn intern(name: &str) -> &'static str {
+    use std::collections::HashSet;
+    use std::sync::Mutex;
+    static NAMES: Mutex<Option<HashSet<&'static str>>> = Mutex::new(None);
+    let mut guard = NAMES.lock().unwrap_or_else(|p| p.into_inner());
+    let set = guard.get_or_insert_with(HashSet::new);
+    if let Some(&n) = set.get(name) {
+        return n;
+    }
+    let leaked: &'static str = Box::leak(name.to_string().into_boxed_str());
+    set.insert(leaked);
+    leaked
+}
