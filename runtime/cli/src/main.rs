@@ -2,6 +2,7 @@
 
 mod backend;
 mod demo;
+mod execute;
 mod files;
 mod plugins;
 mod scenario;
@@ -69,6 +70,40 @@ enum Command {
         command: VerbCommand,
         #[command(flatten)]
         engine: EngineArgs,
+    },
+    /// Carry a verb out in a scenario (plan, act, observe, track; Algorithm 2). The last line
+    /// is the outcome.
+    Execute {
+        /// The scenario file.
+        #[arg(long)]
+        scenario: PathBuf,
+        /// A verb model (JSON); without it, the verb's ground truth is used.
+        #[arg(long)]
+        verb: Option<PathBuf>,
+        /// `astar` or `uct` (default: A* in the 3D world, UCT in the 2D world).
+        #[arg(long)]
+        planner: Option<String>,
+        /// The run's seed (start state, world noise, planner draws).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// UCT's discount (default 0.8; 0.9 for go-via).
+        #[arg(long)]
+        gamma: Option<f64>,
+        /// UCT's simulations per decision.
+        #[arg(long, default_value_t = 500)]
+        iterations: u32,
+        /// A*'s expansion cap per decision.
+        #[arg(long, default_value_t = 10_000)]
+        expansions: u64,
+        /// Run the world and the relations natively instead of in their components.
+        #[arg(long)]
+        native: bool,
+        /// Print the whole execution (trace, planning time per step, statistics) as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Save the execution's trace, in the verb-model trace format, to this file.
+        #[arg(long)]
+        save_trace: Option<PathBuf>,
     },
     /// Show a scenario: its start state, and for each action the next state and the true
     /// relations.
@@ -200,6 +235,29 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             all,
             engine,
         } => verb::recognize_cmd(&engine.choice(), &models, &trace, bind.as_deref(), all),
+        Command::Execute {
+            scenario,
+            verb,
+            planner,
+            seed,
+            gamma,
+            iterations,
+            expansions,
+            native,
+            json,
+            save_trace,
+        } => execute::run(&execute::ExecuteArgs {
+            scenario: &scenario,
+            verb: verb.as_deref(),
+            planner: planner.as_deref(),
+            seed,
+            gamma,
+            iterations,
+            expansions,
+            native,
+            json,
+            save_trace: save_trace.as_deref(),
+        }),
         Command::Scenario(ScenarioCommand::Show {
             file,
             seed,

@@ -1,0 +1,170 @@
+//! `enact execute`: carry a verb out in a scenario (Algorithm 2) and print what happened.
+
+use crate::files;
+use anyhow::{anyhow, bail, Context, Result};
+use enact_exec::{
+    execute, ground_truth, ComponentRelations, ComponentWorld, ExecConfig, NativeRelations,
+    NativeWorld, PlannerChoice, Relations, WorldSim,
+};
+use enact_host::{FluentExtractor, Runtime, Sandbox, WorldModel};
+use enact_planning::{AstarConfig, UctConfig};
+use enact_vfsm::{Binding, VerbModel};
+use enact_worlds::{Scenario, WorldKind};
+use std::path::Path;
+
+/// The options of `enact execute`.
+pub struct ExecuteArgs<'a> {
+    /// The scenario file.
+    pub scenario: &'a Path,
+    /// A verb model file; `None` uses the verb's ground truth.
+    pub verb: Option<&'a Path>,
+    /// `astar` or `uct`; `None` picks by world (A* in 3D, UCT in 2D).
+    pub planner: Option<&'a str>,
+    /// The run's seed.
+    pub seed: u64,
+    /// UCT's discount (default 0.8, 0.9 for go-via).
+    pub gamma: Option<f64>,
+    /// UCT's simulations per decision.
+    pub iterations: u32,
+    /// A*'s expansion cap.
+    pub expansions: u64,
+    /// Run the world and relations natively instead of in their components.
+    pub native: bool,
+    /// Print the whole execution as JSON.
+    pub json: bool,
+    /// Save the trace (verb-model trace format) here.
+    pub save_trace: Option<&'a Path>,
+}
+
+/// `enact execute`.
+pub fn run(args: &ExecuteArgs) -> Result<()> {
+    let text = std::fs::read_to_string(args.scenario)
+        .with_context(|| format!("cannot read {}", args.scenario.display()))?;
+    let scenario =
+        Scenario::parse(&text).map_err(|e| anyhow!("{}: {e}", args.scenario.display()))?;
+    let verb: VerbModel = match args.verb {
+        Some(path) => files::read_model(path)?,
+        None => ground_truth::load(scenario.world, &scenario.command.verb)?,
+    };
+    let signature = verb.signature().clone();
+    let binding_text: Vec<String> = scenario
+        .command
+        .binding
+        .iter()
+        .map(|(r, o)| format!("{r}={o}"))
+        .collect();
+    let binding = Binding::parse(&binding_text.join(","), &signature).map_err(|e| {
+        anyhow!(
+            "{}: the command's binding does not fit {signature}: {e}",
+            args.scenario.display()
+        )
+    })?;
+    let planner = match (args.planner, scenario.world) {
+        (Some("astar"), _) | (None, WorldKind::ThreeD) => PlannerChoice::Astar(AstarConfig {
+            max_expansions: args.expansions,
+            ..AstarConfig::default()
+        }),
+        (Some("uct"), _) | (None, WorldKind::TwoD) => {
+            let gamma = args
+                .gamma
+                .unwrap_or(if signature.name == "go-via" { 0.9 } else { 0.8 });
+            PlannerChoice::Uct(UctConfig {
+                gamma,
+                iterations: args.iterations,
+                ..UctConfig::default()
+            })
+        }
+        (Some(other), _) => bail!("unknown planner `{other}` (astar or uct)"),
+    };
+    let config = ExecConfig {
+        horizon: 30,
+        planner,
+        seed: args.seed,
+    };
+
+    let runtime;
+    let (mut env, mut sim, mut relations): (
+        Box<dyn WorldSim>,
+        Box<dyn WorldSim>,
+        Box<dyn Relations>,
+    ) = if args.native {
+        (
+            Box::new(NativeWorld {
+                scenario: scenario.clone(),
+            }),
+            Box::new(NativeWorld {
+                scenario: scenario.clone(),
+            }),
+            Box::new(NativeRelations::default()),
+        )
+    } else {
+        runtime = Runtime::new()?;
+        let load = |name: &str| -> Result<enact_host::Loaded> {
+            let b = enact_builtin_plugins::builtin(name)
+                .ok_or_else(|| anyhow!("built-in plugin `{name}` is missing"))?;
+            Ok(runtime.load_bytes(b.name, b.wasm)?)
+        };
+        let (worlds, spatial) = (load("worlds")?, load("spatial-fluents")?);
+        let world = || -> Result<Box<dyn WorldSim>> {
+            Ok(Box::new(ComponentWorld {
+                world: WorldModel::new(&worlds, Sandbox::default(), vec![])?,
+                scenario: text.clone(),
+            }))
+        };
+        (
+            world()?,
+            world()?,
+            Box::new(ComponentRelations {
+                extractor: FluentExtractor::new(&spatial, Sandbox::default(), vec![])?,
+            }),
+        )
+    };
+    let execution = execute(
+        env.as_mut(),
+        sim.as_mut(),
+        relations.as_mut(),
+        &verb,
+        &binding,
+        &config,
+    )?;
+    if let Some(path) = args.save_trace {
+        let mut record = execution.trace();
+        record.label = None;
+        files::write_atomic(path, &(serde_json::to_string(&record)? + "\n"))?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&execution)?);
+        return Ok(());
+    }
+    println!(
+        "executing {} with {} in {} (seed {}); start: {}",
+        signature,
+        execution.binding,
+        args.scenario.display(),
+        args.seed,
+        execution.start_fluents.join(", ")
+    );
+    for s in &execution.steps {
+        let phi = s.heuristic.map_or("∞".to_string(), |h| h.to_string());
+        println!(
+            "step {:>2}: {:<14} Φ={phi:<2} {:<10} planning {:>8.1} ms, {:>6} {}",
+            s.step,
+            s.action,
+            s.outcome.to_string(),
+            s.planning_ms,
+            s.expanded,
+            if matches!(config.planner, PlannerChoice::Astar(_)) {
+                "expanded"
+            } else {
+                "simulations"
+            }
+        );
+    }
+    println!(
+        "{} steps, {:.1} ms planning in all",
+        execution.steps.len(),
+        execution.planning_ms()
+    );
+    println!("{}", execution.outcome);
+    Ok(())
+}
