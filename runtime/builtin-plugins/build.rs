@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// Components built from `plugins/`: (file stem, shipped in the binary).
-const COMPONENTS: [(&str, bool); 6] = [
+const COMPONENTS: [(&str, bool); 8] = [
+    ("enact_astar_planner", true),
+    ("enact_uct_planner", true),
     ("enact_verb_learner", true),
     ("enact_worlds_component", true),
     ("enact_spatial_fluents", true),
@@ -30,6 +32,9 @@ fn main() {
         "plugins/examples",
         "plugins/fixtures",
         "plugins/spatial-fluents",
+        "plugins/planners",
+        "runtime/planning/src",
+        "runtime/planning/Cargo.toml",
         "worlds/model/src",
         "worlds/model/Cargo.toml",
         "worlds/component",

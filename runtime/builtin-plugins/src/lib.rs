@@ -29,6 +29,16 @@ pub const BUILTIN: &[Builtin] = &[
         wasm: ENACT_WORLDS_COMPONENT,
     },
     Builtin {
+        name: "astar",
+        description: "A* over the combined model (deterministic worlds)",
+        wasm: ENACT_ASTAR_PLANNER,
+    },
+    Builtin {
+        name: "uct",
+        description: "UCT with potential-based shaping over the combined model (stochastic worlds)",
+        wasm: ENACT_UCT_PLANNER,
+    },
+    Builtin {
         name: "spatial-fluents",
         description: "spatial relations: contact, bearings, distance change, holding, at",
         wasm: ENACT_SPATIAL_FLUENTS,

@@ -4,13 +4,14 @@ use crate::files;
 use anyhow::{anyhow, bail, Context, Result};
 use enact_exec::{
     execute, ground_truth, ComponentRelations, ComponentWorld, ExecConfig, NativeRelations,
-    NativeWorld, PlannerChoice, Relations, WorldSim,
+    NativeWorld, PlannerChoice, PlannerModel, Planning,
 };
-use enact_host::{FluentExtractor, Runtime, Sandbox, WorldModel};
+use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, WorldModel};
 use enact_planning::{AstarConfig, UctConfig};
 use enact_vfsm::{Binding, VerbModel};
 use enact_worlds::{Scenario, WorldKind};
 use std::path::Path;
+use std::sync::Arc;
 
 /// The options of `enact execute`.
 pub struct ExecuteArgs<'a> {
@@ -78,55 +79,78 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
     };
     let config = ExecConfig {
         horizon: 30,
-        planner,
         seed: args.seed,
     };
+    let is_astar = matches!(planner, PlannerChoice::Astar(_));
 
-    let runtime;
-    let (mut env, mut sim, mut relations): (
-        Box<dyn WorldSim>,
-        Box<dyn WorldSim>,
-        Box<dyn Relations>,
-    ) = if args.native {
-        (
-            Box::new(NativeWorld {
+    let execution = if args.native {
+        let model = PlannerModel {
+            world: Box::new(NativeWorld {
                 scenario: scenario.clone(),
             }),
-            Box::new(NativeWorld {
-                scenario: scenario.clone(),
-            }),
-            Box::new(NativeRelations::default()),
-        )
+            relations: Box::new(NativeRelations::default()),
+        };
+        let mut env = NativeWorld {
+            scenario: scenario.clone(),
+        };
+        let mut relations = NativeRelations::default();
+        execute(
+            &mut env,
+            &mut relations,
+            model,
+            Arc::new(verb),
+            &binding,
+            &config,
+            &mut Planning::Native(planner),
+        )?
     } else {
-        runtime = Runtime::new()?;
+        let runtime = Runtime::new()?;
         let load = |name: &str| -> Result<enact_host::Loaded> {
             let b = enact_builtin_plugins::builtin(name)
                 .ok_or_else(|| anyhow!("built-in plugin `{name}` is missing"))?;
             Ok(runtime.load_bytes(b.name, b.wasm)?)
         };
         let (worlds, spatial) = (load("worlds")?, load("spatial-fluents")?);
-        let world = || -> Result<Box<dyn WorldSim>> {
-            Ok(Box::new(ComponentWorld {
+        let world = || -> Result<ComponentWorld> {
+            Ok(ComponentWorld {
                 world: WorldModel::new(&worlds, Sandbox::default(), vec![])?,
                 scenario: text.clone(),
-            }))
+            })
         };
-        (
-            world()?,
-            world()?,
-            Box::new(ComponentRelations {
+        let relations = || -> Result<ComponentRelations> {
+            Ok(ComponentRelations {
                 extractor: FluentExtractor::new(&spatial, Sandbox::default(), vec![])?,
-            }),
-        )
+            })
+        };
+        let (name, settings): (&str, Vec<(String, String)>) = match planner {
+            PlannerChoice::Astar(c) => (
+                "astar",
+                vec![("max-expansions".into(), c.max_expansions.to_string())],
+            ),
+            PlannerChoice::Uct(c) => (
+                "uct",
+                vec![
+                    ("gamma".into(), c.gamma.to_string()),
+                    ("iterations".into(), c.iterations.to_string()),
+                ],
+            ),
+        };
+        let mut planner = Planner::new(&load(name)?, Sandbox::default(), settings)?;
+        let model = PlannerModel {
+            world: Box::new(world()?),
+            relations: Box::new(relations()?),
+        };
+        let (mut env, mut env_relations) = (world()?, relations()?);
+        execute(
+            &mut env,
+            &mut env_relations,
+            model,
+            Arc::new(verb),
+            &binding,
+            &config,
+            &mut Planning::Component(&mut planner),
+        )?
     };
-    let execution = execute(
-        env.as_mut(),
-        sim.as_mut(),
-        relations.as_mut(),
-        &verb,
-        &binding,
-        &config,
-    )?;
     if let Some(path) = args.save_trace {
         let mut record = execution.trace();
         record.label = None;
@@ -153,11 +177,7 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
             s.outcome.to_string(),
             s.planning_ms,
             s.expanded,
-            if matches!(config.planner, PlannerChoice::Astar(_)) {
-                "expanded"
-            } else {
-                "simulations"
-            }
+            if is_astar { "expanded" } else { "simulations" }
         );
     }
     println!(

@@ -8,11 +8,13 @@
 
 use crate::sim::{Relations, WorldSim};
 use crate::ExecError;
+use enact_host::bindings::enact::plugin::combined_model::Transition as WitTransition;
 use enact_planning::{Mdp, Transition};
 use enact_vfsm::{ActiveSet, Atom, Binding, BitSet, Outcome, VerbModel};
 use enact_worlds::fluents::GroundFluent;
 use enact_worlds::Vocabulary;
 use std::hash::{Hash, Hasher};
+use std::sync::{Arc, Mutex};
 
 /// Maps ground fluents to the verb's role-level propositions under a binding.
 #[derive(Clone, Debug)]
@@ -126,23 +128,24 @@ impl Node {
     }
 }
 
-/// The combined model over a world simulator, an extractor and a verb, rooted at one node.
-pub struct Combined<'a> {
-    world: &'a mut dyn WorldSim,
-    relations: &'a mut dyn Relations,
-    verb: &'a VerbModel,
-    lifting: &'a Lifting,
+/// The combined model over a world simulator, an extractor and a verb, rooted at one node. It
+/// owns its parts, so that it can be shared with a planner component ([`SharedCombined`]).
+pub struct Combined {
+    world: Box<dyn WorldSim + Send>,
+    relations: Box<dyn Relations + Send>,
+    verb: Arc<VerbModel>,
+    lifting: Arc<Lifting>,
     actions: u32,
     nodes: Vec<Node>,
 }
 
-impl<'a> Combined<'a> {
+impl Combined {
     /// A model rooted at `root`.
     pub fn new(
-        world: &'a mut dyn WorldSim,
-        relations: &'a mut dyn Relations,
-        verb: &'a VerbModel,
-        lifting: &'a Lifting,
+        world: Box<dyn WorldSim + Send>,
+        relations: Box<dyn Relations + Send>,
+        verb: Arc<VerbModel>,
+        lifting: Arc<Lifting>,
         actions: u32,
         root: Node,
     ) -> Self {
@@ -156,18 +159,30 @@ impl<'a> Combined<'a> {
         }
     }
 
-    /// A node by id.
-    pub fn node(&self, id: u32) -> &Node {
-        &self.nodes[id as usize]
+    /// Starts a new search from `root`, forgetting the nodes of the last one.
+    pub fn reroot(&mut self, root: Node) {
+        self.nodes.clear();
+        self.nodes.push(root);
     }
 
-    /// How many nodes the search created.
+    /// A node by id.
+    pub fn node(&self, id: u32) -> Option<&Node> {
+        self.nodes.get(id as usize)
+    }
+
+    /// How many nodes the current search created.
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }
+
+    fn get(&self, id: u32) -> Result<&Node, ExecError> {
+        self.nodes.get(id as usize).ok_or_else(|| {
+            ExecError::Binding(format!("node {id} is not held by the combined model"))
+        })
+    }
 }
 
-impl Mdp for Combined<'_> {
+impl Mdp for Combined {
     type Node = u32;
     type Error = ExecError;
 
@@ -180,10 +195,26 @@ impl Mdp for Combined<'_> {
     }
 
     fn step(&mut self, origin: u32, action: u32, seed: u64) -> Result<Transition<u32>, ExecError> {
-        let from = &self.nodes[origin as usize];
-        let state = self.world.step(&from.state, action, seed)?;
-        let fluents = self.relations.extract(Some(&from.state), &state)?;
-        let next = from.then(self.verb, self.lifting, state, fluents);
+        if action >= self.actions {
+            return Err(ExecError::Binding(format!(
+                "action {action} is not one of the {} actions",
+                self.actions
+            )));
+        }
+        let Combined {
+            world,
+            relations,
+            verb,
+            lifting,
+            nodes,
+            ..
+        } = self;
+        let from = nodes.get(origin as usize).ok_or_else(|| {
+            ExecError::Binding(format!("node {origin} is not held by the combined model"))
+        })?;
+        let state = world.step(&from.state, action, seed)?;
+        let fluents = relations.extract(Some(&from.state), &state)?;
+        let next = from.then(verb, lifting, state, fluents);
         let t = Transition {
             next: self.nodes.len() as u32,
             reward: enact_vfsm::reward(next.outcome),
@@ -195,17 +226,55 @@ impl Mdp for Combined<'_> {
     }
 
     fn heuristic(&mut self, node: u32) -> Result<Option<u32>, ExecError> {
-        Ok(self.nodes[node as usize].heuristic)
+        Ok(self.get(node)?.heuristic)
     }
 
     fn fingerprint(&mut self, node: u32) -> Result<u64, ExecError> {
         // States equal to 10 µm and 10 µrad are the same place for the search.
-        let n = &self.nodes[node as usize];
+        let n = self.get(node)?;
         let mut h = std::collections::hash_map::DefaultHasher::new();
         for v in &n.state {
             ((v * 1e5).round() as i64).hash(&mut h);
         }
         n.active.hash(&mut h);
         Ok(h.finish())
+    }
+}
+
+/// The combined model as a planner component sees it, through the host's `combined-model`
+/// import. The executor keeps the other handle to re-root it between decisions.
+pub struct SharedCombined(pub Arc<Mutex<Combined>>);
+
+impl SharedCombined {
+    fn lock(&self) -> std::sync::MutexGuard<'_, Combined> {
+        // A poisoned lock means a panic elsewhere mid-step; the node list is still consistent.
+        self.0.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
+impl enact_host::CombinedModel for SharedCombined {
+    fn root(&mut self) -> u32 {
+        0
+    }
+    fn action_count(&mut self) -> u32 {
+        self.lock().actions
+    }
+    fn step(&mut self, origin: u32, action: u32, seed: u64) -> Result<WitTransition, String> {
+        let t = Mdp::step(&mut *self.lock(), origin, action, seed).map_err(|e| e.to_string())?;
+        Ok(WitTransition {
+            next: t.next,
+            reward: t.reward,
+            terminal: t.terminal,
+            heuristic: t.heuristic,
+        })
+    }
+    fn heuristic(&mut self, target: u32) -> Result<Option<u32>, String> {
+        Mdp::heuristic(&mut *self.lock(), target).map_err(|e| e.to_string())
+    }
+    fn fingerprint(&mut self, target: u32) -> Result<u64, String> {
+        Mdp::fingerprint(&mut *self.lock(), target).map_err(|e| e.to_string())
+    }
+    fn release(&mut self, _nodes: Vec<u32>) {
+        // Nodes live until the next decision re-roots the model.
     }
 }

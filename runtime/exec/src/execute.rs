@@ -5,7 +5,7 @@
 //! simulates). The environment's step `t` draws its noise from `step_seed(seed, t)` and the
 //! planner's search `t` from its own stream of the same seed, so an execution replays exactly.
 
-use crate::combined::{Combined, Lifting, Node};
+use crate::combined::{Combined, Lifting, Node, SharedCombined};
 use crate::sim::{Relations, WorldSim};
 use crate::ExecError;
 use enact_planning::{astar, mix, uct, AstarConfig, Plan, UctConfig};
@@ -13,6 +13,7 @@ use enact_vfsm::{Binding, BitSet, Outcome, TraceRecord, VerbModel};
 use enact_worlds::fluents::GroundFluent;
 use enact_worlds::Vocabulary;
 use serde::Serialize;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// Which planner chooses the actions.
@@ -24,15 +25,30 @@ pub enum PlannerChoice {
     Uct(UctConfig),
 }
 
+/// Where the planner runs: linked natively, or as a planner component searching the combined
+/// model through the host.
+pub enum Planning<'a> {
+    /// A* or UCT linked natively.
+    Native(PlannerChoice),
+    /// A planner component.
+    Component(&'a mut enact_host::Planner),
+}
+
 /// An execution's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ExecConfig {
     /// Most steps (the paper: 30).
     pub horizon: u32,
-    /// The planner.
-    pub planner: PlannerChoice,
     /// The run's seed: start-state sampling, world noise, planner draws.
     pub seed: u64,
+}
+
+/// The planner's own copy of the world and the relations (it only simulates).
+pub struct PlannerModel {
+    /// The world simulator.
+    pub world: Box<dyn WorldSim + Send>,
+    /// The relation extractor.
+    pub relations: Box<dyn Relations + Send>,
 }
 
 /// One step of an execution.
@@ -122,17 +138,19 @@ fn names(set: &BitSet, fluents: &[GroundFluent], vocabulary: &Vocabulary) -> Vec
         .collect()
 }
 
-/// Runs Algorithm 2 once. `env` is acted in; `sim` is the planner's model of the same scenario.
+/// Runs Algorithm 2 once. `env` is acted in and observed with `relations`; the planner
+/// searches its own [`PlannerModel`] of the same scenario.
 pub fn execute(
     env: &mut dyn WorldSim,
-    sim: &mut dyn WorldSim,
     relations: &mut dyn Relations,
-    verb: &VerbModel,
+    mut model: PlannerModel,
+    verb: Arc<VerbModel>,
     binding: &Binding,
     config: &ExecConfig,
+    planning: &mut Planning<'_>,
 ) -> Result<Execution, ExecError> {
     let vocabulary = env.vocabulary()?;
-    if sim.vocabulary()? != vocabulary {
+    if model.world.vocabulary()? != vocabulary {
         return Err(ExecError::Binding(
             "the planner's world model does not match the environment".into(),
         ));
@@ -145,7 +163,12 @@ pub fn execute(
         }
     }
     let fluents = relations.declare(&vocabulary)?;
-    let lifting = Lifting::new(&fluents, &vocabulary, verb, binding);
+    if model.relations.declare(&vocabulary)? != fluents {
+        return Err(ExecError::Binding(
+            "the planner's relations differ from the environment's".into(),
+        ));
+    }
+    let lifting = Arc::new(Lifting::new(&fluents, &vocabulary, &verb, binding));
     let actions = vocabulary.actions.len() as u32;
     let idle = vocabulary
         .actions
@@ -155,8 +178,21 @@ pub fn execute(
     let render_rel = |n: &Node| verb.table().render_set(&n.relational, verb.signature());
 
     let start = env.reset(config.seed)?;
+    // The planner's world instance must know the scenario too (a component learns it here).
+    model.world.reset(config.seed)?;
     let start_fluents = relations.extract(None, &start)?;
-    let mut node = Node::start(verb, &lifting, start.clone(), start_fluents.clone());
+    let mut node = Node::start(&verb, &lifting, start.clone(), start_fluents.clone());
+    let combined = Arc::new(Mutex::new(Combined::new(
+        model.world,
+        model.relations,
+        verb.clone(),
+        lifting.clone(),
+        actions,
+        node.clone(),
+    )));
+    if let Planning::Component(p) = planning {
+        p.set_combined_model(Box::new(SharedCombined(combined.clone())));
+    }
     let mut execution = Execution {
         verb: verb.signature().to_string(),
         binding: binding.display(verb.signature()),
@@ -173,24 +209,39 @@ pub fn execute(
         }
         let remaining = config.horizon - t;
         let clock = Instant::now();
-        let plan: Plan = {
-            let mut model = Combined::new(sim, relations, verb, &lifting, actions, node.clone());
-            match config.planner {
-                PlannerChoice::Astar(c) => astar(
-                    &mut model,
-                    AstarConfig {
-                        max_depth: c.max_depth.min(remaining),
-                        ..c
-                    },
-                )?,
-                PlannerChoice::Uct(c) => uct(
-                    &mut model,
-                    UctConfig {
-                        max_depth: c.max_depth.min(remaining),
-                        seed: mix(config.seed ^ 0x5EED_0F_91A4, u64::from(t)),
-                        ..c
-                    },
-                )?,
+        let search_seed = mix(config.seed ^ 0x5EED_0F_91A4, u64::from(t));
+        combined
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .reroot(node.clone());
+        let plan: Plan = match planning {
+            Planning::Native(choice) => {
+                let mut model = combined.lock().unwrap_or_else(|p| p.into_inner());
+                match *choice {
+                    PlannerChoice::Astar(c) => astar(
+                        &mut *model,
+                        AstarConfig {
+                            max_depth: c.max_depth.min(remaining),
+                            ..c
+                        },
+                    )?,
+                    PlannerChoice::Uct(c) => uct(
+                        &mut *model,
+                        UctConfig {
+                            max_depth: c.max_depth.min(remaining),
+                            seed: search_seed,
+                            ..c
+                        },
+                    )?,
+                }
+            }
+            Planning::Component(p) => {
+                let plan = p.recommend(search_seed)?;
+                Plan {
+                    actions: plan.actions,
+                    expanded: plan.expanded,
+                    reaches_goal: plan.reaches_goal,
+                }
             }
         };
         let planning_ms = clock.elapsed().as_secs_f64() * 1e3;
@@ -201,7 +252,12 @@ pub fn execute(
             enact_worlds::step_seed(config.seed, u64::from(t)),
         )?;
         let observed = relations.extract(Some(&node.state), &state)?;
-        node = node.then(verb, &lifting, state, observed);
+        if action >= actions {
+            return Err(ExecError::Binding(format!(
+                "the planner chose action {action}, which does not exist"
+            )));
+        }
+        node = node.then(&verb, &lifting, state, observed);
         tracing::debug!(step = t + 1, action = %vocabulary.actions[action as usize], outcome = %node.outcome, ?node.heuristic, "step");
         execution.steps.push(StepRecord {
             step: t + 1,

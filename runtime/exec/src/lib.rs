@@ -12,7 +12,9 @@ pub mod ground_truth;
 pub mod sim;
 
 pub use combined::Combined;
-pub use execute::{execute, ExecConfig, Execution, PlannerChoice, StepRecord};
+pub use execute::{
+    execute, ExecConfig, Execution, PlannerChoice, PlannerModel, Planning, StepRecord,
+};
 pub use sim::{
     ComponentRelations, ComponentWorld, NativeRelations, NativeWorld, Relations, WorldSim,
 };

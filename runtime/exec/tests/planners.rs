@@ -3,6 +3,7 @@
 
 use enact_exec::{
     execute, ground_truth, ExecConfig, Execution, NativeRelations, NativeWorld, PlannerChoice,
+    PlannerModel, Planning,
 };
 use enact_planning::{AstarConfig, UctConfig};
 use enact_vfsm::{Binding, Outcome};
@@ -32,21 +33,22 @@ fn run(path: &Path, planner: PlannerChoice, seed: u64) -> Execution {
         .collect::<Vec<_>>()
         .join(",");
     let binding = Binding::parse(&binding, verb.signature()).unwrap();
-    let mut env = NativeWorld {
-        scenario: scenario.clone(),
+    let model = PlannerModel {
+        world: Box::new(NativeWorld {
+            scenario: scenario.clone(),
+        }),
+        relations: Box::new(NativeRelations::default()),
     };
-    let mut sim = NativeWorld { scenario };
+    let mut env = NativeWorld { scenario };
+    let config = ExecConfig { horizon: 30, seed };
     execute(
         &mut env,
-        &mut sim,
         &mut NativeRelations::default(),
-        &verb,
+        model,
+        std::sync::Arc::new(verb),
         &binding,
-        &ExecConfig {
-            horizon: 30,
-            planner,
-            seed,
-        },
+        &config,
+        &mut Planning::Native(planner),
     )
     .unwrap()
 }

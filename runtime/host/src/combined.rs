@@ -17,6 +17,8 @@ pub trait CombinedModel: Send {
     fn step(&mut self, origin: Node, action: u32, seed: u64) -> Result<Transition, String>;
     /// Φ at a node.
     fn heuristic(&mut self, target: Node) -> Result<Option<u32>, String>;
+    /// A fingerprint of a node's state, for duplicate detection.
+    fn fingerprint(&mut self, target: Node) -> Result<u64, String>;
     /// Nodes the planner no longer needs.
     fn release(&mut self, nodes: Vec<Node>);
 }
@@ -46,6 +48,11 @@ impl combined_model::Host for HostState {
     fn heuristic(&mut self, target: Node) -> wasmtime::Result<Option<u32>> {
         self.combined()?
             .heuristic(target)
+            .map_err(wasmtime::Error::msg)
+    }
+    fn fingerprint(&mut self, target: Node) -> wasmtime::Result<u64> {
+        self.combined()?
+            .fingerprint(target)
             .map_err(wasmtime::Error::msg)
     }
     fn release(&mut self, nodes: Vec<Node>) -> wasmtime::Result<()> {

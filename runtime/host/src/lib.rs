@@ -14,6 +14,7 @@ pub mod extractor;
 pub mod instance;
 pub mod kind;
 pub mod learner;
+pub mod planner;
 pub mod sandbox;
 pub mod world;
 
@@ -24,5 +25,6 @@ pub use extractor::FluentExtractor;
 pub use instance::{Instance, Loaded, Runtime};
 pub use kind::{Kind, WIT_PACKAGE};
 pub use learner::{VerbHandle, VerbLearner};
+pub use planner::Planner;
 pub use sandbox::{DirGrant, Grants, NetworkGrant, Sandbox};
 pub use world::WorldModel;
