@@ -311,6 +311,11 @@ fn demo_teaches_composes_and_recognises() {
         text.contains("go-via       incomplete under every binding"),
         "{text}"
     );
+    assert!(
+        text.contains("== Carrying out the learned go in worlds/scenarios/2d/go/06.toml"),
+        "{text}"
+    );
+    assert!(text.contains("  success in "), "{text}");
     for f in ["go.json", "go-via.json", "go.dot", "go-via.dot"] {
         assert!(out.path().join(f).exists(), "{f}");
     }

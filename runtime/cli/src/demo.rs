@@ -6,8 +6,16 @@ use crate::backend::{EngineChoice, Verbs};
 use crate::files;
 use crate::verb;
 use anyhow::Result;
+use enact_exec::{
+    execute, ComponentRelations, ComponentWorld, ExecConfig, NativeRelations, NativeWorld,
+    PlannerChoice, PlannerModel, Planning,
+};
+use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, WorldModel};
+use enact_planning::UctConfig;
+use enact_vfsm::Binding;
 use enact_vfsm::{Outcome, Signature, VerbModel};
 use std::path::Path;
+use std::sync::Arc;
 
 const GO_TRACES: &str = include_str!("../../../worlds/traces/go.jsonl");
 const JOURNEYS: [(&str, &str); 2] = [
@@ -21,6 +29,10 @@ const JOURNEYS: [(&str, &str); 2] = [
     ),
 ];
 const GO_VIA: &str = "go-via(R,W,T) = go(R,W) then go(R,T)";
+const SCENARIO: (&str, &str) = (
+    "worlds/scenarios/2d/go/06.toml",
+    include_str!("../../../worlds/scenarios/2d/go/06.toml"),
+);
 
 /// Runs the demo; with `out`, also saves the models and their DOT drawings there.
 pub fn run(engine: &EngineChoice, out: Option<&Path>) -> Result<()> {
@@ -82,6 +94,8 @@ pub fn run(engine: &EngineChoice, out: Option<&Path>) -> Result<()> {
             }
         }
     }
+    carry_out(engine, &verbs.save(go)?)?;
+
     if let Some(dir) = out {
         std::fs::create_dir_all(dir)?;
         for (v, name) in [(go, "go"), (via, "go-via")] {
@@ -94,5 +108,95 @@ pub fn run(engine: &EngineChoice, out: Option<&Path>) -> Result<()> {
         );
     }
     println!("\nNext: `enact verb show go.json --dot | dot -Tpng > go.png` draws a machine.");
+    Ok(())
+}
+
+/// Carries the learned `go` out in a 2D scenario with UCT (Algorithm 2), step by step.
+fn carry_out(engine: &EngineChoice, saved_go: &str) -> Result<()> {
+    let (name, text) = SCENARIO;
+    let scenario = enact_worlds::Scenario::parse(text)?;
+    let go = VerbModel::from_json(saved_go)?;
+    let binding = Binding::parse("Robot=agent,Target=place1", go.signature())?;
+    let config = ExecConfig {
+        horizon: 30,
+        seed: 1,
+    };
+    println!(
+        "\n== Carrying out the learned go in {name}: {} (UCT, 500 simulations a step)\n",
+        scenario.description
+    );
+    let execution = match engine {
+        EngineChoice::Native => {
+            let model = PlannerModel {
+                world: Box::new(NativeWorld {
+                    scenario: scenario.clone(),
+                }),
+                relations: Box::new(NativeRelations::default()),
+            };
+            let mut env = NativeWorld { scenario };
+            let planner = PlannerChoice::Uct(UctConfig::default());
+            execute(
+                &mut env,
+                &mut NativeRelations::default(),
+                model,
+                Arc::new(go),
+                &binding,
+                &config,
+                &mut Planning::Native(planner),
+            )?
+        }
+        _ => {
+            let runtime = Runtime::new()?;
+            let load = |n: &str| -> Result<enact_host::Loaded> {
+                let b = enact_builtin_plugins::builtin(n)
+                    .ok_or_else(|| anyhow::anyhow!("built-in `{n}` missing"))?;
+                Ok(runtime.load_bytes(b.name, b.wasm)?)
+            };
+            let (worlds, spatial) = (load("worlds")?, load("spatial-fluents")?);
+            let world = || -> Result<ComponentWorld> {
+                Ok(ComponentWorld {
+                    world: WorldModel::new(&worlds, Sandbox::default(), vec![])?,
+                    scenario: text.to_string(),
+                })
+            };
+            let relations = || -> Result<ComponentRelations> {
+                Ok(ComponentRelations {
+                    extractor: FluentExtractor::new(&spatial, Sandbox::default(), vec![])?,
+                })
+            };
+            let mut planner = Planner::new(&load("uct")?, Sandbox::default(), vec![])?;
+            let model = PlannerModel {
+                world: Box::new(world()?),
+                relations: Box::new(relations()?),
+            };
+            let (mut env, mut env_relations) = (world()?, relations()?);
+            execute(
+                &mut env,
+                &mut env_relations,
+                model,
+                Arc::new(go),
+                &binding,
+                &config,
+                &mut Planning::Component(&mut planner),
+            )?
+        }
+    };
+    for s in &execution.steps {
+        let phi = s.heuristic.map_or("∞".to_string(), |h| h.to_string());
+        println!(
+            "  step {:>2}: {:<14} Φ={phi:<2} {:<10} {}",
+            s.step,
+            s.action,
+            s.outcome.to_string(),
+            s.relational.join(", ")
+        );
+    }
+    println!(
+        "\n  {} in {} steps ({:.0} ms of planning). The agent learned go from nine labelled traces and",
+        execution.outcome,
+        execution.steps.len(),
+        execution.planning_ms()
+    );
+    println!("  no demonstration in this world; the machine's stages guide the search.");
     Ok(())
 }
