@@ -31,12 +31,24 @@ fn bits(s: &[f64]) -> Vec<u64> {
 #[test]
 fn two_instances_and_native_code_agree_bit_for_bit() {
     let runtime = Runtime::new().unwrap();
-    for rel in [
-        "3d/deliver/01.toml",
-        "3d/go/05.toml",
-        "2d/intercept/01.toml",
-        "2d/go/07.toml",
-    ] {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../worlds/scenarios");
+    let mut all = Vec::new();
+    for world in ["2d", "3d"] {
+        for verb in std::fs::read_dir(root.join(world)).unwrap() {
+            for file in std::fs::read_dir(verb.unwrap().path()).unwrap() {
+                all.push(
+                    file.unwrap()
+                        .path()
+                        .strip_prefix(&root)
+                        .unwrap()
+                        .display()
+                        .to_string(),
+                );
+            }
+        }
+    }
+    assert!(all.len() >= 50);
+    for rel in &all {
         let text = scenario(rel);
         let native = enact_worlds::Scenario::parse(&text).unwrap();
         let (mut a, mut b) = (world(&runtime), world(&runtime));

@@ -200,7 +200,10 @@ impl Extractor {
     }
 
     fn centre_distance(&self, s: &[f64], a: usize, b: usize) -> f64 {
-        (self.get(s, b, AX) - self.get(s, a, AX)).hypot(self.get(s, b, AY) - self.get(s, a, AY))
+        libm::hypot(
+            self.get(s, b, AX) - self.get(s, a, AX),
+            self.get(s, b, AY) - self.get(s, a, AY),
+        )
     }
 
     fn radius(&self, s: &[f64], o: usize) -> f64 {
@@ -216,10 +219,13 @@ impl Extractor {
                 self.get(s, a, AY) - self.get(s, b, AY),
             );
             let h = self.get(s, b, AH);
-            let (lx, ly) = (dx * h.cos() + dy * h.sin(), -dx * h.sin() + dy * h.cos());
+            let (lx, ly) = (
+                dx * libm::cos(h) + dy * libm::sin(h),
+                -dx * libm::sin(h) + dy * libm::cos(h),
+            );
             let ox = (lx.abs() - self.get(s, b, AR)).max(0.0);
             let oy = (ly.abs() - self.get(s, b, AHY)).max(0.0);
-            return ox.hypot(oy) - self.radius(s, a);
+            return libm::hypot(ox, oy) - self.radius(s, a);
         }
         self.centre_distance(s, a, b) - self.radius(s, a) - self.radius(s, b)
     }
@@ -272,9 +278,10 @@ impl Extractor {
                 Relation::Carrying => {
                     self.held_by(current, b) == (a + 1) as f64
                         && previous.is_some_and(|p| {
-                            (self.get(current, a, AX) - self.get(p, a, AX))
-                                .hypot(self.get(current, a, AY) - self.get(p, a, AY))
-                                > MOVE_EPSILON
+                            libm::hypot(
+                                self.get(current, a, AX) - self.get(p, a, AX),
+                                self.get(current, a, AY) - self.get(p, a, AY),
+                            ) > MOVE_EPSILON
                         })
                 }
                 Relation::At => {
@@ -284,7 +291,10 @@ impl Extractor {
                             self.get(current, a, AY) - self.get(current, b, AY),
                         );
                         let h = self.get(current, b, AH);
-                        let (lx, ly) = (dx * h.cos() + dy * h.sin(), -dx * h.sin() + dy * h.cos());
+                        let (lx, ly) = (
+                            dx * libm::cos(h) + dy * libm::sin(h),
+                            -dx * libm::sin(h) + dy * libm::cos(h),
+                        );
                         lx.abs() <= self.get(current, b, AR)
                             && ly.abs() <= self.get(current, b, AHY)
                     }
@@ -298,8 +308,10 @@ impl Extractor {
     }
 
     fn band(&self, s: &[f64], a: usize, b: usize) -> Relation {
-        let bearing = (self.get(s, b, AY) - self.get(s, a, AY))
-            .atan2(self.get(s, b, AX) - self.get(s, a, AX));
+        let bearing = libm::atan2(
+            self.get(s, b, AY) - self.get(s, a, AY),
+            self.get(s, b, AX) - self.get(s, a, AX),
+        );
         let rel = crate::wrap_angle(bearing - self.get(s, a, AH));
         if rel.abs() <= FRAC_PI_4 {
             Relation::InFrontOf

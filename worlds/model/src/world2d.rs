@@ -14,7 +14,6 @@
 
 use crate::scenario::Scenario;
 use crate::{rng, wrap_angle};
-use rand_distr::{Distribution, Normal};
 use rapier3d::prelude::*;
 
 /// The classes of the 2D world.
@@ -116,14 +115,9 @@ pub fn step(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f
     let mut r = rng(seed);
     let (mut speed_factor, mut heading_noise) = (1.0, 0.0);
     if action != 0 {
-        // Both distributions have fixed, valid parameters.
-        if let (Ok(s), Ok(h)) = (
-            Normal::new(1.0, SPEED_NOISE),
-            Normal::new(0.0, HEADING_NOISE),
-        ) {
-            speed_factor = s.sample(&mut r);
-            heading_noise = h.sample(&mut r);
-        }
+        let (a, b) = standard_normals(&mut r);
+        speed_factor = 1.0 + SPEED_NOISE * a;
+        heading_noise = HEADING_NOISE * b;
     }
     let duration = TICKS as f64 * TICK;
     let turn_total = turn * TURN_RATE * duration + heading_noise;
@@ -154,14 +148,18 @@ pub fn step(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f
     for tick in 0..TICKS {
         if let Some(c) = controlled {
             let h = heading0 + turn_total * (tick as f64 + 0.5) / TICKS as f64;
-            let v = Vector::new((speed * h.cos()) as Real, (speed * h.sin()) as Real, 0.0);
+            let v = Vector::new(
+                (speed * libm::cos(h)) as Real,
+                (speed * libm::sin(h)) as Real,
+                0.0,
+            );
             world.bodies[handles[c]].set_linvel(v, true);
         }
         for i in (0..n).filter(|&i| class(i) == "enemy") {
             let p = world.bodies[handles[i]].translation();
             let s = &state[i * STRIDE..(i + 1) * STRIDE];
             let (dx, dy) = (s[GOAL_X] - p.x as f64, s[GOAL_Y] - p.y as f64);
-            let d = dx.hypot(dy);
+            let d = libm::hypot(dx, dy);
             let v = if d < 1e-6 {
                 Vector::ZERO
             } else {
@@ -181,9 +179,21 @@ pub fn step(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f
         s[Y] = p.y as f64;
         if Some(i) == controlled {
             s[HEADING] = wrap_angle(heading0 + turn_total);
-        } else if class(i) == "enemy" && moved.0.hypot(moved.1) > 1e-6 {
-            s[HEADING] = moved.1.atan2(moved.0);
+        } else if class(i) == "enemy" && libm::hypot(moved.0, moved.1) > 1e-6 {
+            s[HEADING] = libm::atan2(moved.1, moved.0);
         }
     }
     next
+}
+
+/// Two independent standard normal draws (Box–Muller), computed with `libm` so that native and
+/// wasm builds draw the same bits for the same seed.
+fn standard_normals(r: &mut rand_pcg::Pcg64) -> (f64, f64) {
+    use rand::RngExt;
+    // (0, 1]: the logarithm must not see zero.
+    let u1: f64 = 1.0 - r.random::<f64>();
+    let u2: f64 = r.random::<f64>();
+    let radius = libm::sqrt(-2.0 * libm::log(u1));
+    let angle = std::f64::consts::TAU * u2;
+    (radius * libm::cos(angle), radius * libm::sin(angle))
 }

@@ -98,7 +98,7 @@ fn side_gap(state: &[f64], a: usize, b: usize) -> f64 {
     );
     let ra = attr(state, a, HX).max(attr(state, a, HY));
     let rb = attr(state, b, HX).max(attr(state, b, HY));
-    dx.hypot(dy) - ra - rb
+    libm::hypot(dx, dy) - ra - rb
 }
 
 /// One action. The caller has checked the state's length and the action's range.
@@ -119,8 +119,10 @@ pub fn step(scenario: &Scenario, state: &[f64], action: u32) -> Vec<f64> {
                 .filter(|&i| class(i) == "block" && attr(state, i, HELD_BY) == 0.0)
                 .filter(|&i| side_gap(state, robot, i) <= REACH)
                 .filter(|&i| {
-                    let bearing = (attr(state, i, Y) - attr(state, robot, Y))
-                        .atan2(attr(state, i, X) - attr(state, robot, X));
+                    let bearing = libm::atan2(
+                        attr(state, i, Y) - attr(state, robot, Y),
+                        attr(state, i, X) - attr(state, robot, X),
+                    );
                     wrap_angle(bearing - heading).abs() <= FRAC_PI_4
                 })
                 .min_by(|&a, &b| side_gap(state, robot, a).total_cmp(&side_gap(state, robot, b)));
@@ -134,8 +136,8 @@ pub fn step(scenario: &Scenario, state: &[f64], action: u32) -> Vec<f64> {
             if let Some(b) = carried {
                 let reach = attr(state, robot, HX) + attr(state, b, HX) + 0.05;
                 let s = &mut next[b * STRIDE..(b + 1) * STRIDE];
-                s[X] = attr(state, robot, X) + reach * heading.cos();
-                s[Y] = attr(state, robot, Y) + reach * heading.sin();
+                s[X] = attr(state, robot, X) + reach * libm::cos(heading);
+                s[Y] = attr(state, robot, Y) + reach * libm::sin(heading);
                 s[Z] = s[HZ];
                 s[HELD_BY] = 0.0;
             }
@@ -184,7 +186,11 @@ pub fn step(scenario: &Scenario, state: &[f64], action: u32) -> Vec<f64> {
         let h = yaw(b.rotation());
         let vz = b.linvel().z;
         b.set_linvel(
-            Vector::new((speed * h.cos()) as Real, (speed * h.sin()) as Real, vz),
+            Vector::new(
+                (speed * libm::cos(h)) as Real,
+                (speed * libm::sin(h)) as Real,
+                vz,
+            ),
             true,
         );
         b.set_angvel(Vector::new(0.0, 0.0, turn_rate as Real), true);
@@ -233,5 +239,5 @@ fn ride(state: &mut [f64], robot: usize, block: usize) {
 /// The heading (rotation about `z`) of a body.
 fn yaw(rotation: &Rotation) -> f64 {
     let forward = *rotation * Vector::X;
-    (forward.y as f64).atan2(forward.x as f64)
+    libm::atan2(forward.y as f64, forward.x as f64)
 }
