@@ -6,16 +6,11 @@ use crate::backend::{EngineChoice, Verbs};
 use crate::files;
 use crate::verb;
 use anyhow::Result;
-use enact_exec::{
-    execute, ComponentRelations, ComponentWorld, ExecConfig, NativeRelations, NativeWorld,
-    PlannerChoice, PlannerModel, Planning,
-};
-use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, WorldModel};
+use enact_exec::{ExecConfig, PlannerChoice};
 use enact_planning::UctConfig;
 use enact_vfsm::Binding;
 use enact_vfsm::{Outcome, Signature, VerbModel};
 use std::path::Path;
-use std::sync::Arc;
 
 const GO_TRACES: &str = include_str!("../../../worlds/traces/go.jsonl");
 const JOURNEYS: [(&str, &str); 2] = [
@@ -125,62 +120,10 @@ fn carry_out(engine: &EngineChoice, saved_go: &str) -> Result<()> {
         "\n== Carrying out the learned go in {name}: {} (UCT, 500 simulations a step)\n",
         scenario.description
     );
-    let execution = match engine {
-        EngineChoice::Native => {
-            let model = PlannerModel {
-                world: Box::new(NativeWorld {
-                    scenario: scenario.clone(),
-                }),
-                relations: Box::new(NativeRelations::default()),
-            };
-            let mut env = NativeWorld { scenario };
-            let planner = PlannerChoice::Uct(UctConfig::default());
-            execute(
-                &mut env,
-                &mut NativeRelations::default(),
-                model,
-                Arc::new(go),
-                &binding,
-                &config,
-                &mut Planning::Native(planner),
-            )?
-        }
-        _ => {
-            let runtime = Runtime::new()?;
-            let load = |n: &str| -> Result<enact_host::Loaded> {
-                let b = enact_builtin_plugins::builtin(n)
-                    .ok_or_else(|| anyhow::anyhow!("built-in `{n}` missing"))?;
-                Ok(runtime.load_bytes(b.name, b.wasm)?)
-            };
-            let (worlds, spatial) = (load("worlds")?, load("spatial-fluents")?);
-            let world = || -> Result<ComponentWorld> {
-                Ok(ComponentWorld {
-                    world: WorldModel::new(&worlds, Sandbox::default(), vec![])?,
-                    scenario: text.to_string(),
-                })
-            };
-            let relations = || -> Result<ComponentRelations> {
-                Ok(ComponentRelations {
-                    extractor: FluentExtractor::new(&spatial, Sandbox::default(), vec![])?,
-                })
-            };
-            let mut planner = Planner::new(&load("uct")?, Sandbox::default(), vec![])?;
-            let model = PlannerModel {
-                world: Box::new(world()?),
-                relations: Box::new(relations()?),
-            };
-            let (mut env, mut env_relations) = (world()?, relations()?);
-            execute(
-                &mut env,
-                &mut env_relations,
-                model,
-                Arc::new(go),
-                &binding,
-                &config,
-                &mut Planning::Component(&mut planner),
-            )?
-        }
-    };
+    let planner = PlannerChoice::Uct(UctConfig::default());
+    let native = matches!(engine, EngineChoice::Native);
+    let execution =
+        crate::execute::run_execution(native, text, &scenario, go, &binding, planner, &config)?;
     for s in &execution.steps {
         let phi = s.heuristic.map_or("∞".to_string(), |h| h.to_string());
         println!(

@@ -3,8 +3,8 @@
 use crate::files;
 use anyhow::{anyhow, bail, Context, Result};
 use enact_exec::{
-    execute, ground_truth, ComponentRelations, ComponentWorld, ExecConfig, NativeRelations,
-    NativeWorld, PlannerChoice, PlannerModel, Planning,
+    execute, ground_truth, ComponentRelations, ComponentWorld, ExecConfig, Execution,
+    NativeRelations, NativeWorld, PlannerChoice, PlannerModel, Planning,
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, WorldModel};
 use enact_planning::{AstarConfig, UctConfig};
@@ -83,74 +83,15 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
     };
     let is_astar = matches!(planner, PlannerChoice::Astar(_));
 
-    let execution = if args.native {
-        let model = PlannerModel {
-            world: Box::new(NativeWorld {
-                scenario: scenario.clone(),
-            }),
-            relations: Box::new(NativeRelations::default()),
-        };
-        let mut env = NativeWorld {
-            scenario: scenario.clone(),
-        };
-        let mut relations = NativeRelations::default();
-        execute(
-            &mut env,
-            &mut relations,
-            model,
-            Arc::new(verb),
-            &binding,
-            &config,
-            &mut Planning::Native(planner),
-        )?
-    } else {
-        let runtime = Runtime::new()?;
-        let load = |name: &str| -> Result<enact_host::Loaded> {
-            let b = enact_builtin_plugins::builtin(name)
-                .ok_or_else(|| anyhow!("built-in plugin `{name}` is missing"))?;
-            Ok(runtime.load_bytes(b.name, b.wasm)?)
-        };
-        let (worlds, spatial) = (load("worlds")?, load("spatial-fluents")?);
-        let world = || -> Result<ComponentWorld> {
-            Ok(ComponentWorld {
-                world: WorldModel::new(&worlds, Sandbox::default(), vec![])?,
-                scenario: text.clone(),
-            })
-        };
-        let relations = || -> Result<ComponentRelations> {
-            Ok(ComponentRelations {
-                extractor: FluentExtractor::new(&spatial, Sandbox::default(), vec![])?,
-            })
-        };
-        let (name, settings): (&str, Vec<(String, String)>) = match planner {
-            PlannerChoice::Astar(c) => (
-                "astar",
-                vec![("max-expansions".into(), c.max_expansions.to_string())],
-            ),
-            PlannerChoice::Uct(c) => (
-                "uct",
-                vec![
-                    ("gamma".into(), c.gamma.to_string()),
-                    ("iterations".into(), c.iterations.to_string()),
-                ],
-            ),
-        };
-        let mut planner = Planner::new(&load(name)?, Sandbox::default(), settings)?;
-        let model = PlannerModel {
-            world: Box::new(world()?),
-            relations: Box::new(relations()?),
-        };
-        let (mut env, mut env_relations) = (world()?, relations()?);
-        execute(
-            &mut env,
-            &mut env_relations,
-            model,
-            Arc::new(verb),
-            &binding,
-            &config,
-            &mut Planning::Component(&mut planner),
-        )?
-    };
+    let execution = run_execution(
+        args.native,
+        &text,
+        &scenario,
+        verb,
+        &binding,
+        planner,
+        &config,
+    )?;
     if let Some(path) = args.save_trace {
         let mut record = execution.trace();
         record.label = None;
@@ -187,4 +128,84 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
     );
     println!("{}", execution.outcome);
     Ok(())
+}
+
+/// Runs Algorithm 2 once, with the world, the relations and the planner linked natively
+/// (`native`) or as the built-in components.
+pub fn run_execution(
+    native: bool,
+    text: &str,
+    scenario: &Scenario,
+    verb: VerbModel,
+    binding: &Binding,
+    planner: PlannerChoice,
+    config: &ExecConfig,
+) -> Result<Execution> {
+    if native {
+        let model = PlannerModel {
+            world: Box::new(NativeWorld {
+                scenario: scenario.clone(),
+            }),
+            relations: Box::new(NativeRelations::default()),
+        };
+        let mut env = NativeWorld {
+            scenario: scenario.clone(),
+        };
+        let mut relations = NativeRelations::default();
+        return Ok(execute(
+            &mut env,
+            &mut relations,
+            model,
+            Arc::new(verb),
+            binding,
+            config,
+            &mut Planning::Native(planner),
+        )?);
+    }
+    let runtime = Runtime::new()?;
+    let load = |name: &str| -> Result<enact_host::Loaded> {
+        let b = enact_builtin_plugins::builtin(name)
+            .ok_or_else(|| anyhow!("built-in plugin `{name}` is missing"))?;
+        Ok(runtime.load_bytes(b.name, b.wasm)?)
+    };
+    let (worlds, spatial) = (load("worlds")?, load("spatial-fluents")?);
+    let world = || -> Result<ComponentWorld> {
+        Ok(ComponentWorld {
+            world: WorldModel::new(&worlds, Sandbox::default(), vec![])?,
+            scenario: text.to_string(),
+        })
+    };
+    let relations = || -> Result<ComponentRelations> {
+        Ok(ComponentRelations {
+            extractor: FluentExtractor::new(&spatial, Sandbox::default(), vec![])?,
+        })
+    };
+    let (name, settings): (&str, Vec<(String, String)>) = match planner {
+        PlannerChoice::Astar(c) => (
+            "astar",
+            vec![("max-expansions".into(), c.max_expansions.to_string())],
+        ),
+        PlannerChoice::Uct(c) => (
+            "uct",
+            vec![
+                ("gamma".into(), c.gamma.to_string()),
+                ("iterations".into(), c.iterations.to_string()),
+            ],
+        ),
+    };
+    let mut planner = Planner::new(&load(name)?, Sandbox::default(), settings)?;
+    let model = PlannerModel {
+        world: Box::new(world()?),
+        relations: Box::new(relations()?),
+    };
+    let (mut env, mut env_relations) = (world()?, relations()?);
+    Ok(execute(
+        &mut env,
+        &mut env_relations,
+        model,
+        Arc::new(verb),
+        binding,
+        config,
+        &mut Planning::Component(&mut planner),
+    )?)
 }

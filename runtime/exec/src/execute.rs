@@ -122,19 +122,7 @@ impl Execution {
 fn names(set: &BitSet, fluents: &[GroundFluent], vocabulary: &Vocabulary) -> Vec<String> {
     set.iter()
         .filter_map(|i| fluents.get(i as usize))
-        .map(|f| {
-            let args: Vec<&str> = f
-                .args
-                .iter()
-                .map(|&o| {
-                    vocabulary
-                        .objects
-                        .get(o as usize)
-                        .map_or("?", |(n, _)| n.as_str())
-                })
-                .collect();
-            format!("{}({})", f.predicate, args.join(","))
-        })
+        .map(|f| enact_worlds::fluents::render(f, vocabulary))
         .collect()
 }
 

@@ -326,21 +326,23 @@ impl Extractor {
 
     /// Renders fluent `i` over object names.
     pub fn render(&self, i: u32, vocabulary: &Vocabulary) -> String {
-        match self.fluents.get(i as usize) {
-            None => format!("#{i}"),
-            Some(f) => {
-                let args: Vec<&str> = f
-                    .args
-                    .iter()
-                    .map(|&o| {
-                        vocabulary
-                            .objects
-                            .get(o as usize)
-                            .map_or("?", |(n, _)| n.as_str())
-                    })
-                    .collect();
-                format!("{}({})", f.predicate, args.join(","))
-            }
-        }
+        self.fluents
+            .get(i as usize)
+            .map_or(format!("#{i}"), |f| render(f, vocabulary))
     }
+}
+
+/// A ground fluent over object names: `InFrontOf(robot,block2)`.
+pub fn render(fluent: &GroundFluent, vocabulary: &Vocabulary) -> String {
+    let args: Vec<&str> = fluent
+        .args
+        .iter()
+        .map(|&o| {
+            vocabulary
+                .objects
+                .get(o as usize)
+                .map_or("?", |(n, _)| n.as_str())
+        })
+        .collect();
+    format!("{}({})", fluent.predicate, args.join(","))
 }
