@@ -108,14 +108,6 @@ pub struct Machine {
     distance: Vec<u32>,
     /// For each entry state of a phase above 0: the states reachable from it.
     commit_scope: HashMap<StateId, BitSet>,
-    /// The tracker's copy of the edges, flat: edge `e`'s label is
-    /// `label_words[e * stride .. (e + 1) * stride]` and its target `edge_target[e]`; state `s`'s
-    /// edges are `edge_start[s] .. edge_start[s + 1]`. A subset test is then a loop over
-    /// `stride` words with no branching on how a label is stored.
-    stride: usize,
-    label_words: Vec<u64>,
-    edge_target: Vec<StateId>,
-    edge_start: Vec<u32>,
 }
 
 const UNREACHABLE: u32 = u32::MAX;
@@ -200,15 +192,10 @@ impl MachineBuilder {
             edges,
             starts,
             distance: Vec::new(),
-            stride: 0,
-            label_words: Vec::new(),
-            edge_target: Vec::new(),
-            edge_start: Vec::new(),
             commit_scope: HashMap::new(),
         };
         machine.distance = machine.compute_distances();
         machine.commit_scope = machine.compute_commit_scopes();
-        machine.flatten_edges();
         Ok(machine)
     }
 }
@@ -321,54 +308,30 @@ impl Machine {
         next: &mut ActiveSet,
     ) {
         next.clear();
-        let stride = self.stride;
-        // The observation padded (or cut) to the labels' width: bits beyond every label do not
-        // affect a subset test.
-        let mut obs = [0u64; 4];
-        let spilled: Vec<u64>;
-        let obs: &[u64] = if stride <= obs.len() {
-            for (o, w) in obs.iter_mut().zip(observed.words()) {
-                *o = *w;
-            }
-            &obs[..stride]
-        } else {
-            let mut v = observed.words().to_vec();
-            v.resize(stride, 0);
-            spilled = v;
-            &spilled
-        };
-        let matches = |e: usize| {
-            self.label_words[e * stride..(e + 1) * stride]
-                .iter()
-                .zip(obs)
-                .all(|(l, o)| l & !o == 0)
-        };
         for &s in active {
             let info = self.states[s as usize];
             if info.entry || matches!(info.kind, StateKind::Accepting | StateKind::Violation) {
                 next.push(s);
             }
-            let edges =
-                self.edge_start[s as usize] as usize..self.edge_start[s as usize + 1] as usize;
+            let out = &self.edges[s as usize];
             match mode {
                 MatchMode::AllMatching => {
-                    for e in edges {
-                        if matches(e) {
-                            next.push(self.edge_target[e]);
+                    for (label, to) in out {
+                        if label.is_subset(observed) {
+                            next.push(*to);
                         }
                     }
                 }
                 MatchMode::MostSpecific => {
-                    let out = &self.edges[s as usize];
-                    let best = edges
-                        .clone()
-                        .filter(|&e| matches(e))
-                        .map(|e| out[e - edges.start].0.len())
+                    let best = out
+                        .iter()
+                        .filter(|(l, _)| l.is_subset(observed))
+                        .map(|(l, _)| l.len())
                         .max();
                     if let Some(best) = best {
-                        for e in edges.clone() {
-                            if out[e - edges.start].0.len() == best && matches(e) {
-                                next.push(self.edge_target[e]);
+                        for (label, to) in out {
+                            if label.len() == best && label.is_subset(observed) {
+                                next.push(*to);
                             }
                         }
                     }
@@ -469,35 +432,6 @@ impl Machine {
             tracker.advance(observed);
         }
         tracker.outcome()
-    }
-
-    fn flatten_edges(&mut self) {
-        let stride = self
-            .edges
-            .iter()
-            .flatten()
-            .map(|(l, _)| l.words().len())
-            .max()
-            .unwrap_or(0)
-            .max(1);
-        let total: usize = self.edges.iter().map(Vec::len).sum();
-        let mut words = Vec::with_capacity(total * stride);
-        let mut targets = Vec::with_capacity(total);
-        let mut starts = Vec::with_capacity(self.edges.len() + 1);
-        for out in &self.edges {
-            starts.push(targets.len() as u32);
-            for (label, to) in out {
-                let w = label.words();
-                words.extend_from_slice(w);
-                words.extend(std::iter::repeat_n(0, stride - w.len()));
-                targets.push(*to);
-            }
-        }
-        starts.push(targets.len() as u32);
-        self.stride = stride;
-        self.label_words = words;
-        self.edge_target = targets;
-        self.edge_start = starts;
     }
 
     fn compute_distances(&self) -> Vec<u32> {
