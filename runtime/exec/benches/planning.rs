@@ -10,17 +10,18 @@
 //! Run with `cargo bench -p enact-exec --bench planning`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use enact_exec::combined::{Lifting, Node, SharedCombined};
 use enact_exec::{
-    execute, ground_truth, ComponentRelations, ComponentWorld, ExecConfig, Execution,
-    NativeRelations, NativeWorld, PlannerChoice, PlannerModel, Planning,
+    execute, ground_truth, Combined, ComponentRelations, ComponentWorld, ExecConfig, Execution,
+    NativeRelations, NativeWorld, PlannerChoice, PlannerModel, Planning, Relations, WorldSim,
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, WorldModel};
-use enact_planning::{AstarConfig, UctConfig};
+use enact_planning::{astar, uct, AstarConfig, UctConfig};
 use enact_vfsm::{Binding, Label, Outcome, VerbModel};
 use enact_worlds::Scenario;
 use std::hint::black_box;
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 fn scenario_text(rel: &str) -> String {
     std::fs::read_to_string(
@@ -69,106 +70,192 @@ fn native_run(
     .expect("execute")
 }
 
-struct Components {
-    runtime: Runtime,
+/// One decision's search problem, the same for both paths: the start of a scenario.
+struct Decision {
+    text: String,
+    scenario: Scenario,
+    verb: Arc<VerbModel>,
+    lifting: Arc<Lifting>,
+    root: Node,
+    actions: u32,
 }
 
-impl Components {
-    fn load(&self, name: &str) -> enact_host::Loaded {
-        let b = enact_builtin_plugins::builtin(name).expect("builtin");
-        self.runtime.load_bytes(b.name, b.wasm).expect("load")
+impl Decision {
+    fn new(rel: &str, verb: &str) -> Decision {
+        let text = scenario_text(rel);
+        let scenario = Scenario::parse(&text).expect("scenario");
+        let verb = Arc::new(ground_truth::load(scenario.world, verb).expect("ground truth"));
+        let vocabulary = enact_worlds::vocabulary(&scenario);
+        let mut relations = NativeRelations::default();
+        let fluents = relations.declare(&vocabulary).expect("declare");
+        let lifting = Arc::new(Lifting::new(
+            &fluents,
+            &vocabulary,
+            &verb,
+            &binding(&scenario, &verb),
+        ));
+        let state = enact_worlds::reset(&scenario, 0);
+        let observed = relations.extract(None, &state).expect("extract");
+        let root = Node::start(&verb, &lifting, state, observed);
+        Decision {
+            actions: vocabulary.actions.len() as u32,
+            text,
+            scenario,
+            verb,
+            lifting,
+            root,
+        }
     }
 
-    fn run(
+    fn combined(
         &self,
-        text: &str,
-        verb: &Arc<VerbModel>,
-        planner: &mut Planner,
-        horizon: u32,
-        seed: u64,
-    ) -> Execution {
-        let s = Scenario::parse(text).expect("scenario");
-        let (worlds, spatial) = (self.load("worlds"), self.load("spatial-fluents"));
-        let world = || ComponentWorld {
-            world: WorldModel::new(&worlds, Sandbox::default(), vec![]).expect("world"),
-            scenario: text.to_string(),
-        };
-        let relations = || ComponentRelations {
-            extractor: FluentExtractor::new(&spatial, Sandbox::default(), vec![]).expect("x"),
-        };
-        let model = PlannerModel {
-            world: Box::new(world()),
-            relations: Box::new(relations()),
-        };
-        let b = binding(&s, verb);
-        execute(
-            &mut world(),
-            &mut relations(),
-            model,
-            verb.clone(),
-            &b,
-            &ExecConfig { horizon, seed },
-            &mut Planning::Component(planner),
+        world: Box<dyn WorldSim + Send>,
+        relations: Box<dyn Relations + Send>,
+    ) -> Combined {
+        let mut relations = relations;
+        relations
+            .declare(&enact_worlds::vocabulary(&self.scenario))
+            .expect("declare");
+        Combined::new(
+            world,
+            relations,
+            self.verb.clone(),
+            self.lifting.clone(),
+            self.actions,
+            self.root.clone(),
         )
-        .expect("execute")
     }
+
+    fn native(&self) -> Combined {
+        self.combined(
+            Box::new(NativeWorld {
+                scenario: self.scenario.clone(),
+            }),
+            Box::new(NativeRelations::default()),
+        )
+    }
+
+    fn components(&self, runtime: &Runtime) -> Combined {
+        let load = |name: &str| {
+            let b = enact_builtin_plugins::builtin(name).expect("builtin");
+            runtime.load_bytes(b.name, b.wasm).expect("load")
+        };
+        let mut world = ComponentWorld {
+            world: WorldModel::new(&load("worlds"), Sandbox::default(), vec![]).expect("world"),
+            scenario: self.text.clone(),
+        };
+        world.reset(0).expect("reset");
+        let relations = ComponentRelations {
+            extractor: FluentExtractor::new(&load("spatial-fluents"), Sandbox::default(), vec![])
+                .expect("relations"),
+        };
+        self.combined(Box::new(world), Box::new(relations))
+    }
+}
+
+fn planner(runtime: &Runtime, name: &str, model: &Arc<Mutex<Combined>>) -> Planner {
+    let b = enact_builtin_plugins::builtin(name).expect("builtin");
+    let mut p = Planner::new(
+        &runtime.load_bytes(b.name, b.wasm).expect("load"),
+        Sandbox::default(),
+        vec![],
+    )
+    .expect("planner");
+    p.set_combined_model(Box::new(SharedCombined(model.clone())));
+    p
 }
 
 fn planning(c: &mut Criterion) {
-    let components = Components {
-        runtime: Runtime::new().expect("runtime"),
+    let runtime = Runtime::new().expect("runtime");
+    let go2d = Decision::new("2d/go/09.toml", "go");
+    let go3d = Decision::new("3d/go/12.toml", "go");
+    let uct_config = UctConfig {
+        seed: 3,
+        ..UctConfig::default()
     };
-    let go2d_text = scenario_text("2d/go/09.toml");
-    let go2d = Scenario::parse(&go2d_text).expect("scenario");
-    let go3d_text = scenario_text("3d/go/12.toml");
-    let go3d = Scenario::parse(&go3d_text).expect("scenario");
-    let go_2d = Arc::new(ground_truth::load(go2d.world, "go").expect("ground truth"));
-    let go_3d = Arc::new(ground_truth::load(go3d.world, "go").expect("ground truth"));
-    let uct = PlannerChoice::Uct(UctConfig::default());
-    let astar = PlannerChoice::Astar(AstarConfig::default());
-    let mut uct_component =
-        Planner::new(&components.load("uct"), Sandbox::default(), vec![]).expect("uct");
-    let mut astar_component =
-        Planner::new(&components.load("astar"), Sandbox::default(), vec![]).expect("astar");
+    let astar_config = AstarConfig::default();
+    let (mut uct_native, mut astar_native) = (go2d.native(), go3d.native());
+    let uct_shared = Arc::new(Mutex::new(go2d.components(&runtime)));
+    let astar_shared = Arc::new(Mutex::new(go3d.components(&runtime)));
+    let mut uct_component = planner(&runtime, "uct", &uct_shared);
+    let mut astar_component = planner(&runtime, "astar", &astar_shared);
+    let reroot =
+        |m: &Arc<Mutex<Combined>>, d: &Decision| m.lock().expect("lock").reroot(d.root.clone());
 
     let mut group = c.benchmark_group("decision");
     group.sample_size(10);
     group.bench_function("uct_2d_go_native", |b| {
-        b.iter(|| black_box(native_run(&go2d, &go_2d, uct, 1, 3)))
+        b.iter(|| {
+            uct_native.reroot(go2d.root.clone());
+            black_box(uct(&mut uct_native, uct_config).expect("uct"))
+        })
     });
     group.bench_function("uct_2d_go_wasm", |b| {
-        b.iter(|| black_box(components.run(&go2d_text, &go_2d, &mut uct_component, 1, 3)))
+        b.iter(|| {
+            reroot(&uct_shared, &go2d);
+            black_box(uct_component.recommend(3, 30).expect("uct"))
+        })
     });
     group.bench_function("astar_3d_go_native", |b| {
-        b.iter(|| black_box(native_run(&go3d, &go_3d, astar, 1, 0)))
+        b.iter(|| {
+            astar_native.reroot(go3d.root.clone());
+            black_box(astar(&mut astar_native, astar_config).expect("astar"))
+        })
     });
     group.bench_function("astar_3d_go_wasm", |b| {
-        b.iter(|| black_box(components.run(&go3d_text, &go_3d, &mut astar_component, 1, 0)))
+        b.iter(|| {
+            reroot(&astar_shared, &go3d);
+            black_box(astar_component.recommend(0, 30).expect("astar"))
+        })
     });
     group.finish();
 
-    // Expansions per second from one search each.
-    let e = native_run(&go3d, &go_3d, astar, 1, 0);
-    let w = components.run(&go3d_text, &go_3d, &mut astar_component, 1, 0);
-    let rate = |x: &Execution| x.steps[0].expanded as f64 / (x.steps[0].planning_ms / 1e3);
+    // Direct ratios (criterion reports each figure, not their ratio).
+    let time = |f: &mut dyn FnMut() -> u64| {
+        let mut best = (f64::MAX, 0);
+        for _ in 0..5 {
+            let t = std::time::Instant::now();
+            let n = f();
+            let elapsed = t.elapsed().as_secs_f64();
+            if elapsed < best.0 {
+                best = (elapsed, n);
+            }
+        }
+        best
+    };
+    let (tn, nn) = time(&mut || {
+        astar_native.reroot(go3d.root.clone());
+        astar(&mut astar_native, astar_config)
+            .expect("astar")
+            .expanded
+    });
+    let (tw, nw) = time(&mut || {
+        reroot(&astar_shared, &go3d);
+        astar_component.recommend(0, 30).expect("astar").expanded
+    });
     println!(
-        "A* on 3d/go/12 from the start: {} expansions; native {:.0} expansions/s, wasm {:.0} expansions/s ({:.2}x)",
-        e.steps[0].expanded,
-        rate(&e),
-        rate(&w),
-        rate(&e) / rate(&w)
+        "A* on 3d/go/12 from the start: {nn} expansions; native {:.0} expansions/s, wasm {:.0} expansions/s ({:.2}x slower in wasm; {nw} expansions)",
+        nn as f64 / tn,
+        nw as f64 / tw,
+        tw / tn
     );
-    let e = native_run(&go2d, &go_2d, uct, 1, 3);
-    let w = components.run(&go2d_text, &go_2d, &mut uct_component, 1, 3);
+    let (tn, _) = time(&mut || {
+        uct_native.reroot(go2d.root.clone());
+        uct(&mut uct_native, uct_config).expect("uct").expanded
+    });
+    let (tw, _) = time(&mut || {
+        reroot(&uct_shared, &go2d);
+        uct_component.recommend(3, 30).expect("uct").expanded
+    });
     println!(
-        "UCT on 2d/go/09, first decision (500 simulations): native {:.1} ms, wasm {:.1} ms ({:.2}x)",
-        e.steps[0].planning_ms,
-        w.steps[0].planning_ms,
-        w.steps[0].planning_ms / e.steps[0].planning_ms
+        "UCT on 2d/go/09, one decision of 500 simulations: native {:.1} ms, wasm {:.1} ms ({:.2}x)",
+        tn * 1e3,
+        tw * 1e3,
+        tw / tn
     );
 
     // go-via taught directly (learned from demonstrations) against go-via composed from go.
-    let composed = Arc::new(ground_truth::load(go2d.world, "go-via").expect("go-via"));
+    let composed = Arc::new(ground_truth::load(go2d.scenario.world, "go-via").expect("go-via"));
     let mut direct = VerbModel::new(composed.signature().clone());
     let vias: Vec<Scenario> = (1..=6)
         .map(|i| Scenario::parse(&scenario_text(&format!("2d/go-via/{i:02}.toml"))).expect("s"))
@@ -188,7 +275,7 @@ fn planning(c: &mut Criterion) {
         direct.learn(&demo.trace().states, label).expect("learn");
     }
     let direct = Arc::new(direct);
-    let mut report = |name: &str, verb: &Arc<VerbModel>| {
+    let report = |name: &str, verb: &Arc<VerbModel>| {
         let (mut ms, mut ok) = (0.0, 0);
         for (i, s) in vias.iter().enumerate() {
             let e = native_run(s, verb, via_uct, 30, i as u64);

@@ -224,7 +224,7 @@ pub fn execute(
                 }
             }
             Planning::Component(p) => {
-                let plan = p.recommend(search_seed)?;
+                let plan = p.recommend(search_seed, remaining)?;
                 Plan {
                     actions: plan.actions,
                     expanded: plan.expanded,

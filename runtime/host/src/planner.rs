@@ -35,9 +35,9 @@ impl Planner {
         self.instance.set_combined_model(model);
     }
 
-    /// One search from the combined model's root.
-    pub fn recommend(&mut self, seed: u64) -> Result<Plan, HostError> {
+    /// One search from the combined model's root, at most `max_depth` steps deep.
+    pub fn recommend(&mut self, seed: u64, max_depth: u32) -> Result<Plan, HostError> {
         self.instance
-            .call_fallible("recommend", |g, s| g.call_recommend(s, seed))
+            .call_fallible("recommend", |g, s| g.call_recommend(s, seed, max_depth))
     }
 }

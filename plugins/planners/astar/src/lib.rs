@@ -26,8 +26,9 @@ impl Guest for Astar {
         Ok(())
     }
 
-    fn recommend(_seed: u64) -> Result<Plan, PluginError> {
-        let Ok(plan) = astar(&mut HostModel, CONFIG.get());
+    fn recommend(_seed: u64, max_depth: u32) -> Result<Plan, PluginError> {
+        let c = CONFIG.get();
+        let Ok(plan) = astar(&mut HostModel, AstarConfig { max_depth: c.max_depth.min(max_depth), ..c });
         Ok(to_wit(plan))
     }
 }

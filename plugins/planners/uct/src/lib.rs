@@ -37,8 +37,9 @@ impl Guest for Uct {
         Ok(())
     }
 
-    fn recommend(seed: u64) -> Result<Plan, PluginError> {
-        let Ok(plan) = uct(&mut HostModel, UctConfig { seed, ..CONFIG.get() });
+    fn recommend(seed: u64, max_depth: u32) -> Result<Plan, PluginError> {
+        let c = CONFIG.get();
+        let Ok(plan) = uct(&mut HostModel, UctConfig { seed, max_depth: c.max_depth.min(max_depth), ..c });
         Ok(to_wit(plan))
     }
 }
