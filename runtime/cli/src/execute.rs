@@ -3,10 +3,10 @@
 use crate::files;
 use anyhow::{anyhow, bail, Context, Result};
 use enact_exec::{
-    execute, ground_truth, ComponentRelations, ComponentWorld, ExecConfig, Execution,
-    NativeRelations, NativeWorld, PlannerChoice, PlannerModel, Planning,
+    execute, ground_truth, ComponentRelations, ComponentVerb, ComponentWorld, ExecConfig,
+    Execution, NativeRelations, NativeWorld, PlannerChoice, PlannerModel, Planning, VerbMachine,
 };
-use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, WorldModel};
+use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, VerbLearner, WorldModel};
 use enact_planning::{AstarConfig, UctConfig};
 use enact_vfsm::{Binding, VerbModel};
 use enact_worlds::{Scenario, WorldKind};
@@ -152,11 +152,12 @@ pub fn run_execution(
             scenario: scenario.clone(),
         };
         let mut relations = NativeRelations::default();
+        let verb: Arc<dyn VerbMachine> = Arc::new(verb);
         return Ok(execute(
             &mut env,
             &mut relations,
             model,
-            Arc::new(verb),
+            verb,
             binding,
             config,
             &mut Planning::Native(planner),
@@ -199,11 +200,14 @@ pub fn run_execution(
         relations: Box::new(relations()?),
     };
     let (mut env, mut env_relations) = (world()?, relations()?);
+    // The verb is tracked by the verb-learner component too.
+    let learner = VerbLearner::new(&load("vfsm-learner")?, Sandbox::default(), vec![])?;
+    let verb: Arc<dyn VerbMachine> = Arc::new(ComponentVerb::load(learner, &verb.to_json())?);
     Ok(execute(
         &mut env,
         &mut env_relations,
         model,
-        Arc::new(verb),
+        verb,
         binding,
         config,
         &mut Planning::Component(&mut planner),

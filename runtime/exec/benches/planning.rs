@@ -13,7 +13,8 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use enact_exec::combined::{Lifting, Node, SharedCombined};
 use enact_exec::{
     execute, ground_truth, Combined, ComponentRelations, ComponentWorld, ExecConfig, Execution,
-    NativeRelations, NativeWorld, PlannerChoice, PlannerModel, Planning, Relations, WorldSim,
+    NativeRelations, NativeWorld, PlannerChoice, PlannerModel, Planning, Relations, VerbMachine,
+    WorldSim,
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, WorldModel};
 use enact_planning::{astar, uct, AstarConfig, UctConfig};
@@ -62,7 +63,7 @@ fn native_run(
         },
         &mut NativeRelations::default(),
         model,
-        verb.clone(),
+        verb.clone() as Arc<dyn VerbMachine>,
         &b,
         &ExecConfig { horizon, seed },
         &mut Planning::Native(planner),
@@ -96,7 +97,7 @@ impl Decision {
         ));
         let state = enact_worlds::reset(&scenario, 0);
         let observed = relations.extract(None, &state).expect("extract");
-        let root = Node::start(&verb, &lifting, state, observed);
+        let root = Node::start(verb.as_ref(), &lifting, state, observed).expect("start");
         Decision {
             actions: vocabulary.actions.len() as u32,
             text,
@@ -119,7 +120,7 @@ impl Decision {
         Combined::new(
             world,
             relations,
-            self.verb.clone(),
+            self.verb.clone() as Arc<dyn VerbMachine>,
             self.lifting.clone(),
             self.actions,
             self.root.clone(),

@@ -7,10 +7,11 @@
 //! otherwise; success and violation are terminal; the heuristic is Φ.
 
 use crate::sim::{Relations, WorldSim};
+use crate::verb::VerbMachine;
 use crate::ExecError;
 use enact_host::bindings::enact::plugin::combined_model::Transition as WitTransition;
 use enact_planning::{Mdp, Transition};
-use enact_vfsm::{ActiveSet, Atom, Binding, BitSet, Outcome, VerbModel};
+use enact_vfsm::{ActiveSet, Atom, Binding, BitSet, Outcome};
 use enact_worlds::fluents::GroundFluent;
 use enact_worlds::Vocabulary;
 use std::hash::{Hash, Hasher};
@@ -28,7 +29,7 @@ impl Lifting {
     pub fn new(
         fluents: &[GroundFluent],
         vocabulary: &Vocabulary,
-        verb: &VerbModel,
+        verb: &dyn VerbMachine,
         binding: &Binding,
     ) -> Lifting {
         let map = fluents
@@ -50,7 +51,7 @@ impl Lifting {
                 binding
                     .lift([&atom])
                     .iter()
-                    .filter_map(|p| verb.table().lookup(p))
+                    .filter_map(|p| verb.proposition(p))
                     .collect()
             })
             .collect();
@@ -88,43 +89,49 @@ pub struct Node {
 
 impl Node {
     /// The first node of an execution: the start state observed once.
-    pub fn start(verb: &VerbModel, lifting: &Lifting, state: Vec<f64>, fluents: BitSet) -> Node {
-        let m = verb.machine();
+    pub fn start(
+        verb: &dyn VerbMachine,
+        lifting: &Lifting,
+        state: Vec<f64>,
+        fluents: BitSet,
+    ) -> Result<Node, ExecError> {
         let relational = lifting.lift(&fluents);
-        let active = m.step(&m.initial(), &relational, verb.match_mode());
-        Node {
-            outcome: m.outcome(&active),
-            heuristic: m.heuristic(&active),
+        let active = verb.step(&verb.initial()?, &relational)?;
+        Ok(Node {
+            outcome: verb.outcome(&active)?,
+            heuristic: verb.heuristic(&active)?,
             state,
             fluents,
             relational,
             active,
-        }
+        })
     }
 
     /// The node after this one when the world moved to `state` showing `fluents`.
     pub fn then(
         &self,
-        verb: &VerbModel,
+        verb: &dyn VerbMachine,
         lifting: &Lifting,
         state: Vec<f64>,
         fluents: BitSet,
-    ) -> Node {
-        let m = verb.machine();
+    ) -> Result<Node, ExecError> {
         let relational = lifting.lift(&fluents);
-        let active = if relational == self.relational {
-            self.active.clone()
+        // Traces are compressed: a repeated relational state does not move the machine.
+        let (active, outcome, heuristic) = if relational == self.relational {
+            (self.active.clone(), self.outcome, self.heuristic)
         } else {
-            m.step(&self.active, &relational, verb.match_mode())
+            let active = verb.step(&self.active, &relational)?;
+            let (o, h) = (verb.outcome(&active)?, verb.heuristic(&active)?);
+            (active, o, h)
         };
-        Node {
-            outcome: m.outcome(&active),
-            heuristic: m.heuristic(&active),
+        Ok(Node {
+            outcome,
+            heuristic,
             state,
             fluents,
             relational,
             active,
-        }
+        })
     }
 }
 
@@ -133,7 +140,7 @@ impl Node {
 pub struct Combined {
     world: Box<dyn WorldSim + Send>,
     relations: Box<dyn Relations + Send>,
-    verb: Arc<VerbModel>,
+    verb: Arc<dyn VerbMachine>,
     lifting: Arc<Lifting>,
     actions: u32,
     nodes: Vec<Node>,
@@ -144,7 +151,7 @@ impl Combined {
     pub fn new(
         world: Box<dyn WorldSim + Send>,
         relations: Box<dyn Relations + Send>,
-        verb: Arc<VerbModel>,
+        verb: Arc<dyn VerbMachine>,
         lifting: Arc<Lifting>,
         actions: u32,
         root: Node,
@@ -214,7 +221,7 @@ impl Mdp for Combined {
         })?;
         let state = world.step(&from.state, action, seed)?;
         let fluents = relations.extract(Some(&from.state), &state)?;
-        let next = from.then(verb, lifting, state, fluents);
+        let next = from.then(verb.as_ref(), lifting, state, fluents)?;
         let t = Transition {
             next: self.nodes.len() as u32,
             reward: enact_vfsm::reward(next.outcome),

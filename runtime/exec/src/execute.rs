@@ -7,9 +7,10 @@
 
 use crate::combined::{Combined, Lifting, Node, SharedCombined};
 use crate::sim::{Relations, WorldSim};
+use crate::verb::VerbMachine;
 use crate::ExecError;
 use enact_planning::{astar, mix, uct, AstarConfig, Plan, UctConfig};
-use enact_vfsm::{Binding, BitSet, Outcome, TraceRecord, VerbModel};
+use enact_vfsm::{Binding, BitSet, Outcome, TraceRecord};
 use enact_worlds::fluents::GroundFluent;
 use enact_worlds::Vocabulary;
 use serde::Serialize;
@@ -132,7 +133,7 @@ pub fn execute(
     env: &mut dyn WorldSim,
     relations: &mut dyn Relations,
     mut model: PlannerModel,
-    verb: Arc<VerbModel>,
+    verb: Arc<dyn VerbMachine>,
     binding: &Binding,
     config: &ExecConfig,
     planning: &mut Planning<'_>,
@@ -156,20 +157,25 @@ pub fn execute(
             "the planner's relations differ from the environment's".into(),
         ));
     }
-    let lifting = Arc::new(Lifting::new(&fluents, &vocabulary, &verb, binding));
+    let lifting = Arc::new(Lifting::new(&fluents, &vocabulary, verb.as_ref(), binding));
     let actions = vocabulary.actions.len() as u32;
     let idle = vocabulary
         .actions
         .iter()
         .position(|a| a == "none" || a == "stop")
         .unwrap_or(0) as u32;
-    let render_rel = |n: &Node| verb.table().render_set(&n.relational, verb.signature());
+    let render_rel = |n: &Node| verb.render(&n.relational);
 
     let start = env.reset(config.seed)?;
     // The planner's world instance must know the scenario too (a component learns it here).
     model.world.reset(config.seed)?;
     let start_fluents = relations.extract(None, &start)?;
-    let mut node = Node::start(&verb, &lifting, start.clone(), start_fluents.clone());
+    let mut node = Node::start(
+        verb.as_ref(),
+        &lifting,
+        start.clone(),
+        start_fluents.clone(),
+    )?;
     let combined = Arc::new(Mutex::new(Combined::new(
         model.world,
         model.relations,
@@ -245,7 +251,7 @@ pub fn execute(
                 "the planner chose action {action}, which does not exist"
             )));
         }
-        node = node.then(&verb, &lifting, state, observed);
+        node = node.then(verb.as_ref(), &lifting, state, observed)?;
         tracing::debug!(step = t + 1, action = %vocabulary.actions[action as usize], outcome = %node.outcome, ?node.heuristic, "step");
         execution.steps.push(StepRecord {
             step: t + 1,

@@ -10,6 +10,7 @@ pub mod combined;
 pub mod execute;
 pub mod ground_truth;
 pub mod sim;
+pub mod verb;
 
 pub use combined::Combined;
 pub use execute::{
@@ -18,6 +19,7 @@ pub use execute::{
 pub use sim::{
     ComponentRelations, ComponentWorld, NativeRelations, NativeWorld, Relations, WorldSim,
 };
+pub use verb::{ComponentVerb, VerbMachine};
 
 use thiserror::Error;
 

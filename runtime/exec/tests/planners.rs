@@ -45,7 +45,7 @@ fn run(path: &Path, planner: PlannerChoice, seed: u64) -> Execution {
         &mut env,
         &mut NativeRelations::default(),
         model,
-        std::sync::Arc::new(verb),
+        std::sync::Arc::new(verb) as std::sync::Arc<dyn enact_exec::VerbMachine>,
         &binding,
         &config,
         &mut Planning::Native(planner),

@@ -1,0 +1,154 @@
+//! The verb as the combined model sees it: anything that numbers role-level propositions and
+//! tracks relational states. The VFSM natively ([`VerbModel`]), or any verb-learner component
+//! ([`ComponentVerb`]): the built-in VFSM learner, or a baseline's.
+
+use crate::ExecError;
+use enact_host::learner::{Outcome as WOutcome, Proposition as WProp};
+use enact_host::{VerbHandle, VerbLearner};
+use enact_vfsm::{ActiveSet, BitSet, Outcome, Proposition, PropositionTable, Signature, VerbModel};
+use std::sync::Mutex;
+
+/// A verb machine that the combined model can track.
+pub trait VerbMachine: Send + Sync {
+    /// The verb's signature.
+    fn signature(&self) -> &Signature;
+    /// The index of a role-level proposition in the relational states this verb reads;
+    /// `None` when the verb ignores it.
+    fn proposition(&self, p: &Proposition) -> Option<u32>;
+    /// A relational state as proposition strings.
+    fn render(&self, relational: &BitSet) -> Vec<String>;
+    /// The active set before any observation.
+    fn initial(&self) -> Result<ActiveSet, ExecError>;
+    /// The active set after observing `observed`.
+    fn step(&self, active: &[u32], observed: &BitSet) -> Result<ActiveSet, ExecError>;
+    /// The outcome of an active set.
+    fn outcome(&self, active: &[u32]) -> Result<Outcome, ExecError>;
+    /// Φ of an active set.
+    fn heuristic(&self, active: &[u32]) -> Result<Option<u32>, ExecError>;
+}
+
+impl VerbMachine for VerbModel {
+    fn signature(&self) -> &Signature {
+        VerbModel::signature(self)
+    }
+    fn proposition(&self, p: &Proposition) -> Option<u32> {
+        self.table().lookup(p)
+    }
+    fn render(&self, relational: &BitSet) -> Vec<String> {
+        self.table()
+            .render_set(relational, VerbModel::signature(self))
+    }
+    fn initial(&self) -> Result<ActiveSet, ExecError> {
+        Ok(self.machine().initial())
+    }
+    fn step(&self, active: &[u32], observed: &BitSet) -> Result<ActiveSet, ExecError> {
+        Ok(self.machine().step(active, observed, self.match_mode()))
+    }
+    fn outcome(&self, active: &[u32]) -> Result<Outcome, ExecError> {
+        Ok(self.machine().outcome(active))
+    }
+    fn heuristic(&self, active: &[u32]) -> Result<Option<u32>, ExecError> {
+        Ok(self.machine().heuristic(active))
+    }
+}
+
+struct Held {
+    learner: VerbLearner,
+    verb: VerbHandle,
+    table: PropositionTable,
+    declared: usize,
+}
+
+/// A verb held by a verb-learner component. Propositions are numbered on the host and
+/// declared to the component before it is asked to track.
+pub struct ComponentVerb {
+    signature: Signature,
+    held: Mutex<Held>,
+}
+
+impl ComponentVerb {
+    /// Loads a saved verb model into a verb-learner component.
+    pub fn load(mut learner: VerbLearner, saved: &str) -> Result<ComponentVerb, ExecError> {
+        let verb = learner.load(saved)?;
+        let signature = Signature::parse(&learner.signature(verb)?)
+            .map_err(|e| ExecError::Binding(e.to_string()))?;
+        Ok(ComponentVerb {
+            signature,
+            held: Mutex::new(Held {
+                learner,
+                verb,
+                table: PropositionTable::new(),
+                declared: 0,
+            }),
+        })
+    }
+
+    fn held(&self) -> std::sync::MutexGuard<'_, Held> {
+        // A poisoned lock means a panic mid-call elsewhere; the table stays consistent.
+        self.held.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn declared(&self) -> Result<std::sync::MutexGuard<'_, Held>, ExecError> {
+        let mut h = self.held();
+        if h.table.len() > h.declared {
+            let all: Vec<WProp> = h
+                .table
+                .propositions()
+                .iter()
+                .map(|p| WProp {
+                    predicate: p.predicate.clone(),
+                    roles: p.roles.clone(),
+                })
+                .collect();
+            let verb = h.verb;
+            h.learner.declare(verb, &all)?;
+            h.declared = h.table.len();
+        }
+        Ok(h)
+    }
+}
+
+fn outcome(o: WOutcome) -> Outcome {
+    match o {
+        WOutcome::Success => Outcome::Success,
+        WOutcome::Incomplete => Outcome::Incomplete,
+        WOutcome::Violation => Outcome::Violation,
+    }
+}
+
+impl VerbMachine for ComponentVerb {
+    fn signature(&self) -> &Signature {
+        &self.signature
+    }
+    fn proposition(&self, p: &Proposition) -> Option<u32> {
+        // Every proposition the run can show is numbered; the component ignores those its
+        // model never mentions.
+        self.held().table.intern(p.clone()).ok()
+    }
+    fn render(&self, relational: &BitSet) -> Vec<String> {
+        self.held().table.render_set(relational, &self.signature)
+    }
+    fn initial(&self) -> Result<ActiveSet, ExecError> {
+        let mut h = self.declared()?;
+        let verb = h.verb;
+        Ok(h.learner.initial(verb)?.into_iter().collect())
+    }
+    fn step(&self, active: &[u32], observed: &BitSet) -> Result<ActiveSet, ExecError> {
+        let mut h = self.declared()?;
+        let verb = h.verb;
+        Ok(h.learner
+            .step(verb, active, observed.words())?
+            .into_iter()
+            .collect())
+    }
+    fn outcome(&self, active: &[u32]) -> Result<Outcome, ExecError> {
+        let mut h = self.declared()?;
+        let verb = h.verb;
+        Ok(outcome(h.learner.outcome(verb, active)?))
+    }
+    fn heuristic(&self, active: &[u32]) -> Result<Option<u32>, ExecError> {
+        let mut h = self.declared()?;
+        let verb = h.verb;
+        Ok(h.learner.heuristic(verb, active)?)
+    }
+}
