@@ -88,7 +88,7 @@ fn uct_replays_exactly_and_components_match_native_code() {
     let step = &a["steps"][0];
     assert_eq!(step["expanded"], 500);
     assert!(step["planning_ms"].as_f64().unwrap() > 0.0);
-    assert!(step["intended"].as_array().unwrap().len() >= 1);
+    assert!(!step["intended"].as_array().unwrap().is_empty());
 }
 
 #[test]

@@ -5,7 +5,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use enact_host::{FluentExtractor, Runtime, Sandbox, WorldModel, WorldVocabulary};
 use std::path::Path;
 
-fn builtin<'a>(runtime: &Runtime, name: &str) -> Result<enact_host::Loaded> {
+fn builtin(runtime: &Runtime, name: &str) -> Result<enact_host::Loaded> {
     let b = enact_builtin_plugins::builtin(name)
         .ok_or_else(|| anyhow!("the built-in plugin `{name}` is missing"))?;
     Ok(runtime.load_bytes(b.name, b.wasm)?)

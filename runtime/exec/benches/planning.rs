@@ -92,7 +92,7 @@ impl Decision {
         let lifting = Arc::new(Lifting::new(
             &fluents,
             &vocabulary,
-            &verb,
+            verb.as_ref(),
             &binding(&scenario, &verb),
         ));
         let state = enact_worlds::reset(&scenario, 0);

@@ -203,7 +203,7 @@ pub fn execute(
         }
         let remaining = config.horizon - t;
         let clock = Instant::now();
-        let search_seed = mix(config.seed ^ 0x5EED_0F_91A4, u64::from(t));
+        let search_seed = mix(config.seed ^ 0x5EED_0F91_A4A4, u64::from(t));
         combined
             .lock()
             .unwrap_or_else(|p| p.into_inner())

@@ -208,10 +208,7 @@ fn go_via_exactly_matches_waypoint_then_target_on_all_short_traces() {
                 let rest = &t[k + 1..];
                 if rest.windows(2).any(|w| w == [3, 4]) {
                     expected = Outcome::Violation;
-                } else if rest
-                    .windows(2)
-                    .any(|w| matches!(w[0], 0 | 1 | 2) && w[1] == 3)
-                {
+                } else if rest.windows(2).any(|w| matches!(w[0], 0..=2) && w[1] == 3) {
                     expected = Outcome::Success;
                 }
             }

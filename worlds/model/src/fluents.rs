@@ -315,9 +315,9 @@ impl Extractor {
         let rel = crate::wrap_angle(bearing - self.get(s, a, AH));
         if rel.abs() <= FRAC_PI_4 {
             Relation::InFrontOf
-        } else if rel > FRAC_PI_4 && rel <= 3.0 * PI / 4.0 {
+        } else if rel > 0.0 && rel <= 3.0 * PI / 4.0 {
             Relation::LeftOf
-        } else if rel < -FRAC_PI_4 && rel >= -3.0 * PI / 4.0 {
+        } else if (-3.0 * PI / 4.0..0.0).contains(&rel) {
             Relation::RightOf
         } else {
             Relation::Behind

@@ -186,7 +186,7 @@ impl Scenario {
                 }
                 _ => {}
             }
-            if !(e.speed >= 0.0) {
+            if e.speed.is_nan() || e.speed < 0.0 {
                 return bad("the enemy's speed must be zero or more".into());
             }
         }
