@@ -6,13 +6,12 @@
 //! declares them once and passes per-step sets as bitsets.
 
 use anyhow::{anyhow, Result};
-use enact_host::learner::{
-    Label as WLabel, Outcome as WOutcome, Proposition as WProp, UpdateEffect as WEffect,
-};
+use enact_host::learner::Declarations;
+use enact_host::learner::{Label as WLabel, Outcome as WOutcome, UpdateEffect as WEffect};
 use enact_host::{Runtime, Sandbox, VerbHandle, VerbLearner};
 use enact_vfsm::{
-    compose, dot, ActiveSet, BitSet, Definition, Label, Outcome, Proposition, PropositionTable,
-    Signature, UpdateEffect, VerbModel,
+    compose, dot, ActiveSet, BitSet, Definition, Label, Outcome, Proposition, Signature,
+    UpdateEffect, VerbModel,
 };
 use std::collections::HashMap;
 use std::path::Path;
@@ -35,8 +34,7 @@ struct PluginVerb {
     handle: VerbHandle,
     signature: Signature,
     /// Propositions as the host numbers them; the plugin knows them once declared.
-    table: PropositionTable,
-    declared: usize,
+    declarations: Declarations,
 }
 
 enum Store {
@@ -104,8 +102,7 @@ impl Verbs {
         verbs.push(PluginVerb {
             handle,
             signature,
-            table: PropositionTable::new(),
-            declared: 0,
+            declarations: Declarations::new(),
         });
         Ok(verbs.len() - 1)
     }
@@ -160,23 +157,8 @@ impl Verbs {
         verb: &mut PluginVerb,
         props: &[Proposition],
     ) -> Result<BitSet> {
-        let mut set = BitSet::new();
-        for p in props {
-            set.insert(verb.table.intern(p.clone())?);
-        }
-        if verb.table.len() > verb.declared {
-            let all: Vec<WProp> = verb
-                .table
-                .propositions()
-                .iter()
-                .map(|p| WProp {
-                    predicate: p.predicate.clone(),
-                    roles: p.roles.clone(),
-                })
-                .collect();
-            learner.declare(verb.handle, &all)?;
-            verb.declared = verb.table.len();
-        }
+        let set = verb.declarations.set(props)?;
+        verb.declarations.sync(learner, verb.handle)?;
         Ok(set)
     }
 

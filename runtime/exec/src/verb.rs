@@ -3,9 +3,9 @@
 //! ([`ComponentVerb`]): the built-in VFSM learner, or a baseline's.
 
 use crate::ExecError;
-use enact_host::learner::{Outcome as WOutcome, Proposition as WProp};
+use enact_host::learner::{Declarations, Outcome as WOutcome};
 use enact_host::{VerbHandle, VerbLearner};
-use enact_vfsm::{ActiveSet, BitSet, Outcome, Proposition, PropositionTable, Signature, VerbModel};
+use enact_vfsm::{ActiveSet, BitSet, Outcome, Proposition, Signature, VerbModel};
 use std::sync::Mutex;
 
 /// A verb machine that the combined model can track.
@@ -55,8 +55,7 @@ impl VerbMachine for VerbModel {
 struct Held {
     learner: VerbLearner,
     verb: VerbHandle,
-    table: PropositionTable,
-    declared: usize,
+    declarations: Declarations,
 }
 
 /// A verb held by a verb-learner component. Propositions are numbered on the host and
@@ -77,8 +76,7 @@ impl ComponentVerb {
             held: Mutex::new(Held {
                 learner,
                 verb,
-                table: PropositionTable::new(),
-                declared: 0,
+                declarations: Declarations::new(),
             }),
         })
     }
@@ -90,20 +88,12 @@ impl ComponentVerb {
 
     fn declared(&self) -> Result<std::sync::MutexGuard<'_, Held>, ExecError> {
         let mut h = self.held();
-        if h.table.len() > h.declared {
-            let all: Vec<WProp> = h
-                .table
-                .propositions()
-                .iter()
-                .map(|p| WProp {
-                    predicate: p.predicate.clone(),
-                    roles: p.roles.clone(),
-                })
-                .collect();
-            let verb = h.verb;
-            h.learner.declare(verb, &all)?;
-            h.declared = h.table.len();
-        }
+        let Held {
+            learner,
+            verb,
+            declarations,
+        } = &mut *h;
+        declarations.sync(learner, *verb)?;
         Ok(h)
     }
 }
@@ -123,10 +113,13 @@ impl VerbMachine for ComponentVerb {
     fn proposition(&self, p: &Proposition) -> Option<u32> {
         // Every proposition the run can show is numbered; the component ignores those its
         // model never mentions.
-        self.held().table.intern(p.clone()).ok()
+        self.held().declarations.intern(p.clone()).ok()
     }
     fn render(&self, relational: &BitSet) -> Vec<String> {
-        self.held().table.render_set(relational, &self.signature)
+        self.held()
+            .declarations
+            .table()
+            .render_set(relational, &self.signature)
     }
     fn initial(&self) -> Result<ActiveSet, ExecError> {
         let mut h = self.declared()?;

@@ -210,3 +210,54 @@ pub fn pack(states: &[Vec<u64>]) -> (Vec<u64>, u32) {
     }
     (out, stride as u32)
 }
+
+/// Numbers role-level propositions on the host and declares them to a verb held by a
+/// verb-learner plugin, so that per-step sets cross the boundary as bitsets.
+#[derive(Clone, Debug, Default)]
+pub struct Declarations {
+    table: enact_vfsm::PropositionTable,
+    declared: usize,
+}
+
+impl Declarations {
+    /// No propositions yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The host's numbering.
+    pub fn table(&self) -> &enact_vfsm::PropositionTable {
+        &self.table
+    }
+
+    /// The index of a proposition, numbering it if new.
+    pub fn intern(&mut self, p: enact_vfsm::Proposition) -> Result<u32, enact_vfsm::VfsmError> {
+        self.table.intern(p)
+    }
+
+    /// The bitset of a relational state, numbering new propositions.
+    pub fn set(
+        &mut self,
+        props: &[enact_vfsm::Proposition],
+    ) -> Result<enact_vfsm::BitSet, enact_vfsm::VfsmError> {
+        props.iter().map(|p| self.table.intern(p.clone())).collect()
+    }
+
+    /// Declares the numbering to the plugin's verb if it grew since the last declaration.
+    pub fn sync(&mut self, learner: &mut VerbLearner, verb: VerbHandle) -> Result<(), HostError> {
+        if self.table.len() > self.declared {
+            let all: Vec<Proposition> = self
+                .table
+                .propositions()
+                .iter()
+                .map(|p| Proposition {
+                    predicate: p.predicate.clone(),
+                    roles: p.roles.clone(),
+                })
+                .collect();
+            learner.declare(verb, &all)?;
+            self.declared = self.table.len();
+        }
+        Ok(())
+    }
+}

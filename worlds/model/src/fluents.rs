@@ -55,6 +55,17 @@ enum Relation {
     At,
 }
 
+/// The bearing and distance-change relations, declared for every subject and object.
+const PLACEMENT: [Relation; 7] = [
+    Relation::InFrontOf,
+    Relation::LeftOf,
+    Relation::RightOf,
+    Relation::Behind,
+    Relation::Decreased,
+    Relation::Increased,
+    Relation::Constant,
+];
+
 /// The extractor for one world vocabulary: its declared fluents and how to compute them.
 #[derive(Clone, Debug)]
 pub struct Extractor {
@@ -121,29 +132,13 @@ impl Extractor {
                 if classes[b] == "wall" {
                     continue;
                 }
-                for r in [
-                    Relation::InFrontOf,
-                    Relation::LeftOf,
-                    Relation::RightOf,
-                    Relation::Behind,
-                    Relation::Decreased,
-                    Relation::Increased,
-                    Relation::Constant,
-                ] {
+                for r in PLACEMENT {
                     declared.push((r, a, b));
                 }
             }
             if three_d {
                 for b in (0..n).filter(|&b| classes[b] == "location") {
-                    for r in [
-                        Relation::InFrontOf,
-                        Relation::LeftOf,
-                        Relation::RightOf,
-                        Relation::Behind,
-                        Relation::Decreased,
-                        Relation::Increased,
-                        Relation::Constant,
-                    ] {
+                    for r in PLACEMENT {
                         declared.push((r, a, b));
                     }
                 }
