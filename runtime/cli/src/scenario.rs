@@ -2,7 +2,9 @@
 //! by step, before anything is taught. The world and the relations run in their components.
 
 use anyhow::{anyhow, bail, Context, Result};
-use enact_host::{FluentExtractor, Runtime, Sandbox, WorldModel, WorldVocabulary};
+use enact_exec::{ComponentRelations, ComponentWorld, Relations, WorldSim};
+use enact_host::{FluentExtractor, Runtime, Sandbox, WorldModel};
+use enact_worlds::Vocabulary;
 use std::path::Path;
 
 fn builtin(runtime: &Runtime, name: &str) -> Result<enact_host::Loaded> {
@@ -11,21 +13,21 @@ fn builtin(runtime: &Runtime, name: &str) -> Result<enact_host::Loaded> {
     Ok(runtime.load_bytes(b.name, b.wasm)?)
 }
 
-fn rows(v: &WorldVocabulary, state: &[f64]) -> String {
+fn rows(v: &Vocabulary, state: &[f64]) -> String {
     let stride = v.attributes.len();
-    let width = v.objects.iter().map(|o| o.name.len()).max().unwrap_or(0);
+    let width = v.objects.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
     let mut out = String::new();
-    for (i, o) in v.objects.iter().enumerate() {
+    for (i, (name, class)) in v.objects.iter().enumerate() {
         let values: Vec<String> = v
             .attributes
             .iter()
             .enumerate()
-            .map(|(a, name)| format!("{name}={:.3}", state[i * stride + a]))
+            .map(|(a, attribute)| format!("{attribute}={:.3}", state[i * stride + a]))
             .collect();
         out.push_str(&format!(
             "    {:<width$}  {:<9} {}\n",
-            o.name,
-            o.class,
+            name,
+            class,
             values.join(" ")
         ));
     }
@@ -39,14 +41,19 @@ pub fn show(file: &Path, seed: u64, actions: &[String]) -> Result<()> {
     let scenario =
         enact_worlds::Scenario::parse(&text).map_err(|e| anyhow!("{}: {e}", file.display()))?;
     let runtime = Runtime::new()?;
-    let mut world = WorldModel::new(&builtin(&runtime, "worlds")?, Sandbox::default(), vec![])?;
-    let mut relations = FluentExtractor::new(
-        &builtin(&runtime, "spatial-fluents")?,
-        Sandbox::default(),
-        vec![],
-    )?;
+    let mut world = ComponentWorld {
+        world: WorldModel::new(&builtin(&runtime, "worlds")?, Sandbox::default(), vec![])?,
+        scenario: text.clone(),
+    };
+    let mut relations = ComponentRelations {
+        extractor: FluentExtractor::new(
+            &builtin(&runtime, "spatial-fluents")?,
+            Sandbox::default(),
+            vec![],
+        )?,
+    };
     let vocabulary = world
-        .vocabulary(&text)
+        .vocabulary()
         .map_err(|e| anyhow!("{}: {e}", file.display()))?;
     let declared = relations.declare(&vocabulary)?;
     let indices = actions
@@ -65,23 +72,11 @@ pub fn show(file: &Path, seed: u64, actions: &[String]) -> Result<()> {
                 })
         })
         .collect::<Result<Vec<_>>>()?;
-    let render = |words: &[u64]| -> String {
-        let names: Vec<String> = enact_vfsm::BitSet::from_words(words)
+    let render = |set: &enact_vfsm::BitSet| -> String {
+        let names: Vec<String> = set
             .iter()
             .filter_map(|i| declared.get(i as usize))
-            .map(|f| {
-                let args: Vec<&str> = f
-                    .args
-                    .iter()
-                    .map(|&o| {
-                        vocabulary
-                            .objects
-                            .get(o as usize)
-                            .map_or("?", |x| x.name.as_str())
-                    })
-                    .collect();
-                format!("{}({})", f.predicate, args.join(","))
-            })
+            .map(|f| enact_worlds::fluents::render(f, &vocabulary))
             .collect();
         if names.is_empty() {
             "(none)".into()
@@ -109,7 +104,7 @@ pub fn show(file: &Path, seed: u64, actions: &[String]) -> Result<()> {
     println!("command: {}({})", scenario.command.verb, binding.join(", "));
     println!("actions: {}", vocabulary.actions.join(", "));
     println!("{} fluents declared by spatial-fluents\n", declared.len());
-    let mut state = world.reset(&text, seed)?;
+    let mut state = world.reset(seed)?;
     println!("step 0 (start)");
     print!("{}", rows(&vocabulary, &state));
     println!("  true: {}", render(&relations.extract(None, &state)?));
