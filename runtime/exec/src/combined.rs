@@ -20,53 +20,100 @@ use std::sync::{Arc, Mutex};
 /// Maps ground fluents to the verb's role-level propositions under a binding.
 #[derive(Clone, Debug)]
 pub struct Lifting {
+    /// Per fluent: the verb's indices of the propositions it lifts to.
     map: Vec<Vec<u32>>,
+    /// Per fluent: a numbering of every proposition it lifts to, known to the verb or not, so
+    /// that repeated relational states are recognised on the full state.
+    full: Vec<Vec<u32>>,
+    /// The propositions of the full numbering, by index.
+    props: Vec<enact_vfsm::Proposition>,
 }
 
 impl Lifting {
-    /// Precomputes, for every declared fluent, the verb propositions it lifts to (none when an
-    /// argument is unbound or the verb never mentions the proposition).
+    /// Precomputes, for every declared fluent, the propositions it lifts to (none when an
+    /// argument is unbound).
     pub fn new(
         fluents: &[GroundFluent],
         vocabulary: &Vocabulary,
         verb: &dyn VerbMachine,
         binding: &Binding,
     ) -> Lifting {
-        let map = fluents
-            .iter()
-            .map(|f| {
-                let atom = Atom {
-                    predicate: f.predicate.to_string(),
-                    args: f
-                        .args
-                        .iter()
-                        .map(|&o| {
-                            vocabulary
-                                .objects
-                                .get(o as usize)
-                                .map_or(String::new(), |(n, _)| n.clone())
-                        })
-                        .collect(),
-                };
-                binding
-                    .lift([&atom])
+        let mut numbering: std::collections::HashMap<enact_vfsm::Proposition, u32> =
+            std::collections::HashMap::new();
+        let (mut map, mut full) = (Vec::new(), Vec::new());
+        for f in fluents {
+            let atom = Atom {
+                predicate: f.predicate.to_string(),
+                args: f
+                    .args
                     .iter()
-                    .filter_map(|p| verb.proposition(p))
-                    .collect()
-            })
-            .collect();
-        Lifting { map }
+                    .map(|&o| {
+                        vocabulary
+                            .objects
+                            .get(o as usize)
+                            .map_or(String::new(), |(n, _)| n.clone())
+                    })
+                    .collect(),
+            };
+            let lifted = binding.lift([&atom]);
+            map.push(lifted.iter().filter_map(|p| verb.proposition(p)).collect());
+            full.push(
+                lifted
+                    .into_iter()
+                    .map(|p| {
+                        let next = numbering.len() as u32;
+                        *numbering.entry(p).or_insert(next)
+                    })
+                    .collect(),
+            );
+        }
+        let mut props = vec![None; numbering.len()];
+        for (p, i) in numbering {
+            props[i as usize] = Some(p);
+        }
+        Lifting {
+            map,
+            full,
+            props: props.into_iter().flatten().collect(),
+        }
     }
 
-    /// The relational state of a set of true fluents.
-    pub fn lift(&self, fluents: &BitSet) -> BitSet {
+    /// A full relational state as sorted proposition strings over the signature's roles.
+    pub fn render_full(&self, set: &BitSet, signature: &enact_vfsm::Signature) -> Vec<String> {
+        let mut out: Vec<String> = set
+            .iter()
+            .filter_map(|i| self.props.get(i as usize))
+            .map(|p| {
+                let roles: Vec<&str> = p
+                    .roles
+                    .iter()
+                    .map(|&r| signature.roles.get(r as usize).map_or("?", String::as_str))
+                    .collect();
+                format!("{}({})", p.predicate, roles.join(","))
+            })
+            .collect();
+        out.sort();
+        out
+    }
+
+    fn gather(table: &[Vec<u32>], fluents: &BitSet) -> BitSet {
         let mut out = BitSet::new();
         for i in fluents.iter() {
-            for &p in self.map.get(i as usize).map_or(&[][..], Vec::as_slice) {
+            for &p in table.get(i as usize).map_or(&[][..], Vec::as_slice) {
                 out.insert(p);
             }
         }
         out
+    }
+
+    /// The verb's relational state of a set of true fluents.
+    pub fn lift(&self, fluents: &BitSet) -> BitSet {
+        Self::gather(&self.map, fluents)
+    }
+
+    /// The full relational state (every lifted proposition), for recognising repeats.
+    pub fn lift_full(&self, fluents: &BitSet) -> BitSet {
+        Self::gather(&self.full, fluents)
     }
 }
 
@@ -79,6 +126,8 @@ pub struct Node {
     pub fluents: BitSet,
     /// The verb's relational state.
     pub relational: BitSet,
+    /// The full relational state (every lifted proposition), which decides repeats.
+    pub observed: BitSet,
     /// The verb machine's active states.
     pub active: ActiveSet,
     /// The verb's outcome so far.
@@ -96,6 +145,7 @@ impl Node {
         fluents: BitSet,
     ) -> Result<Node, ExecError> {
         let relational = lifting.lift(&fluents);
+        let observed = lifting.lift_full(&fluents);
         let active = verb.step(&verb.initial()?, &relational)?;
         Ok(Node {
             outcome: verb.outcome(&active)?,
@@ -103,6 +153,7 @@ impl Node {
             state,
             fluents,
             relational,
+            observed,
             active,
         })
     }
@@ -116,8 +167,9 @@ impl Node {
         fluents: BitSet,
     ) -> Result<Node, ExecError> {
         let relational = lifting.lift(&fluents);
+        let observed = lifting.lift_full(&fluents);
         // Traces are compressed: a repeated relational state does not move the machine.
-        let (active, outcome, heuristic) = if relational == self.relational {
+        let (active, outcome, heuristic) = if observed == self.observed {
             (self.active.clone(), self.outcome, self.heuristic)
         } else {
             let active = verb.step(&self.active, &relational)?;
@@ -130,6 +182,7 @@ impl Node {
             state,
             fluents,
             relational,
+            observed,
             active,
         })
     }

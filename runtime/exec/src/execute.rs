@@ -164,7 +164,8 @@ pub fn execute(
         .iter()
         .position(|a| a == "none" || a == "stop")
         .unwrap_or(0) as u32;
-    let render_rel = |n: &Node| verb.render(&n.relational);
+    // The trace shows every lifted proposition, whatever the verb knows, so it can be learned from.
+    let render_rel = |n: &Node| lifting.render_full(&n.observed, verb.signature());
 
     let start = env.reset(config.seed)?;
     // The planner's world instance must know the scenario too (a component learns it here).

@@ -117,12 +117,15 @@ impl VerbModel {
         Ok(Trace::new(sets))
     }
 
-    /// Parses a trace for tracking only: propositions the verb never saw are dropped, since no
-    /// edge can mention them.
+    /// Parses a trace for tracking only, without growing the verb's table. Propositions the
+    /// verb never saw get scratch indices that no edge mentions; they are kept so that the
+    /// trace is compressed on the full relational state (a step where only such a proposition
+    /// changes is still a step).
     pub fn observe_trace<S: AsRef<str>>(&self, states: &[Vec<S>]) -> Result<Trace, VfsmError> {
+        let mut scratch = self.table.clone();
         let sets = states
             .iter()
-            .map(|s| self.table.parse_state_known(s, &self.signature))
+            .map(|s| scratch.parse_state(s, &self.signature))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Trace::new(sets))
     }
