@@ -6,6 +6,7 @@ mod execute;
 mod files;
 mod plugins;
 mod scenario;
+mod teach;
 mod verb;
 
 use backend::EngineChoice;
@@ -52,6 +53,44 @@ impl EngineArgs {
             (Engine::Wasm, None) => EngineChoice::Builtin,
         }
     }
+}
+
+#[derive(Subcommand)]
+enum LexiconCommand {
+    /// Every verb: signature, world, machine size, episodes, traces, definition.
+    List {
+        /// The lexicon folder.
+        #[arg(long, default_value = "lexicon")]
+        lexicon: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum ExperimentCommand {
+    /// Figure 2: learning curves of VFSM, ML and IRL (CSV, JSON, PNG, SVG, a planning-time table).
+    Figure2 {
+        /// Learning trajectories per curve.
+        #[arg(long, default_value_t = 15)]
+        trajectories: u32,
+        /// Output folder.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// The run's seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Comma-separated curve ids (e.g. `go-2d-vfsm,go-3d-ml`); default: every curve.
+        #[arg(long)]
+        curves: Option<String>,
+        /// Only VFSM and ML on go (a quick look).
+        #[arg(long)]
+        quick: bool,
+        /// Episodes per trajectory (default: the size of the verb's scenario set).
+        #[arg(long)]
+        episodes: Option<u32>,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
 }
 
 #[derive(Subcommand)]
@@ -112,6 +151,46 @@ enum Command {
     /// List the built-in plugins, or check a plugin component.
     #[command(subcommand)]
     Plugins(PluginsCommand),
+    /// Teach a verb: the robot executes it scenario by scenario, the teacher labels each
+    /// execution and demonstrates where it failed, and everything goes into the lexicon.
+    Teach {
+        /// The verb (its ground truth teaches, unless a person does).
+        verb: String,
+        /// `2d` or `3d`.
+        #[arg(long)]
+        world: String,
+        /// How many episodes the verb should have had in all (default: one per scenario);
+        /// a run that stopped resumes where it stopped.
+        #[arg(long)]
+        episodes: Option<u32>,
+        /// The lexicon folder.
+        #[arg(long, default_value = "lexicon")]
+        lexicon: PathBuf,
+        /// The seed of a new teaching run (scenario order, world noise, planner draws).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Teach in these scenarios (a folder of *.toml) instead of the built-in set.
+        #[arg(long)]
+        scenarios: Option<PathBuf>,
+        /// You are the teacher: judge each execution with one key, demonstrate by typing actions.
+        #[arg(long)]
+        interactive: bool,
+    },
+    /// Define a verb from others in the lexicon: 'go-via(R,W,T) = go(R,W) then go(R,T)'. It
+    /// improves whenever the verbs it uses are taught.
+    Define {
+        /// The definition.
+        definition: String,
+        /// The lexicon folder.
+        #[arg(long, default_value = "lexicon")]
+        lexicon: PathBuf,
+    },
+    /// Show the verbs in a lexicon.
+    #[command(subcommand)]
+    Lexicon(LexiconCommand),
+    /// Reproduce the paper's experiments.
+    #[command(subcommand)]
+    Experiment(ExperimentCommand),
     /// Say which verbs a trace of ground fluents completes, violates or leaves incomplete.
     Recognize {
         /// A folder of verb models (*.json).
@@ -263,6 +342,45 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             seed,
             actions,
         }) => scenario::show(&file, seed, &actions),
+        Command::Teach {
+            verb,
+            world,
+            episodes,
+            lexicon,
+            seed,
+            scenarios,
+            interactive,
+        } => teach::teach(&teach::TeachArgs {
+            verb: &verb,
+            world: &world,
+            episodes,
+            lexicon: &lexicon,
+            seed,
+            scenarios: scenarios.as_deref(),
+            interactive,
+        }),
+        Command::Define {
+            definition,
+            lexicon,
+        } => teach::define(&definition, &lexicon),
+        Command::Lexicon(LexiconCommand::List { lexicon }) => teach::list(&lexicon),
+        Command::Experiment(ExperimentCommand::Figure2 {
+            trajectories,
+            out,
+            seed,
+            curves,
+            quick,
+            episodes,
+            threads,
+        }) => teach::figure2(&teach::ExperimentArgs {
+            trajectories,
+            out: &out,
+            seed,
+            curves: curves.as_deref(),
+            quick,
+            episodes,
+            threads,
+        }),
         Command::Plugins(PluginsCommand::List) => plugins::list(),
         Command::Plugins(PluginsCommand::Check { file, config }) => plugins::check(&file, &config),
         Command::Verb { command, engine } => {

@@ -116,7 +116,7 @@ impl Execution {
 
     /// Total planning time (ms).
     pub fn planning_ms(&self) -> f64 {
-        self.steps.iter().map(|s| s.planning_ms).sum()
+        self.steps.iter().map(|s| s.planning_ms).sum::<f64>() + 0.0
     }
 }
 
@@ -199,7 +199,9 @@ pub fn execute(
         steps: Vec::new(),
     };
     for t in 0..config.horizon {
-        if node.outcome != Outcome::Incomplete {
+        // Done, or the verb has no path to success yet (nothing learned): searching for a goal
+        // that does not exist would only burn the planning budget.
+        if node.outcome != Outcome::Incomplete || node.heuristic.is_none() {
             break;
         }
         let remaining = config.horizon - t;

@@ -123,6 +123,10 @@ pub fn step(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f
     let turn_total = turn * TURN_RATE * duration + heading_noise;
     let speed = forward * SPEED * speed_factor;
 
+    if let Some(next) = free_motion(scenario, state, controlled, speed, turn_total) {
+        return next;
+    }
+
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::ZERO;
     world.integration_parameters.dt = TICK as Real;
@@ -184,6 +188,88 @@ pub fn step(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f
         }
     }
     next
+}
+
+/// The step when no contact can happen during it: every moving body (the controlled agent, the
+/// enemy) stays farther from every other body than both can travel in the step, so the physics
+/// engine would only integrate the velocities. That is done here directly, tick by tick in the
+/// engine's precision, which is what makes planning fast (most simulated steps are free
+/// motion); a step where a contact is possible goes through rapier. `None` when a contact is
+/// possible.
+fn free_motion(
+    scenario: &Scenario,
+    state: &[f64],
+    controlled: Option<usize>,
+    speed: f64,
+    turn_total: f64,
+) -> Option<Vec<f64>> {
+    let n = scenario.objects.len();
+    let class = |i: usize| scenario.objects[i].class.as_str();
+    let duration = TICKS as f64 * TICK;
+    let travel = |i: usize| -> f64 {
+        if Some(i) == controlled {
+            speed.abs() * duration
+        } else if class(i) == "enemy" {
+            state[i * STRIDE + ENEMY_SPEED].abs() * duration
+        } else {
+            0.0
+        }
+    };
+    // A margin for the engine's contact distance and rounding.
+    const MARGIN: f64 = 0.05;
+    for i in 0..n {
+        let ti = travel(i);
+        if ti == 0.0 {
+            continue;
+        }
+        for j in 0..n {
+            if j == i {
+                continue;
+            }
+            let (a, b) = (&state[i * STRIDE..], &state[j * STRIDE..]);
+            let gap =
+                libm::hypot(a[X] - b[X], a[Y] - b[Y]) - a[RADIUS].max(0.01) - b[RADIUS].max(0.01);
+            if gap <= ti + travel(j) + MARGIN {
+                return None;
+            }
+        }
+    }
+    let mut next = state.to_vec();
+    let dt = TICK as Real;
+    if let Some(c) = controlled {
+        let heading0 = state[c * STRIDE + HEADING];
+        let (mut x, mut y) = (state[c * STRIDE + X] as Real, state[c * STRIDE + Y] as Real);
+        for tick in 0..TICKS {
+            let h = heading0 + turn_total * (tick as f64 + 0.5) / TICKS as f64;
+            x += (speed * libm::cos(h)) as Real * dt;
+            y += (speed * libm::sin(h)) as Real * dt;
+        }
+        let s = &mut next[c * STRIDE..(c + 1) * STRIDE];
+        s[X] = f64::from(x);
+        s[Y] = f64::from(y);
+        s[HEADING] = wrap_angle(heading0 + turn_total);
+    }
+    for i in (0..n).filter(|&i| class(i) == "enemy") {
+        let s0 = &state[i * STRIDE..(i + 1) * STRIDE];
+        let (mut x, mut y) = (s0[X] as Real, s0[Y] as Real);
+        for _ in 0..TICKS {
+            let (dx, dy) = (s0[GOAL_X] - f64::from(x), s0[GOAL_Y] - f64::from(y));
+            let d = libm::hypot(dx, dy);
+            if d >= 1e-6 {
+                let along = s0[ENEMY_SPEED].min(d / TICK);
+                x += (dx / d * along) as Real * dt;
+                y += (dy / d * along) as Real * dt;
+            }
+        }
+        let moved = (f64::from(x) - s0[X], f64::from(y) - s0[Y]);
+        let s = &mut next[i * STRIDE..(i + 1) * STRIDE];
+        s[X] = f64::from(x);
+        s[Y] = f64::from(y);
+        if libm::hypot(moved.0, moved.1) > 1e-6 {
+            s[HEADING] = libm::atan2(moved.1, moved.0);
+        }
+    }
+    Some(next)
 }
 
 /// Two independent standard normal draws (Box–Muller), computed with `libm` so that native and

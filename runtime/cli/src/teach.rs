@@ -1,0 +1,507 @@
+//! `enact teach`, `enact define`, `enact lexicon` and `enact experiment`.
+
+use anyhow::{anyhow, bail, Context, Result};
+use enact_exec::Execution;
+use enact_teach::experiment::{self, Curve, Settings};
+use enact_teach::lexicon::{parse_world, LexiconEntry, Progress};
+use enact_teach::method::{Example, Method, Vfsm};
+use enact_teach::protocol::{
+    episode_seed, run_episode, scenario_index, EpisodeSource, LabelledTrace,
+};
+use enact_teach::rollout::{action_names, play_actions};
+use enact_teach::{scenarios, Episode, Lexicon, Task, Teacher};
+use enact_vfsm::Label;
+use enact_worlds::WorldKind;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::{BufRead, IsTerminal, Write};
+use std::path::Path;
+
+/// The options of `enact teach`.
+pub struct TeachArgs<'a> {
+    /// The verb.
+    pub verb: &'a str,
+    /// `2d` or `3d`.
+    pub world: &'a str,
+    /// Total episodes the verb should have been taught (default: the scenario set's size).
+    pub episodes: Option<u32>,
+    /// The lexicon folder.
+    pub lexicon: &'a Path,
+    /// The seed of a new teaching run (a resumed run keeps its own).
+    pub seed: u64,
+    /// A folder of scenarios instead of the built-in set.
+    pub scenarios: Option<&'a Path>,
+    /// A person teaches.
+    pub interactive: bool,
+}
+
+fn tasks(world: WorldKind, verb: &str, dir: Option<&Path>) -> Result<Vec<Task>> {
+    Ok(match dir {
+        Some(d) => scenarios::from_dir(d, world)?,
+        None => scenarios::builtin(world, verb)?,
+    })
+}
+
+/// Loads the verb's entry and model, or starts them from the verb's ground-truth signature.
+fn open_verb(lexicon: &Lexicon, verb: &str, world: WorldKind) -> Result<(LexiconEntry, Vfsm)> {
+    let entry = match lexicon.get(verb)? {
+        Some(e) => e,
+        None => {
+            let truth = enact_exec::ground_truth::load(world, verb).map_err(|e| {
+                anyhow!(
+                    "cannot teach `{verb}` in the {} world: {e}",
+                    enact_worlds::world_name(world)
+                )
+            })?;
+            LexiconEntry::new(truth.signature(), world)
+        }
+    };
+    if entry.definition.is_some() {
+        bail!(
+            "`{verb}` is a composed verb ({}); teach the verbs it is defined from",
+            entry.definition.as_deref().unwrap_or_default()
+        );
+    }
+    if entry.world()? != world {
+        bail!(
+            "the lexicon's `{verb}` was taught in the {} world, not the {} world",
+            entry.world,
+            enact_worlds::world_name(world)
+        );
+    }
+    let model = lexicon.model(verb).or_else(|e| match lexicon.get(verb)? {
+        None => Ok(enact_vfsm::VerbModel::new(enact_vfsm::Signature::parse(
+            &entry.signature,
+        )?)),
+        Some(_) => Err(e),
+    })?;
+    Ok((entry, Vfsm::new(world, model)))
+}
+
+fn episode_line(e: &Episode) -> String {
+    format!(
+        "episode {:>3}  {:<14} {:<10} planning {:>8.1} ms  {:>2} steps  machine {:>3} states{}",
+        e.episode,
+        e.scenario,
+        e.label.to_string(),
+        e.planning_ms,
+        e.steps,
+        e.machine_size,
+        match e.demonstration {
+            Some(l) => format!("  demonstrated ({l})"),
+            None => String::new(),
+        }
+    )
+}
+
+/// `enact teach`.
+pub fn teach(args: &TeachArgs) -> Result<()> {
+    let world = parse_world(args.world)?;
+    let lexicon = Lexicon::open(args.lexicon)?;
+    let (mut entry, mut vfsm) = open_verb(&lexicon, args.verb, world)?;
+    let tasks = tasks(world, args.verb, args.scenarios)?;
+    if args.interactive {
+        return interactive(&lexicon, &mut entry, &mut vfsm, &tasks);
+    }
+    let teacher = Teacher::builtin(world, args.verb)?;
+    let progress = entry.progress.clone().unwrap_or(Progress {
+        seed: args.seed,
+        completed: 0,
+    });
+    if progress.seed != args.seed && progress.completed > 0 {
+        tracing::warn!(
+            "resuming a teaching run with seed {}, not {}",
+            progress.seed,
+            args.seed
+        );
+    }
+    let target = args.episodes.unwrap_or(tasks.len() as u32);
+    if progress.completed >= target {
+        println!(
+            "`{}` has had {} episodes already (target {target}); nothing to do",
+            args.verb, progress.completed
+        );
+        return Ok(());
+    }
+    if progress.completed > 0 {
+        println!("resuming at episode {}", progress.completed + 1);
+    }
+    let bar = ProgressBar::new(u64::from(target));
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} episodes, {elapsed} ({eta} left)")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_position(u64::from(progress.completed));
+    let mut successes = 0;
+    for k in progress.completed..target {
+        let task = &tasks[scenario_index(progress.seed, k, tasks.len())];
+        let seed = episode_seed(progress.seed, k);
+        let result = run_episode(&mut vfsm, &teacher, task, k + 1, seed)
+            .with_context(|| format!("episode {} in {}", k + 1, task.name))?;
+        successes += usize::from(result.episode.label == Label::Success);
+        entry.model = Some(vfsm.model().to_saved());
+        entry.traces.extend(result.traces);
+        bar.suspend(|| println!("{}", episode_line(&result.episode)));
+        entry.episodes.push(result.episode);
+        entry.progress = Some(Progress {
+            seed: progress.seed,
+            completed: k + 1,
+        });
+        // Saved before the next episode begins.
+        lexicon.put(&entry)?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    println!(
+        "taught `{}` for {} episodes ({} successful this run); the lexicon is in {}",
+        args.verb,
+        target,
+        successes,
+        lexicon.dir().display()
+    );
+    Ok(())
+}
+
+/// Reads one key: without Enter on a terminal, else the first character of a line.
+fn read_key(prompt: &str) -> Result<Option<char>> {
+    print!("{prompt}");
+    std::io::stdout().flush()?;
+    if std::io::stdin().is_terminal() {
+        let c = console::Term::stdout()
+            .read_char()
+            .context("cannot read a key from the terminal")?;
+        println!("{c}");
+        return Ok(Some(c));
+    }
+    let mut line = String::new();
+    if std::io::stdin().lock().read_line(&mut line)? == 0 {
+        return Ok(None);
+    }
+    Ok(line.trim().chars().next().or(Some('\n')))
+}
+
+fn read_line(prompt: &str) -> Result<Option<String>> {
+    print!("{prompt}");
+    std::io::stdout().flush()?;
+    let mut line = String::new();
+    if std::io::stdin().lock().read_line(&mut line)? == 0 {
+        return Ok(None);
+    }
+    Ok(Some(line.trim().to_string()))
+}
+
+fn show_execution(execution: &Execution) {
+    println!("  start: {}", execution.start_relational.join(", "));
+    for s in &execution.steps {
+        println!(
+            "  step {:>2}: {:<14} {}",
+            s.step,
+            s.action,
+            s.relational.join(", ")
+        );
+    }
+    if execution.steps.is_empty() {
+        println!("  (the agent did nothing: it does not know how yet)");
+    }
+}
+
+fn interactive(
+    lexicon: &Lexicon,
+    entry: &mut LexiconEntry,
+    vfsm: &mut Vfsm,
+    tasks: &[Task],
+) -> Result<()> {
+    let verb = vfsm.model().signature().clone();
+    println!("Teaching `{verb}` by hand. Each episode the robot tries the verb in a scenario;");
+    println!("you judge it with one key, and if it did not succeed you can show it how by");
+    println!(
+        "typing actions. Everything is saved in {} as you go.",
+        lexicon.dir().display()
+    );
+    let seed = entry.progress.as_ref().map_or(0, |p| p.seed);
+    loop {
+        let k = entry.episodes.len() as u32;
+        let task = &tasks[scenario_index(seed, k, tasks.len())];
+        let eseed = episode_seed(seed, k);
+        println!();
+        println!(
+            "episode {}: {} ({}) with {}",
+            k + 1,
+            task.name,
+            task.scenario.description,
+            task.binding(&verb)?.display(&verb)
+        );
+        let execution = vfsm.execute(task, eseed)?;
+        show_execution(&execution);
+        let label = loop {
+            match read_key("How did it do? [s]uccess [i]ncomplete [v]iolation, [q]uit: ")? {
+                None | Some('q') => {
+                    println!(
+                        "bye; `{}` is saved in {}",
+                        verb.name,
+                        lexicon.dir().display()
+                    );
+                    return Ok(());
+                }
+                Some('s') => break Label::Success,
+                Some('i') => break Label::Incomplete,
+                Some('v') => break Label::Violation,
+                Some(other) => println!("`{other}` is not one of s, i, v, q"),
+            }
+        };
+        let states = execution.trace().states;
+        vfsm.learn(&Example {
+            states: &states,
+            label,
+            demonstration: false,
+            task,
+            seed: eseed,
+            end_state: None,
+        })?;
+        entry.traces.push(LabelledTrace {
+            episode: k + 1,
+            source: EpisodeSource::Execution,
+            scenario: task.name.clone(),
+            seed: eseed,
+            label,
+            states,
+        });
+        let mut demonstrated = None;
+        if label != Label::Success {
+            let names = action_names(task).join(" ");
+            loop {
+                let Some(line) = read_line(&format!(
+                    "Show it? Type actions separated by spaces ({names}), or press Enter to skip:\n> "
+                ))?
+                else {
+                    break;
+                };
+                if line.is_empty() {
+                    break;
+                }
+                let actions: Vec<String> = line.split_whitespace().map(str::to_string).collect();
+                match play_actions(task, &verb, &actions, eseed) {
+                    Ok(demo) => {
+                        show_execution(&demo);
+                        let states = demo.trace().states;
+                        vfsm.learn(&Example {
+                            states: &states,
+                            label: Label::Success,
+                            demonstration: true,
+                            task,
+                            seed: eseed,
+                            end_state: None,
+                        })?;
+                        entry.traces.push(LabelledTrace {
+                            episode: k + 1,
+                            source: EpisodeSource::Person,
+                            scenario: task.name.clone(),
+                            seed: eseed,
+                            label: Label::Success,
+                            states,
+                        });
+                        demonstrated = Some(Label::Success);
+                        println!("learned from your demonstration");
+                        break;
+                    }
+                    Err(e) => println!("{e}"),
+                }
+            }
+        }
+        let episode = Episode {
+            episode: k + 1,
+            scenario: task.name.clone(),
+            seed: eseed,
+            label,
+            planning_ms: execution.planning_ms(),
+            steps: execution.steps.len() as u32,
+            machine_size: vfsm.size(),
+            demonstration: demonstrated,
+        };
+        entry.model = Some(vfsm.model().to_saved());
+        println!("{}", episode_line(&episode));
+        entry.episodes.push(episode);
+        entry.progress = Some(Progress {
+            seed,
+            completed: k + 1,
+        });
+        lexicon.put(entry)?;
+    }
+}
+
+/// `enact define`.
+pub fn define(definition: &str, lexicon: &Path) -> Result<()> {
+    let lexicon = Lexicon::open(lexicon)?;
+    let entry = lexicon.define(definition)?;
+    let name = entry.name()?;
+    let model = lexicon.model(&name)?;
+    println!(
+        "defined {} ({} states now; it improves whenever its parts are taught)",
+        entry.signature,
+        model.machine().state_count()
+    );
+    Ok(())
+}
+
+/// `enact lexicon list`.
+pub fn list(lexicon: &Path) -> Result<()> {
+    let lexicon = Lexicon::open(lexicon)?;
+    for name in lexicon.names()? {
+        let entry = lexicon
+            .get(&name)?
+            .ok_or_else(|| anyhow!("{name} vanished while listing"))?;
+        let model = lexicon.model(&name)?;
+        let successes = entry
+            .episodes
+            .iter()
+            .filter(|e| e.label == Label::Success)
+            .count();
+        println!(
+            "{:<34} {}  {:>3} states  {:>3} episodes ({} successful)  {:>3} traces{}",
+            entry.signature,
+            entry.world,
+            model.machine().state_count(),
+            entry.episodes.len(),
+            successes,
+            entry.traces.len(),
+            entry
+                .definition
+                .as_deref()
+                .map_or(String::new(), |d| format!("  := {d}"))
+        );
+    }
+    Ok(())
+}
+
+/// The options of `enact experiment figure2`.
+pub struct ExperimentArgs<'a> {
+    /// Trajectories per curve.
+    pub trajectories: u32,
+    /// Output folder.
+    pub out: &'a Path,
+    /// The run's seed.
+    pub seed: u64,
+    /// Curve ids to run (default: all of Figure 2, or the quick set).
+    pub curves: Option<&'a str>,
+    /// Only VFSM and ML on go.
+    pub quick: bool,
+    /// Episodes per trajectory (default: the scenario set's size).
+    pub episodes: Option<u32>,
+    /// Worker threads (default: the machine's cores).
+    pub threads: Option<usize>,
+}
+
+/// `enact experiment figure2`.
+pub fn figure2(args: &ExperimentArgs) -> Result<()> {
+    let all = experiment::figure2_curves();
+    let curves: Vec<Curve> = match (args.curves, args.quick) {
+        (Some(list), _) => list
+            .split(',')
+            .map(|id| {
+                all.iter()
+                    .find(|c| c.id == id.trim())
+                    .cloned()
+                    .ok_or_else(|| {
+                        let ids: Vec<&str> = all.iter().map(|c| c.id.as_str()).collect();
+                        anyhow!("unknown curve `{id}`; the curves are: {}", ids.join(", "))
+                    })
+            })
+            .collect::<Result<_>>()?,
+        (None, true) => experiment::quick_curves(),
+        (None, false) => all,
+    };
+    let settings = Settings {
+        trajectories: args.trajectories,
+        seed: args.seed,
+        episodes: args.episodes,
+        threads: args
+            .threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+    };
+    std::fs::create_dir_all(args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let total = curves.len() as u64 * u64::from(args.trajectories);
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} trajectories, {elapsed} ({eta} left) {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let clock = std::time::Instant::now();
+    let records = experiment::run(&curves, &settings, &|_, _, records| {
+        if let Some(first) = records.first() {
+            let ok = records.iter().filter(|r| r.label == Label::Success).count();
+            bar.set_message(format!(
+                "{} #{}: {ok}/{} successful",
+                first.curve,
+                first.trajectory,
+                records.len()
+            ));
+        }
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    let wall = clock.elapsed().as_secs_f64();
+    let points = experiment::summarise(&curves, &records);
+    let write = |name: &str, text: &str| -> Result<()> {
+        let path = args.out.join(name);
+        crate::files::write_atomic(&path, text)
+    };
+    write("figure2.csv", &experiment::to_csv(&records))?;
+    write("figure2-curves.csv", &points_csv(&points))?;
+    let json = serde_json::json!({
+        "settings": settings,
+        "wall_seconds": wall,
+        "curves": curves,
+        "points": points,
+        "records": records,
+    });
+    write("figure2.json", &serde_json::to_string_pretty(&json)?)?;
+    let table = experiment::planning_table(&curves, &points);
+    write(
+        "planning-time.md",
+        &format!(
+            "Mean planning time per episode (s), {} trajectories, seed {}.\n\n{table}",
+            args.trajectories, args.seed
+        ),
+    )?;
+    enact_teach::figure::write(
+        &curves,
+        &points,
+        &args.out.join("figure2.png"),
+        &args.out.join("figure2.svg"),
+    )?;
+    for c in &curves {
+        let mine: Vec<_> = points.iter().filter(|p| p.curve == c.id).collect();
+        let curve: Vec<String> = mine.iter().map(|p| format!("{:.2}", p.success)).collect();
+        println!("{:<30} {}", c.id, curve.join(" "));
+    }
+    println!("{table}");
+    println!(
+        "{} trajectories in {wall:.1} s on {} threads; wrote figure2.csv, figure2-curves.csv, figure2.json, figure2.png, figure2.svg and planning-time.md in {}",
+        total,
+        settings.threads,
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn points_csv(points: &[experiment::Point]) -> String {
+    let mut out = String::from(
+        "curve,episode,trajectories,success,success_sd,planning_ms,planning_sd,machine_size\n",
+    );
+    for p in points {
+        out.push_str(&format!(
+            "{},{},{},{:.4},{:.4},{:.3},{:.3},{:.2}\n",
+            p.curve,
+            p.episode,
+            p.trajectories,
+            p.success,
+            p.success_sd,
+            p.planning_ms,
+            p.planning_sd,
+            p.machine_size
+        ));
+    }
+    out
+}

@@ -1,0 +1,48 @@
+//! Embeds the built-in scenario sets (`worlds/scenarios/<world>/<verb>/*.toml`), so the teacher
+//! and the experiments run from any directory.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../worlds/scenarios");
+    println!("cargo:rerun-if-changed={}", root.display());
+    let mut entries = Vec::new();
+    for world in ["2d", "3d"] {
+        let Ok(verbs) = std::fs::read_dir(root.join(world)) else {
+            continue;
+        };
+        for verb in verbs.flatten() {
+            println!("cargo:rerun-if-changed={}", verb.path().display());
+            let Ok(files) = std::fs::read_dir(verb.path()) else {
+                continue;
+            };
+            for file in files.flatten() {
+                let path = file.path();
+                if path.extension().is_some_and(|e| e == "toml") {
+                    entries.push((
+                        world.to_string(),
+                        verb.file_name().to_string_lossy().into_owned(),
+                        path.file_stem()
+                            .map(|s| s.to_string_lossy().into_owned())
+                            .unwrap_or_default(),
+                        path,
+                    ));
+                }
+            }
+        }
+    }
+    entries.sort();
+    let mut out = String::from("/// (world, verb, name, text) of every built-in scenario, sorted.\npub const BUILTIN: &[(&str, &str, &str, &str)] = &[\n");
+    for (world, verb, name, path) in entries {
+        let _ = writeln!(
+            out,
+            "    ({world:?}, {verb:?}, {name:?}, include_str!({:?})),",
+            path.display().to_string()
+        );
+    }
+    out.push_str("];\n");
+    let dest =
+        Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("scenarios.rs");
+    std::fs::write(dest, out).expect("OUT_DIR is writable");
+}

@@ -1,0 +1,413 @@
+//! Figure 2: learning curves of the VFSM and the baselines.
+//!
+//! A curve is a method teaching a verb in a world over many learning trajectories; a trajectory
+//! is the verb's scenario set in a random order with its own seed, one teaching episode per
+//! scenario. The bootstrapped go-via curve teaches `go` and, after each `go` episode, executes
+//! `go-via := go(W) then go(T)` composed from the current `go` in the next go-via scenario
+//! (which teaches nothing), so it is plotted against the number of `go` episodes.
+//!
+//! Trajectories are independent, so they run in parallel; each is a pure function of its seed,
+//! so the results do not depend on how many threads ran them.
+
+use crate::method::{composed, MethodKind, Vfsm};
+use crate::protocol::{episode_seed, run_episode, scenario_index};
+use crate::scenarios::{builtin, Task};
+use crate::teacher::Teacher;
+use crate::TeachError;
+use enact_planning::mix;
+use enact_vfsm::{Label, Signature, VerbModel};
+use enact_worlds::WorldKind;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// The definition go-via is bootstrapped with.
+pub const GO_VIA: &str = "go-via(Robot,Waypoint,Target) = go(Robot,Waypoint) then go(Robot,Target)";
+
+/// One learning curve.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Curve {
+    /// A unique name, e.g. `go-2d-vfsm`.
+    pub id: String,
+    /// The verb whose executions are scored.
+    pub verb: String,
+    /// `2d` or `3d`.
+    pub world: String,
+    /// The method.
+    pub method: MethodKind,
+    /// For a bootstrapped curve: the verb that is taught instead (`go`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub taught: Option<String>,
+}
+
+impl Curve {
+    fn new(verb: &str, world: &str, method: MethodKind) -> Curve {
+        Curve {
+            id: format!("{verb}-{world}-{}", method.name()),
+            verb: verb.into(),
+            world: world.into(),
+            method,
+            taught: None,
+        }
+    }
+
+    /// The world.
+    pub fn world_kind(&self) -> Result<WorldKind, TeachError> {
+        crate::lexicon::parse_world(&self.world)
+    }
+}
+
+/// Every curve of Figure 2.
+pub fn figure2_curves() -> Vec<Curve> {
+    let mut out = Vec::new();
+    for (verb, world) in [
+        ("go", "2d"),
+        ("go", "3d"),
+        ("deliver", "3d"),
+        ("intercept", "2d"),
+    ] {
+        for m in [MethodKind::Vfsm, MethodKind::Ml, MethodKind::Irl] {
+            out.push(Curve::new(verb, world, m));
+        }
+    }
+    out.push(Curve::new("go-via", "2d", MethodKind::Vfsm));
+    out.push(Curve {
+        id: "go-via-2d-vfsm-bootstrapped".into(),
+        taught: Some("go".into()),
+        ..Curve::new("go-via", "2d", MethodKind::Vfsm)
+    });
+    out
+}
+
+/// The quick set: VFSM and ML on go in both worlds.
+pub fn quick_curves() -> Vec<Curve> {
+    figure2_curves()
+        .into_iter()
+        .filter(|c| c.verb == "go" && c.method != MethodKind::Irl)
+        .collect()
+}
+
+/// One episode of one trajectory: a row of the CSV.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// The curve.
+    pub curve: String,
+    /// The method.
+    pub method: MethodKind,
+    /// The verb scored.
+    pub verb: String,
+    /// The world.
+    pub world: String,
+    /// 0-based trajectory.
+    pub trajectory: u32,
+    /// 1-based episode (for a bootstrapped curve: `go` episodes so far).
+    pub episode: u32,
+    /// The scenario executed.
+    pub scenario: String,
+    /// Its seed.
+    pub seed: u64,
+    /// The teacher's label.
+    pub label: Label,
+    /// Planning time of the scored execution (ms).
+    pub planning_ms: f64,
+    /// Steps it took.
+    pub steps: u32,
+    /// Size of the learned model (machine states; parameters for the baselines).
+    pub machine_size: usize,
+    /// The label of the teacher's demonstration, if any.
+    #[serde(default)]
+    pub demonstration: Option<Label>,
+    /// Planning time spent teaching in this episode (ms): the scored execution's, or for a
+    /// bootstrapped curve the taught verb's execution.
+    pub teaching_ms: f64,
+}
+
+/// The settings of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// Trajectories per curve.
+    pub trajectories: u32,
+    /// The run's seed; trajectory `i` of every curve uses `mix(seed, i)`.
+    pub seed: u64,
+    /// Episodes per trajectory; `None` is the size of the scenario set.
+    pub episodes: Option<u32>,
+    /// Worker threads.
+    pub threads: usize,
+}
+
+/// The seed of trajectory `i`.
+pub fn trajectory_seed(seed: u64, i: u32) -> u64 {
+    mix(seed ^ 0x7A1E_C708, u64::from(i))
+}
+
+/// Runs one trajectory of one curve.
+pub fn run_trajectory(
+    curve: &Curve,
+    trajectory: u32,
+    seed: u64,
+    episodes: Option<u32>,
+) -> Result<Vec<Record>, TeachError> {
+    let world = curve.world_kind()?;
+    let taught = curve.taught.clone().unwrap_or_else(|| curve.verb.clone());
+    let tasks = builtin(world, &taught)?;
+    let teacher = Teacher::builtin(world, &taught)?;
+    let signature: Signature = teacher.truth().signature().clone();
+    let mut method = curve.method.learner(world, signature);
+    let n = episodes.unwrap_or(tasks.len() as u32);
+    // For a bootstrapped curve: the scored verb's scenarios and teacher.
+    let scored = match &curve.taught {
+        Some(_) => Some((
+            builtin(world, &curve.verb)?,
+            Teacher::builtin(world, &curve.verb)?,
+        )),
+        None => None,
+    };
+    let mut out = Vec::new();
+    for k in 0..n {
+        let task: &Task = &tasks[scenario_index(seed, k, tasks.len())];
+        let eseed = episode_seed(seed, k);
+        let result = run_episode(method.as_mut(), &teacher, task, k + 1, eseed)?;
+        let e = &result.episode;
+        let record = match &scored {
+            None => Record {
+                curve: curve.id.clone(),
+                method: curve.method,
+                verb: curve.verb.clone(),
+                world: curve.world.clone(),
+                trajectory,
+                episode: k + 1,
+                scenario: e.scenario.clone(),
+                seed: eseed,
+                label: e.label,
+                planning_ms: e.planning_ms,
+                steps: e.steps,
+                machine_size: e.machine_size,
+                demonstration: e.demonstration,
+                teaching_ms: e.planning_ms,
+            },
+            Some((via_tasks, via_teacher)) => {
+                let go = bootstrapped_part(method.as_ref())?;
+                let mut parts = HashMap::new();
+                parts.insert(taught.clone(), go);
+                let model = composed(GO_VIA, &parts)?;
+                let size = model.machine().state_count();
+                let mut via = Vfsm::new(world, model);
+                let via_task = &via_tasks[scenario_index(seed ^ 0xB007, k, via_tasks.len())];
+                let via_seed = episode_seed(seed ^ 0xB007, k);
+                let execution = crate::method::Method::execute(&mut via, via_task, via_seed)?;
+                let label = via_teacher.label(&execution.trace().states)?;
+                Record {
+                    curve: curve.id.clone(),
+                    method: curve.method,
+                    verb: curve.verb.clone(),
+                    world: curve.world.clone(),
+                    trajectory,
+                    episode: k + 1,
+                    scenario: via_task.name.clone(),
+                    seed: via_seed,
+                    label,
+                    planning_ms: execution.planning_ms(),
+                    steps: execution.steps.len() as u32,
+                    machine_size: size,
+                    demonstration: None,
+                    teaching_ms: e.planning_ms,
+                }
+            }
+        };
+        out.push(record);
+    }
+    Ok(out)
+}
+
+fn bootstrapped_part(method: &dyn crate::method::Method) -> Result<VerbModel, TeachError> {
+    // Only the VFSM can be composed; the curve list pairs bootstrapping with it.
+    let signature = method.signature().clone();
+    method
+        .as_vfsm()
+        .map(|v| v.model().clone())
+        .ok_or_else(|| TeachError::Invalid(format!("only a VFSM of {signature} can be composed")))
+}
+
+/// Runs every (curve, trajectory) on `settings.threads` threads. `progress` is called after
+/// each trajectory with the number done and the total. Records come back sorted by curve,
+/// trajectory and episode.
+pub fn run(
+    curves: &[Curve],
+    settings: &Settings,
+    progress: &(dyn Fn(usize, usize, &[Record]) + Sync),
+) -> Result<Vec<Record>, TeachError> {
+    let jobs: Vec<(usize, u32)> = (0..curves.len())
+        .flat_map(|c| (0..settings.trajectories).map(move |t| (c, t)))
+        .collect();
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<Record>> = Mutex::new(Vec::new());
+    let failure: Mutex<Option<TeachError>> = Mutex::new(None);
+    let failed = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    std::thread::scope(|scope| {
+        for _ in 0..settings.threads.max(1) {
+            scope.spawn(|| loop {
+                if failed.load(Ordering::Relaxed) {
+                    return;
+                }
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&(c, t)) = jobs.get(i) else { return };
+                let curve = &curves[c];
+                match run_trajectory(
+                    curve,
+                    t,
+                    trajectory_seed(settings.seed, t),
+                    settings.episodes,
+                ) {
+                    Ok(records) => {
+                        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                        progress(n, jobs.len(), &records);
+                        results
+                            .lock()
+                            .unwrap_or_else(|p| p.into_inner())
+                            .extend(records);
+                    }
+                    Err(e) => {
+                        failed.store(true, Ordering::Relaxed);
+                        *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(
+                            TeachError::Invalid(format!("{} trajectory {t}: {e}", curve.id)),
+                        );
+                        return;
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e);
+    }
+    let mut records = results.into_inner().unwrap_or_else(|p| p.into_inner());
+    let order: HashMap<&str, usize> = curves
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (c.id.as_str(), i))
+        .collect();
+    records.sort_by_key(|r| {
+        (
+            order.get(r.curve.as_str()).copied(),
+            r.trajectory,
+            r.episode,
+        )
+    });
+    Ok(records)
+}
+
+/// Per curve, per episode: the fraction of trajectories that succeeded, its standard deviation
+/// across trajectories, and the mean planning time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    /// The curve.
+    pub curve: String,
+    /// 1-based episode.
+    pub episode: u32,
+    /// Trajectories with this episode.
+    pub trajectories: u32,
+    /// Fraction of them whose execution succeeded.
+    pub success: f64,
+    /// Standard deviation of success (0/1) across trajectories.
+    pub success_sd: f64,
+    /// Mean planning time (ms).
+    pub planning_ms: f64,
+    /// Standard deviation of planning time (ms).
+    pub planning_sd: f64,
+    /// Mean learned-model size.
+    pub machine_size: f64,
+}
+
+/// The curves' points.
+pub fn summarise(curves: &[Curve], records: &[Record]) -> Vec<Point> {
+    let mut out = Vec::new();
+    for c in curves {
+        let mine: Vec<&Record> = records.iter().filter(|r| r.curve == c.id).collect();
+        let last = mine.iter().map(|r| r.episode).max().unwrap_or(0);
+        for k in 1..=last {
+            let at: Vec<&&Record> = mine.iter().filter(|r| r.episode == k).collect();
+            let n = at.len() as f64;
+            if at.is_empty() {
+                continue;
+            }
+            let mean = |f: &dyn Fn(&Record) -> f64| at.iter().map(|r| f(r)).sum::<f64>() / n;
+            let sd = |f: &dyn Fn(&Record) -> f64, m: f64| {
+                (at.iter().map(|r| (f(r) - m).powi(2)).sum::<f64>() / n).sqrt()
+            };
+            let succ = |r: &Record| f64::from(u8::from(r.label == Label::Success));
+            let plan = |r: &Record| r.planning_ms;
+            let (s, p) = (mean(&succ), mean(&plan));
+            out.push(Point {
+                curve: c.id.clone(),
+                episode: k,
+                trajectories: at.len() as u32,
+                success: s,
+                success_sd: sd(&succ, s),
+                planning_ms: p,
+                planning_sd: sd(&plan, p),
+                machine_size: mean(&|r: &Record| r.machine_size as f64),
+            });
+        }
+    }
+    out
+}
+
+/// The CSV of the records (one row per trajectory and episode).
+pub fn to_csv(records: &[Record]) -> String {
+    let mut out = String::from(
+        "curve,method,verb,world,trajectory,episode,scenario,seed,label,success,planning_ms,steps,machine_size,demonstration,teaching_ms\n",
+    );
+    for r in records {
+        out.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{:.3},{},{},{},{:.3}\n",
+            r.curve,
+            r.method.name(),
+            r.verb,
+            r.world,
+            r.trajectory,
+            r.episode,
+            r.scenario,
+            r.seed,
+            r.label,
+            u8::from(r.label == Label::Success),
+            r.planning_ms,
+            r.steps,
+            r.machine_size,
+            r.demonstration.map_or(String::new(), |l| l.to_string()),
+            r.teaching_ms,
+        ));
+    }
+    out
+}
+
+/// A Markdown table of mean planning time (s) per episode (columns) per curve (rows).
+pub fn planning_table(curves: &[Curve], points: &[Point]) -> String {
+    let last = points.iter().map(|p| p.episode).max().unwrap_or(0);
+    let mut out = String::from("| curve |");
+    for k in 1..=last {
+        out.push_str(&format!(" {k} |"));
+    }
+    out.push_str(" all |\n|---|");
+    for _ in 0..=last {
+        out.push_str("---:|");
+    }
+    out.push('\n');
+    for c in curves {
+        let mine: Vec<&Point> = points.iter().filter(|p| p.curve == c.id).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        out.push_str(&format!("| {} |", c.id));
+        for k in 1..=last {
+            match mine.iter().find(|p| p.episode == k) {
+                Some(p) => out.push_str(&format!(" {:.2} |", p.planning_ms / 1e3)),
+                None => out.push_str(" |"),
+            }
+        }
+        let total: f64 = mine.iter().map(|p| p.planning_ms).sum::<f64>() / 1e3;
+        out.push_str(&format!(" {total:.1} |\n"));
+    }
+    out
+}

@@ -1,0 +1,65 @@
+//! # enact-teach: teaching verbs
+//!
+//! Section II's protocol and Section VI's experiments:
+//! - [`teacher`]: the automatic teacher, which labels any trace with a verb's ground truth and
+//!   demonstrates in the same scenario by planning against it;
+//! - [`lexicon`]: the robot's verbs on disk (signature, every labelled trace, the learned model,
+//!   the definition of a composed verb, the teaching progress), written so that a crash at any
+//!   moment loses no completed step;
+//! - [`method`]: a way of learning and executing a verb: the VFSM, or the [`baselines`];
+//! - [`protocol`]: one teaching episode (execute, label, learn, demonstrate, learn);
+//! - [`experiment`]: Figure 2's learning curves, written as CSV, JSON and a figure.
+
+pub mod baselines;
+pub mod experiment;
+pub mod figure;
+pub mod lexicon;
+pub mod method;
+pub mod protocol;
+pub mod rollout;
+pub mod scenarios;
+pub mod teacher;
+
+pub use lexicon::{Lexicon, LexiconEntry};
+pub use method::{Method, MethodKind};
+pub use protocol::{Episode, EpisodeSource};
+pub use scenarios::Task;
+pub use teacher::Teacher;
+
+use thiserror::Error;
+
+/// What can go wrong while teaching.
+#[derive(Debug, Error)]
+pub enum TeachError {
+    /// Executing a verb failed.
+    #[error(transparent)]
+    Exec(#[from] enact_exec::ExecError),
+    /// The verb model refused an update or a definition.
+    #[error(transparent)]
+    Vfsm(#[from] enact_vfsm::VfsmError),
+    /// A world or a scenario is broken.
+    #[error(transparent)]
+    World(#[from] enact_worlds::WorldError),
+    /// A lexicon file cannot be read or written.
+    #[error("lexicon {path}: {reason}")]
+    Lexicon {
+        /// The file or folder.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A scenario set is missing or empty.
+    #[error("{0}")]
+    Scenarios(String),
+    /// Writing results or the figure failed.
+    #[error("{path}: {reason}")]
+    Output {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The request does not make sense (an unknown method, a verb in the wrong world).
+    #[error("{0}")]
+    Invalid(String),
+}

@@ -1,0 +1,145 @@
+//! A method: a way to learn a verb from labelled traces and to carry it out. The VFSM of the
+//! paper, and the two baselines of Section VI ([`crate::baselines`]).
+
+use crate::baselines::{irl::Irl, ml::MaxLikelihood};
+use crate::scenarios::Task;
+use crate::teacher::{execute_native, planner_for};
+use crate::TeachError;
+use enact_exec::{Execution, VerbMachine};
+use enact_vfsm::{compose, Definition, Label, Signature, VerbModel};
+use enact_worlds::WorldKind;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// The methods of Figure 2.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "lowercase")]
+pub enum MethodKind {
+    /// The verb finite state machine (Algorithm 1), planned with A* or UCT.
+    Vfsm,
+    /// The maximum-likelihood model after Kollar et al. 2010.
+    Ml,
+    /// Apprenticeship learning by inverse RL (Abbeel & Ng 2004).
+    Irl,
+}
+
+impl MethodKind {
+    /// The name in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodKind::Vfsm => "vfsm",
+            MethodKind::Ml => "ml",
+            MethodKind::Irl => "irl",
+        }
+    }
+
+    /// Parses `vfsm`, `ml` or `irl`.
+    pub fn parse(text: &str) -> Result<MethodKind, TeachError> {
+        match text {
+            "vfsm" => Ok(MethodKind::Vfsm),
+            "ml" => Ok(MethodKind::Ml),
+            "irl" => Ok(MethodKind::Irl),
+            other => Err(TeachError::Invalid(format!(
+                "unknown method `{other}` (vfsm, ml or irl)"
+            ))),
+        }
+    }
+
+    /// A fresh learner of this kind for a verb.
+    pub fn learner(self, world: WorldKind, signature: Signature) -> Box<dyn Method> {
+        match self {
+            MethodKind::Vfsm => Box::new(Vfsm::new(world, VerbModel::new(signature))),
+            MethodKind::Ml => Box::new(MaxLikelihood::new(world, signature)),
+            MethodKind::Irl => Box::new(Irl::new(world, signature, true)),
+        }
+    }
+}
+
+/// One labelled trace and where it came from.
+pub struct Example<'a> {
+    /// The role-level relational state at each step (uncompressed).
+    pub states: &'a [Vec<String>],
+    /// The teacher's label.
+    pub label: Label,
+    /// A demonstration by the teacher (else the agent's own execution).
+    pub demonstration: bool,
+    /// The scenario it happened in.
+    pub task: &'a Task,
+    /// The run's seed.
+    pub seed: u64,
+    /// The world state at its end, if known.
+    pub end_state: Option<&'a [f64]>,
+}
+
+/// A way to learn and execute one verb.
+pub trait Method: Send {
+    /// Which method this is.
+    fn kind(&self) -> MethodKind;
+    /// The verb.
+    fn signature(&self) -> &Signature;
+    /// Learns from one labelled trace.
+    fn learn(&mut self, example: &Example<'_>) -> Result<(), TeachError>;
+    /// Carries the verb out in a task.
+    fn execute(&mut self, task: &Task, seed: u64) -> Result<Execution, TeachError>;
+    /// The size of what was learned (machine states for the VFSM, parameters otherwise).
+    fn size(&self) -> usize;
+    /// The VFSM, if this method is one (composition needs it).
+    fn as_vfsm(&self) -> Option<&Vfsm> {
+        None
+    }
+}
+
+/// The VFSM method.
+pub struct Vfsm {
+    world: WorldKind,
+    model: Arc<VerbModel>,
+}
+
+impl Vfsm {
+    /// A VFSM learner starting from a model (empty or loaded from the lexicon).
+    pub fn new(world: WorldKind, model: VerbModel) -> Vfsm {
+        Vfsm {
+            world,
+            model: Arc::new(model),
+        }
+    }
+
+    /// The current model.
+    pub fn model(&self) -> &VerbModel {
+        &self.model
+    }
+}
+
+impl Method for Vfsm {
+    fn kind(&self) -> MethodKind {
+        MethodKind::Vfsm
+    }
+    fn signature(&self) -> &Signature {
+        self.model.signature()
+    }
+    fn learn(&mut self, example: &Example<'_>) -> Result<(), TeachError> {
+        Arc::make_mut(&mut self.model).learn(example.states, example.label)?;
+        Ok(())
+    }
+    fn execute(&mut self, task: &Task, seed: u64) -> Result<Execution, TeachError> {
+        let verb: Arc<dyn VerbMachine> = self.model.clone();
+        let planner = planner_for(self.world, &self.model.signature().name);
+        execute_native(task, verb, planner, seed)
+    }
+    fn size(&self) -> usize {
+        self.model.machine().state_count()
+    }
+    fn as_vfsm(&self) -> Option<&Vfsm> {
+        Some(self)
+    }
+}
+
+/// A composed verb built from the current models of the verbs it is defined from.
+pub fn composed(
+    definition: &str,
+    parts: &HashMap<String, VerbModel>,
+) -> Result<VerbModel, TeachError> {
+    let def = Definition::parse(definition)?;
+    Ok(compose(&def, parts)?)
+}

@@ -1,0 +1,169 @@
+//! One teaching episode of Algorithm 2: the agent executes the verb in a scenario, the teacher
+//! labels the execution, the learner updates on it, and if it was not a success the teacher
+//! demonstrates in the same scenario and the learner updates on the demonstration.
+
+use crate::method::{Example, Method};
+use crate::scenarios::Task;
+use crate::teacher::Teacher;
+use crate::TeachError;
+use enact_exec::Execution;
+use enact_planning::mix;
+use enact_vfsm::Label;
+use serde::{Deserialize, Serialize};
+
+/// Where a labelled trace came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EpisodeSource {
+    /// The agent's own execution.
+    Execution,
+    /// The automatic teacher's demonstration.
+    Demonstration,
+    /// A demonstration a person typed.
+    Person,
+}
+
+/// A labelled trace, as the lexicon keeps every one.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LabelledTrace {
+    /// The teaching episode (1-based).
+    pub episode: u32,
+    /// Where it came from.
+    pub source: EpisodeSource,
+    /// The scenario.
+    pub scenario: String,
+    /// The run's seed.
+    pub seed: u64,
+    /// The label.
+    pub label: Label,
+    /// The role-level relational states, one per step.
+    pub states: Vec<Vec<String>>,
+}
+
+/// What one episode gave: the numbers Figure 2 plots.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Episode {
+    /// 1-based.
+    pub episode: u32,
+    /// The scenario.
+    pub scenario: String,
+    /// The execution's seed.
+    pub seed: u64,
+    /// The teacher's label of the agent's execution.
+    pub label: Label,
+    /// Planning time of the agent's execution (ms).
+    pub planning_ms: f64,
+    /// Steps the agent took.
+    pub steps: u32,
+    /// Size of what was learned after the episode (machine states for the VFSM).
+    pub machine_size: usize,
+    /// The label of the teacher's demonstration, if it demonstrated.
+    pub demonstration: Option<Label>,
+}
+
+/// An episode and the traces it taught.
+pub struct EpisodeResult {
+    /// The numbers.
+    pub episode: Episode,
+    /// The labelled traces, in the order they were learned.
+    pub traces: Vec<LabelledTrace>,
+    /// The agent's execution.
+    pub execution: Execution,
+}
+
+/// The seed of episode `k` (0-based) of a trajectory seeded with `seed`.
+pub fn episode_seed(seed: u64, k: u32) -> u64 {
+    mix(seed ^ 0xE915_0DE5, u64::from(k))
+}
+
+/// The scenario of episode `k` (0-based): the set in a random order per pass, a new order for
+/// each pass over the set.
+pub fn scenario_index(seed: u64, k: u32, count: usize) -> usize {
+    let count = count.max(1);
+    let pass = k as usize / count;
+    let mut order: Vec<usize> = (0..count).collect();
+    // Fisher–Yates with SplitMix draws: the same order on every platform.
+    for i in (1..count).rev() {
+        let r = mix(seed ^ 0x0DE7, (pass as u64) << 32 | i as u64);
+        order.swap(i, (r % (i as u64 + 1)) as usize);
+    }
+    order[k as usize % count]
+}
+
+/// Runs one episode.
+pub fn run_episode(
+    method: &mut dyn Method,
+    teacher: &Teacher,
+    task: &Task,
+    episode: u32,
+    seed: u64,
+) -> Result<EpisodeResult, TeachError> {
+    let execution = method.execute(task, seed)?;
+    let states = execution.trace().states;
+    let label = teacher.label(&states)?;
+    let end = execution
+        .steps
+        .last()
+        .map_or(&execution.start_state, |s| &s.state)
+        .clone();
+    method.learn(&Example {
+        states: &states,
+        label,
+        demonstration: false,
+        task,
+        seed,
+        end_state: Some(&end),
+    })?;
+    let mut traces = vec![LabelledTrace {
+        episode,
+        source: EpisodeSource::Execution,
+        scenario: task.name.clone(),
+        seed,
+        label,
+        states,
+    }];
+    let mut demonstration = None;
+    if label != Label::Success {
+        let (demo, demo_label) = teacher.demonstrate(task, seed)?;
+        let demo_states = demo.trace().states;
+        let demo_end = demo
+            .steps
+            .last()
+            .map_or(&demo.start_state, |s| &s.state)
+            .clone();
+        demonstration = Some(demo_label);
+        // A failed demonstration teaches nothing (the planner could not do it either).
+        if demo_label == Label::Success {
+            method.learn(&Example {
+                states: &demo_states,
+                label: demo_label,
+                demonstration: true,
+                task,
+                seed,
+                end_state: Some(&demo_end),
+            })?;
+            traces.push(LabelledTrace {
+                episode,
+                source: EpisodeSource::Demonstration,
+                scenario: task.name.clone(),
+                seed,
+                label: demo_label,
+                states: demo_states,
+            });
+        }
+    }
+    Ok(EpisodeResult {
+        episode: Episode {
+            episode,
+            scenario: task.name.clone(),
+            seed,
+            label,
+            planning_ms: execution.planning_ms(),
+            steps: execution.steps.len() as u32,
+            machine_size: method.size(),
+            demonstration,
+        },
+        traces,
+        execution,
+    })
+}

@@ -1,0 +1,256 @@
+//! A native simulator of one task for the baselines, which search over action sequences and
+//! score the lifted relations of what they see, and the loop that turns a policy into an
+//! [`Execution`] like the VFSM's.
+
+use crate::scenarios::Task;
+use crate::teacher::HORIZON;
+use crate::TeachError;
+use enact_exec::combined::Lifting;
+use enact_exec::{Execution, NativeRelations, NativeWorld, Relations, StepRecord, WorldSim};
+use enact_vfsm::{Binding, BitSet, Outcome, Signature, VerbModel};
+use enact_worlds::fluents::GroundFluent;
+use enact_worlds::Vocabulary;
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// A task's world, relations and lifting under its command's binding.
+pub struct Sim {
+    world: NativeWorld,
+    relations: NativeRelations,
+    vocabulary: Vocabulary,
+    fluents: Vec<GroundFluent>,
+    lifting: Lifting,
+    signature: Signature,
+    binding: Binding,
+    /// The proposition string of each index of the full lifting.
+    names: Vec<String>,
+    /// The number of actions.
+    pub actions: u32,
+    /// The action that waits (`none` in 2D, `stop` in 3D).
+    pub idle: u32,
+}
+
+/// One observed moment: the world state and its lifted relations (indices of [`Sim::names`]).
+#[derive(Clone, Debug)]
+pub struct Moment {
+    /// The world state.
+    pub state: Vec<f64>,
+    /// The true ground fluents.
+    pub fluents: BitSet,
+    /// Every lifted proposition.
+    pub lifted: BitSet,
+}
+
+impl Sim {
+    /// The simulator of a task for a verb.
+    pub fn new(task: &Task, signature: &Signature) -> Result<Sim, TeachError> {
+        let binding = task.binding(signature)?;
+        let mut world = NativeWorld {
+            scenario: task.scenario.clone(),
+        };
+        let vocabulary = world.vocabulary()?;
+        let mut relations = NativeRelations::default();
+        let fluents = relations.declare(&vocabulary)?;
+        // A verb that knows nothing: only the full numbering of the lifting is used.
+        let blank = VerbModel::new(signature.clone());
+        let lifting = Lifting::new(&fluents, &vocabulary, &blank, &binding);
+        let mut names = Vec::new();
+        for i in 0.. {
+            let one: BitSet = [i].into_iter().collect();
+            match lifting.render_full(&one, signature).pop() {
+                Some(name) => names.push(name),
+                None => break,
+            }
+        }
+        let actions = vocabulary.actions.len() as u32;
+        let idle = vocabulary
+            .actions
+            .iter()
+            .position(|a| a == "none" || a == "stop")
+            .unwrap_or(0) as u32;
+        Ok(Sim {
+            world,
+            relations,
+            vocabulary,
+            fluents,
+            lifting,
+            signature: signature.clone(),
+            binding,
+            names,
+            actions,
+            idle,
+        })
+    }
+
+    /// The proposition string of each lifted index.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Maps the lifted indices to a method's feature indices (`None` for features it lacks).
+    pub fn feature_map(&self, features: &HashMap<String, usize>) -> Vec<Option<usize>> {
+        self.names
+            .iter()
+            .map(|n| features.get(n).copied())
+            .collect()
+    }
+
+    /// The start of a run.
+    pub fn reset(&mut self, seed: u64) -> Result<Moment, TeachError> {
+        let state = self.world.reset(seed)?;
+        let fluents = self.relations.extract(None, &state)?;
+        Ok(Moment {
+            lifted: self.lifting.lift_full(&fluents),
+            state,
+            fluents,
+        })
+    }
+
+    /// A moment at a given world state (no previous state: change relations are absent).
+    pub fn moment_at(&mut self, state: &[f64]) -> Result<Moment, TeachError> {
+        let fluents = self.relations.extract(None, state)?;
+        Ok(Moment {
+            lifted: self.lifting.lift_full(&fluents),
+            state: state.to_vec(),
+            fluents,
+        })
+    }
+
+    /// One action from a moment.
+    pub fn step(&mut self, from: &Moment, action: u32, seed: u64) -> Result<Moment, TeachError> {
+        let state = self.world.step(&from.state, action, seed)?;
+        let fluents = self.relations.extract(Some(&from.state), &state)?;
+        Ok(Moment {
+            lifted: self.lifting.lift_full(&fluents),
+            state,
+            fluents,
+        })
+    }
+
+    fn fluent_names(&self, set: &BitSet) -> Vec<String> {
+        set.iter()
+            .filter_map(|i| self.fluents.get(i as usize))
+            .map(|f| enact_worlds::fluents::render(f, &self.vocabulary))
+            .collect()
+    }
+
+    fn relational(&self, lifted: &BitSet) -> Vec<String> {
+        self.lifting.render_full(lifted, &self.signature)
+    }
+}
+
+/// What a policy decided at one step.
+pub struct Decision {
+    /// The action to take; `None` stops the execution.
+    pub action: Option<u32>,
+    /// The intended actions from here.
+    pub intended: Vec<u32>,
+    /// Search effort (sequences scored).
+    pub expanded: u64,
+}
+
+/// Runs a policy for at most [`HORIZON`] steps, recording an [`Execution`]. The policy sees
+/// the moments so far (the last is the current one). The world's noise at step `t` is drawn
+/// from `step_seed(seed, t)`, as in Algorithm 2.
+pub fn run_policy(
+    sim: &mut Sim,
+    seed: u64,
+    mut policy: impl FnMut(&mut Sim, &[Moment], u32) -> Result<Decision, TeachError>,
+) -> Result<Execution, TeachError> {
+    let start = sim.reset(seed)?;
+    let mut execution = Execution {
+        verb: sim.signature.to_string(),
+        binding: sim.binding.display(&sim.signature),
+        seed,
+        outcome: Outcome::Incomplete,
+        start_state: start.state.clone(),
+        start_fluents: sim.fluent_names(&start.fluents),
+        start_relational: sim.relational(&start.lifted),
+        steps: Vec::new(),
+    };
+    let mut history = vec![start];
+    for t in 0..HORIZON {
+        let clock = Instant::now();
+        let decision = policy(sim, &history, t)?;
+        let planning_ms = clock.elapsed().as_secs_f64() * 1e3;
+        let Some(action) = decision.action else { break };
+        let last = history
+            .last()
+            .cloned()
+            .ok_or_else(|| TeachError::Invalid("a policy run lost its history".into()))?;
+        let next = sim.step(&last, action, enact_worlds::step_seed(seed, u64::from(t)))?;
+        let name = |a: u32| {
+            sim.vocabulary
+                .actions
+                .get(a as usize)
+                .cloned()
+                .unwrap_or_else(|| format!("#{a}"))
+        };
+        execution.steps.push(StepRecord {
+            step: t + 1,
+            action: name(action),
+            planning_ms,
+            expanded: decision.expanded,
+            intended: decision.intended.iter().map(|&a| name(a)).collect(),
+            plan_reaches_goal: false,
+            state: next.state.clone(),
+            fluents: sim.fluent_names(&next.fluents),
+            relational: sim.relational(&next.lifted),
+            active: Vec::new(),
+            outcome: Outcome::Incomplete,
+            heuristic: None,
+        });
+        history.push(next);
+    }
+    Ok(execution)
+}
+
+/// A fingerprint of a world state, equal for states equal to 1e-9, for merging search paths
+/// that meet (the deterministic 3D world's turns and no-op actions).
+pub fn fingerprint(state: &[f64]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for v in state {
+        ((v * 1e9).round() as i64).hash(&mut h);
+    }
+    h.finish()
+}
+
+/// Plays a list of actions in a task (a person's demonstration), stopping early if they run
+/// out; actions are given by name, and an unknown name is refused with the list of known ones.
+pub fn play_actions(
+    task: &Task,
+    signature: &Signature,
+    actions: &[String],
+    seed: u64,
+) -> Result<Execution, TeachError> {
+    let mut sim = Sim::new(task, signature)?;
+    let mut ids = Vec::new();
+    for a in actions {
+        let id = sim
+            .vocabulary
+            .actions
+            .iter()
+            .position(|x| x == a)
+            .ok_or_else(|| {
+                TeachError::Invalid(format!(
+                    "unknown action `{a}`; the actions are: {}",
+                    sim.vocabulary.actions.join(", ")
+                ))
+            })?;
+        ids.push(id as u32);
+    }
+    run_policy(&mut sim, seed, |_, _, t| {
+        let action = ids.get(t as usize).copied();
+        Ok(Decision {
+            action,
+            intended: ids.iter().skip(t as usize).copied().collect(),
+            expanded: 0,
+        })
+    })
+}
+
+/// The action names of a task's world.
+pub fn action_names(task: &Task) -> Vec<String> {
+    enact_worlds::vocabulary(&task.scenario).actions
+}
