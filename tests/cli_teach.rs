@@ -1,1 +1,377 @@
+//! End-to-end tests of teaching: `enact teach` (automatic and interactive, the latter driven by
+//! keystrokes through a pseudo-terminal), `enact define`, `enact lexicon list`, `enact
+//! experiment figure2`, and the lexicon's crash safety under `kill -9` at random moments.
 
+use serde_json::Value;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_enact")
+}
+
+fn enact(args: &[&str]) -> Output {
+    Command::new(bin()).args(args).output().unwrap()
+}
+
+fn ok(o: Output) -> String {
+    assert!(
+        o.status.success(),
+        "stdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn entry(lexicon: &Path, verb: &str) -> Value {
+    let text = std::fs::read_to_string(lexicon.join(format!("{verb}.verb.json"))).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// What must come out the same on every run with the same seed (not the planning times).
+fn replayable(entry: &Value) -> Vec<(Value, Value, Value, Value, Value)> {
+    entry["episodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            (
+                e["scenario"].clone(),
+                e["seed"].clone(),
+                e["label"].clone(),
+                e["machine_size"].clone(),
+                e["demonstration"].clone(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn teach_saves_every_episode_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let lex = dir.path().join("lexicon");
+    let out = ok(enact(&[
+        "teach",
+        "go",
+        "--world",
+        "3d",
+        "--episodes",
+        "4",
+        "--lexicon",
+        s(&lex),
+    ]));
+    assert_eq!(out.matches("episode ").count(), 4, "{out}");
+    let e = entry(&lex, "go");
+    assert_eq!(e["episodes"].as_array().unwrap().len(), 4);
+    assert_eq!(e["progress"]["completed"], 4);
+    // The first episode knows nothing: the agent does nothing, the teacher demonstrates.
+    assert_eq!(e["episodes"][0]["label"], "incomplete");
+    assert_eq!(e["episodes"][0]["demonstration"], "success");
+    assert_eq!(e["traces"][1]["source"], "demonstration");
+    // Resuming continues at episode 5 and ends where an uninterrupted run ends.
+    let out = ok(enact(&[
+        "teach",
+        "go",
+        "--world",
+        "3d",
+        "--episodes",
+        "12",
+        "--lexicon",
+        s(&lex),
+    ]));
+    assert!(out.contains("resuming at episode 5"), "{out}");
+    let resumed = entry(&lex, "go");
+    let whole = dir.path().join("whole");
+    ok(enact(&[
+        "teach",
+        "go",
+        "--world",
+        "3d",
+        "--lexicon",
+        s(&whole),
+    ]));
+    assert_eq!(replayable(&resumed), replayable(&entry(&whole, "go")));
+    // VFSM masters 3D go: the last episodes succeed.
+    let labels: Vec<&str> = resumed["episodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["label"].as_str().unwrap())
+        .collect();
+    assert!(labels[6..].iter().all(|l| *l == "success"), "{labels:?}");
+    let list = ok(enact(&["lexicon", "list", "--lexicon", s(&lex)]));
+    assert!(
+        list.contains("go(Robot,Target)") && list.contains("12 episodes"),
+        "{list}"
+    );
+}
+
+#[test]
+fn define_composes_from_the_lexicon_and_improves_with_teaching() {
+    let dir = tempfile::tempdir().unwrap();
+    let lex = dir.path().join("lexicon");
+    let def = "go-via(R,W,T) = go(R,W) then go(R,T)";
+    // Nothing to compose from yet: refused, nothing written.
+    let o = enact(&["define", def, "--lexicon", s(&lex)]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("`go` is not in the lexicon"));
+    assert!(!lex.join("go-via.verb.json").exists());
+
+    ok(enact(&[
+        "teach",
+        "go",
+        "--world",
+        "2d",
+        "--episodes",
+        "1",
+        "--lexicon",
+        s(&lex),
+    ]));
+    let out = ok(enact(&["define", def, "--lexicon", s(&lex)]));
+    assert!(out.contains("defined go-via(R,W,T)"), "{out}");
+    let size = |list: &str| -> u32 {
+        let line = list.lines().find(|l| l.starts_with("go-via")).unwrap();
+        line.split_whitespace().nth(2).unwrap().parse().unwrap()
+    };
+    let before = size(&ok(enact(&["lexicon", "list", "--lexicon", s(&lex)])));
+    // A composed verb is taught through its parts.
+    let o = enact(&["teach", "go-via", "--world", "2d", "--lexicon", s(&lex)]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("composed verb"));
+    // Teaching go changes go-via, which is composed afresh from the current go.
+    ok(enact(&[
+        "teach",
+        "go",
+        "--world",
+        "2d",
+        "--episodes",
+        "3",
+        "--lexicon",
+        s(&lex),
+    ]));
+    let after = size(&ok(enact(&["lexicon", "list", "--lexicon", s(&lex)])));
+    assert_ne!(before, after, "go-via did not change when go was taught");
+    // A bad definition leaves the saved one alone.
+    let o = enact(&["define", "go-via(R,W,T) = go(R,W,T)", "--lexicon", s(&lex)]);
+    assert!(!o.status.success());
+    assert_eq!(entry(&lex, "go-via")["definition"], def);
+}
+
+#[test]
+fn experiment_writes_csv_json_and_the_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("results");
+    let out = ok(enact(&[
+        "experiment",
+        "figure2",
+        "--trajectories",
+        "2",
+        "--episodes",
+        "3",
+        "--curves",
+        "go-3d-vfsm,go-3d-ml,go-3d-irl",
+        "--out",
+        s(&out_dir),
+    ]));
+    assert!(out.contains("6 trajectories"), "{out}");
+    let csv = std::fs::read_to_string(out_dir.join("figure2.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 3 * 2 * 3, "{csv}");
+    for curve in ["go-3d-vfsm", "go-3d-ml", "go-3d-irl"] {
+        for t in 0..2 {
+            for k in 1..=3 {
+                let prefix = format!("{curve},");
+                let found = rows.iter().filter(|r| {
+                    let f: Vec<&str> = r.split(',').collect();
+                    r.starts_with(&prefix) && f[4] == t.to_string() && f[5] == k.to_string()
+                });
+                assert_eq!(found.count(), 1, "{curve} trajectory {t} episode {k}");
+            }
+        }
+    }
+    let json: Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("figure2.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["records"].as_array().unwrap().len(), 18);
+    assert_eq!(json["points"].as_array().unwrap().len(), 9);
+    let png = std::fs::read(out_dir.join("figure2.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let svg = std::fs::read_to_string(out_dir.join("figure2.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("VFSM") && svg.contains("go (3D)"));
+    assert!(std::fs::read_to_string(out_dir.join("planning-time.md"))
+        .unwrap()
+        .contains("| go-3d-ml |"));
+    // The same seed gives the same results whatever the number of threads.
+    let again = dir.path().join("again");
+    ok(enact(&[
+        "experiment",
+        "figure2",
+        "--trajectories",
+        "2",
+        "--episodes",
+        "3",
+        "--curves",
+        "go-3d-vfsm,go-3d-ml,go-3d-irl",
+        "--threads",
+        "1",
+        "--out",
+        s(&again),
+    ]));
+    let strip = |text: String| -> Vec<String> {
+        // Everything but the planning-time columns.
+        text.lines()
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                [&f[..10], &f[11..14]].concat().join(",")
+            })
+            .collect()
+    };
+    assert_eq!(
+        strip(csv),
+        strip(std::fs::read_to_string(again.join("figure2.csv")).unwrap())
+    );
+}
+
+/// Kills the teaching process at random moments, many times; after each kill the lexicon
+/// loads, holds exactly the completed episodes (a prefix of an uninterrupted run), and
+/// teaching resumes; in the end it equals the uninterrupted run.
+#[test]
+fn lexicon_survives_kill_at_random_moments() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    let clock = std::time::Instant::now();
+    ok(enact(&[
+        "teach",
+        "go",
+        "--world",
+        "3d",
+        "--lexicon",
+        s(&whole),
+    ]));
+    let full_run = clock.elapsed();
+    let reference = replayable(&entry(&whole, "go"));
+    let lex = dir.path().join("killed");
+    // A fixed pseudo-random sequence of kill times across the whole run.
+    let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+    let mut kills = 0;
+    let mut seen_partial = false;
+    for _ in 0..25 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        let delay = full_run.mul_f64((x % 1000) as f64 / 1000.0 * 1.1);
+        let mut child = Command::new(bin())
+            .args(["teach", "go", "--world", "3d", "--lexicon", s(&lex)])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(delay);
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            kills += 1;
+        }
+        child.wait().unwrap();
+        // The lexicon loads with every completed step, and nothing else.
+        let listed = enact(&["lexicon", "list", "--lexicon", s(&lex)]);
+        assert!(
+            listed.status.success(),
+            "{}",
+            String::from_utf8_lossy(&listed.stderr)
+        );
+        if !lex.join("go.verb.json").exists() {
+            continue;
+        }
+        let e = entry(&lex, "go");
+        let done = replayable(&e);
+        assert_eq!(
+            e["progress"]["completed"].as_u64().unwrap() as usize,
+            done.len()
+        );
+        assert_eq!(
+            done[..],
+            reference[..done.len()],
+            "not a prefix of the uninterrupted run"
+        );
+        let max_episode = e["traces"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| t["episode"].as_u64().unwrap())
+            .max()
+            .unwrap_or(0);
+        assert_eq!(max_episode as usize, done.len());
+        seen_partial |= !done.is_empty() && done.len() < reference.len();
+        if done.len() == reference.len() {
+            // Start again so that later kills land mid-run too.
+            std::fs::remove_dir_all(&lex).unwrap();
+        }
+    }
+    assert!(kills >= 5, "only {kills} runs were killed");
+    assert!(seen_partial, "no kill landed between episodes");
+    ok(enact(&[
+        "teach",
+        "go",
+        "--world",
+        "3d",
+        "--lexicon",
+        s(&lex),
+    ]));
+    assert_eq!(replayable(&entry(&lex, "go")), reference);
+}
+
+/// A person teaches through a terminal: one key per label, actions typed as a demonstration.
+#[test]
+fn interactive_teaching_by_keystrokes() {
+    let dir = tempfile::tempdir().unwrap();
+    let lex = dir.path().join("lexicon");
+    let command = format!(
+        "{} teach go --world 3d --interactive --lexicon {}",
+        bin(),
+        s(&lex)
+    );
+    let mut p = rexpect::spawn(&command, Some(120_000)).unwrap();
+    p.exp_string("episode 1: go/11").unwrap();
+    p.exp_string("the agent did nothing").unwrap();
+    p.exp_string("How did it do?").unwrap();
+    p.send("x").unwrap();
+    p.exp_string("not one of").unwrap();
+    p.send("i").unwrap();
+    p.exp_string("Show it?").unwrap();
+    p.send_line("fly").unwrap();
+    p.exp_string("unknown action `fly`").unwrap();
+    p.send_line("turn-left turn-left turn-left turn-left forward forward forward forward")
+        .unwrap();
+    p.exp_string("learned from your demonstration").unwrap();
+    p.exp_string("episode 2:").unwrap();
+    p.exp_string("How did it do?").unwrap();
+    p.send("s").unwrap();
+    p.exp_string("episode 3:").unwrap();
+    p.exp_string("How did it do?").unwrap();
+    p.send("q").unwrap();
+    p.exp_string("bye").unwrap();
+    p.exp_eof().unwrap();
+
+    let e = entry(&lex, "go");
+    let sources: Vec<&str> = e["traces"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["source"].as_str().unwrap())
+        .collect();
+    assert_eq!(sources, ["execution", "person", "execution"]);
+    let labels: Vec<&str> = e["episodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["label"].as_str().unwrap())
+        .collect();
+    assert_eq!(labels, ["incomplete", "success"]);
+    // Learned from the person's demonstration: the agent acted in episode 2.
+    assert!(e["episodes"][1]["steps"].as_u64().unwrap() > 0);
+    assert!(e["model"]["machine"]["states"].as_array().unwrap().len() > 1);
+}

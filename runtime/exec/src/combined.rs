@@ -14,6 +14,7 @@ use enact_planning::{Mdp, Transition};
 use enact_vfsm::{ActiveSet, Atom, Binding, BitSet, Outcome};
 use enact_worlds::fluents::GroundFluent;
 use enact_worlds::Vocabulary;
+use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
 use std::sync::{Arc, Mutex};
 
@@ -197,6 +198,24 @@ pub struct Combined {
     lifting: Arc<Lifting>,
     actions: u32,
     nodes: Vec<Node>,
+    /// World steps already simulated: hash of (state bits, action, seed) to (state, next
+    /// state, its fluents). The world step is a pure function of these, and consecutive
+    /// searches of an execution (A* replanning from the next state) cover mostly the same
+    /// ground; the origin state is compared in full, so a hash collision cannot mislead.
+    steps: HashMap<u64, (Vec<f64>, Vec<f64>, BitSet)>,
+}
+
+/// The most world steps a combined model remembers (some 50 MB at worst).
+const STEP_CACHE_LIMIT: usize = 100_000;
+
+fn step_key(state: &[f64], action: u32, seed: u64) -> u64 {
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for v in state {
+        v.to_bits().hash(&mut h);
+    }
+    action.hash(&mut h);
+    seed.hash(&mut h);
+    h.finish()
 }
 
 impl Combined {
@@ -216,6 +235,7 @@ impl Combined {
             lifting,
             actions,
             nodes: vec![root],
+            steps: HashMap::new(),
         }
     }
 
@@ -267,13 +287,27 @@ impl Mdp for Combined {
             verb,
             lifting,
             nodes,
+            steps,
             ..
         } = self;
         let from = nodes.get(origin as usize).ok_or_else(|| {
             ExecError::Binding(format!("node {origin} is not held by the combined model"))
         })?;
-        let state = world.step(&from.state, action, seed)?;
-        let fluents = relations.extract(Some(&from.state), &state)?;
+        let key = step_key(&from.state, action, seed);
+        let (state, fluents) = match steps.get(&key) {
+            Some((origin_state, state, fluents)) if *origin_state == from.state => {
+                (state.clone(), fluents.clone())
+            }
+            _ => {
+                let state = world.step(&from.state, action, seed)?;
+                let fluents = relations.extract(Some(&from.state), &state)?;
+                if steps.len() >= STEP_CACHE_LIMIT {
+                    steps.clear();
+                }
+                steps.insert(key, (from.state.clone(), state.clone(), fluents.clone()));
+                (state, fluents)
+            }
+        };
         let next = from.then(verb.as_ref(), lifting, state, fluents)?;
         let t = Transition {
             next: self.nodes.len() as u32,

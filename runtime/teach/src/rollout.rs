@@ -28,7 +28,15 @@ pub struct Sim {
     pub actions: u32,
     /// The action that waits (`none` in 2D, `stop` in 3D).
     pub idle: u32,
+    /// Steps already simulated: (state fingerprint, action, seed) to the moment reached. The
+    /// baselines search the same states again and again (replanning every step, evaluating a
+    /// policy at every projection iteration), and the world is a pure function of these.
+    cache: HashMap<(u64, u32, u64), Moment>,
+    deterministic: bool,
 }
+
+/// The most steps a simulator remembers.
+const CACHE_LIMIT: usize = 200_000;
 
 /// One observed moment: the world state and its lifted relations (indices of [`Sim::names`]).
 #[derive(Clone, Debug)]
@@ -79,6 +87,8 @@ impl Sim {
             names,
             actions,
             idle,
+            cache: HashMap::new(),
+            deterministic: task.scenario.world == enact_worlds::WorldKind::ThreeD,
         })
     }
 
@@ -118,13 +128,27 @@ impl Sim {
 
     /// One action from a moment.
     pub fn step(&mut self, from: &Moment, action: u32, seed: u64) -> Result<Moment, TeachError> {
+        // The deterministic world ignores the seed, so every seed shares one entry.
+        let key = (
+            fingerprint(&from.state),
+            action,
+            if self.deterministic { 0 } else { seed },
+        );
+        if let Some(m) = self.cache.get(&key) {
+            return Ok(m.clone());
+        }
         let state = self.world.step(&from.state, action, seed)?;
         let fluents = self.relations.extract(Some(&from.state), &state)?;
-        Ok(Moment {
+        let moment = Moment {
             lifted: self.lifting.lift_full(&fluents),
             state,
             fluents,
-        })
+        };
+        if self.cache.len() >= CACHE_LIMIT {
+            self.cache.clear();
+        }
+        self.cache.insert(key, moment.clone());
+        Ok(moment)
     }
 
     fn fluent_names(&self, set: &BitSet) -> Vec<String> {

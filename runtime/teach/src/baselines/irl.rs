@@ -45,6 +45,8 @@ pub struct Irl {
     pad: bool,
     features: Features,
     demos: Vec<Demo>,
+    /// One simulator per demonstration, kept so its step cache serves every iteration.
+    sims: Vec<Sim>,
     weights: Vec<f64>,
     /// Projection iterations of the last update.
     pub iterations: usize,
@@ -59,6 +61,7 @@ impl Irl {
             pad,
             features: Features::default(),
             demos: Vec::new(),
+            sims: Vec::new(),
             weights: Vec::new(),
             iterations: 0,
             _world: world,
@@ -108,15 +111,19 @@ impl Irl {
     }
 
     /// The discounted feature sums of the policy for `weights`, run from a demo's start.
-    fn policy_expectations(&self, weights: &[f64], demo: &Demo) -> Result<Vec<f64>, TeachError> {
-        let mut sim = Sim::new(&demo.task, &self.signature)?;
+    fn policy_expectations(
+        &self,
+        weights: &[f64],
+        demo: &Demo,
+        sim: &mut Sim,
+    ) -> Result<Vec<f64>, TeachError> {
         let map = sim.feature_map(&self.features.index);
         let mut moment = sim.reset(demo.seed)?;
         let mut mu = self.phi(&moment, &map);
         let mut discount = 1.0;
         for t in 0..HORIZON {
             let noise = enact_worlds::step_seed(demo.seed, u64::from(t));
-            let a = Self::act(weights, &mut sim, &moment, &map, noise)?;
+            let a = Self::act(weights, sim, &moment, &map, noise)?;
             moment = sim.step(&moment, a, noise)?;
             discount *= GAMMA;
             for (m, p) in mu.iter_mut().zip(self.phi(&moment, &map)) {
@@ -178,10 +185,29 @@ impl Irl {
                 *m += e / count;
             }
         }
-        let expectations = |w: &[f64]| -> Result<Vec<f64>, TeachError> {
+        let mut sims = std::mem::take(&mut self.sims);
+        let result = self.project(n, count, &mu_e, &mut sims);
+        self.sims = sims;
+        let (best_w, iterations) = result?;
+        self.weights = best_w;
+        self.iterations = iterations;
+        Ok(())
+    }
+
+    /// The projection loop: the weights whose policy came closest to `mu_e`, and the
+    /// iterations it took.
+    fn project(
+        &self,
+        n: usize,
+        count: f64,
+        mu_e: &[f64],
+        sims: &mut [Sim],
+    ) -> Result<(Vec<f64>, usize), TeachError> {
+        let mu_e = mu_e.to_vec();
+        let mut expectations = |w: &[f64]| -> Result<Vec<f64>, TeachError> {
             let mut mu = vec![0.0; n];
-            for demo in &self.demos {
-                for (m, e) in mu.iter_mut().zip(self.policy_expectations(w, demo)?) {
+            for (demo, sim) in self.demos.iter().zip(sims.iter_mut()) {
+                for (m, e) in mu.iter_mut().zip(self.policy_expectations(w, demo, sim)?) {
                     *m += e / count;
                 }
             }
@@ -219,9 +245,7 @@ impl Irl {
                 *b += num / denom * s;
             }
         }
-        self.weights = best_w;
-        self.iterations = iterations;
-        Ok(())
+        Ok((best_w, iterations))
     }
 }
 
@@ -244,6 +268,7 @@ impl Method for Irl {
                 self.features.intern(name);
             }
         }
+        self.sims.push(Sim::new(example.task, &self.signature)?);
         self.demos.push(Demo {
             task: example.task.clone(),
             seed: example.seed,
