@@ -324,6 +324,12 @@ fn lexicon_survives_kill_at_random_moments() {
     assert_eq!(replayable(&entry(&lex, "go")), reference);
 }
 
+/// Presses one key (no Enter).
+fn key(p: &mut rexpect::session::PtySession, k: &str) {
+    p.send(k).unwrap();
+    p.flush().unwrap();
+}
+
 /// A person teaches through a terminal: one key per label, actions typed as a demonstration.
 #[test]
 fn interactive_teaching_by_keystrokes() {
@@ -338,9 +344,9 @@ fn interactive_teaching_by_keystrokes() {
     p.exp_string("episode 1: go/11").unwrap();
     p.exp_string("the agent did nothing").unwrap();
     p.exp_string("How did it do?").unwrap();
-    p.send("x").unwrap();
+    key(&mut p, "x");
     p.exp_string("not one of").unwrap();
-    p.send("i").unwrap();
+    key(&mut p, "i");
     p.exp_string("Show it?").unwrap();
     p.send_line("fly").unwrap();
     p.exp_string("unknown action `fly`").unwrap();
@@ -349,10 +355,10 @@ fn interactive_teaching_by_keystrokes() {
     p.exp_string("learned from your demonstration").unwrap();
     p.exp_string("episode 2:").unwrap();
     p.exp_string("How did it do?").unwrap();
-    p.send("s").unwrap();
+    key(&mut p, "s");
     p.exp_string("episode 3:").unwrap();
     p.exp_string("How did it do?").unwrap();
-    p.send("q").unwrap();
+    key(&mut p, "q");
     p.exp_string("bye").unwrap();
     p.exp_eof().unwrap();
 
