@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// Components built from `plugins/`: (file stem, shipped in the binary).
-const COMPONENTS: [(&str, bool); 8] = [
+const COMPONENTS: [(&str, bool); 10] = [
+    ("enact_ml_learner", true),
+    ("enact_irl_learner", true),
     ("enact_astar_planner", true),
     ("enact_uct_planner", true),
     ("enact_verb_learner", true),
@@ -33,6 +35,9 @@ fn main() {
         "plugins/fixtures",
         "plugins/spatial-fluents",
         "plugins/planners",
+        "plugins/baselines",
+        "runtime/baselines/src",
+        "runtime/baselines/Cargo.toml",
         "runtime/planning/src",
         "runtime/planning/Cargo.toml",
         "worlds/model/src",

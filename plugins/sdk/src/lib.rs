@@ -1,7 +1,7 @@
 //! # enact-plugin-sdk: write Enact plugins in Rust
 //!
 //! Enable the feature of the kind your plugin implements (`world-model`, `fluent-extractor`,
-//! `verb-learner` or `planner`), implement the generated `Guest` trait, and export it with the
+//! `verb-learner`, `planner` or `policy-learner`), implement the generated `Guest` trait, and export it with the
 //! kind's macro:
 //!
 //! ```ignore
@@ -64,6 +64,18 @@ pub mod planner {
     });
 }
 
+/// Bindings of the `policy-learner-plugin` world.
+#[cfg(feature = "policy-learner")]
+pub mod policy_learner {
+    wit_bindgen::generate!({
+        path: "../../wit",
+        world: "enact:plugin/policy-learner-plugin@0.1.0",
+        pub_export_macro: true,
+        export_macro_name: "export_policy_learner",
+        default_bindings_module: "enact_plugin_sdk::policy_learner",
+    });
+}
+
 /// Index sets (`list<u64>` bitsets) as they cross the boundary.
 pub mod index_set {
     /// The set bits of a bitset, in increasing order.
@@ -116,7 +128,10 @@ pub mod config {
     pub fn only(config: &[(String, String)], known: &[&str]) -> Result<(), String> {
         match config.iter().find(|(k, _)| !known.contains(&k.as_str())) {
             None => Ok(()),
-            Some((k, _)) => Err(format!("unknown setting `{k}` (known: {})", known.join(", "))),
+            Some((k, _)) => Err(format!(
+                "unknown setting `{k}` (known: {})",
+                known.join(", ")
+            )),
         }
     }
 }

@@ -1,7 +1,9 @@
 //! The spatial fluent extractor of `enact-worlds` behind the `fluent-extractor` world. The
 //! relations and their thresholds are documented in `enact_worlds::fluents`.
 
-use enact_plugin_sdk::fluent_extractor::enact::plugin::types::{FluentDecl, PluginError, WorldVocabulary};
+use enact_plugin_sdk::fluent_extractor::enact::plugin::types::{
+    FluentDecl, PluginError, WorldVocabulary,
+};
 use enact_plugin_sdk::fluent_extractor::exports::enact::plugin::fluent_extractor::Guest;
 use enact_plugin_sdk::{config, index_set};
 use enact_worlds::fluents::Extractor;
@@ -20,7 +22,11 @@ impl Guest for SpatialFluents {
 
     fn declare(vocabulary: WorldVocabulary) -> Result<Vec<FluentDecl>, PluginError> {
         let v = enact_worlds::Vocabulary {
-            objects: vocabulary.objects.into_iter().map(|o| (o.name, o.class)).collect(),
+            objects: vocabulary
+                .objects
+                .into_iter()
+                .map(|o| (o.name, o.class))
+                .collect(),
             attributes: vocabulary.attributes,
             actions: vocabulary.actions,
         };

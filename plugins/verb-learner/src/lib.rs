@@ -117,7 +117,11 @@ impl GuestVerb for VerbState {
             Label::Incomplete => enact_vfsm::Label::Incomplete,
             Label::Violation => enact_vfsm::Label::Violation,
         };
-        let effect = self.model.borrow_mut().update(trace, label).map_err(invalid)?;
+        let effect = self
+            .model
+            .borrow_mut()
+            .update(trace, label)
+            .map_err(invalid)?;
         Ok(match effect {
             Effect::Explained => UpdateEffect::Explained,
             Effect::Added { replaced } => UpdateEffect::Added(replaced as u32),
@@ -152,11 +156,19 @@ impl GuestVerb for VerbState {
     }
 
     fn outcome(&self, active: Vec<u32>) -> Outcome {
-        outcome(self.model.borrow().machine().outcome(&self.checked_active(&active)))
+        outcome(
+            self.model
+                .borrow()
+                .machine()
+                .outcome(&self.checked_active(&active)),
+        )
     }
 
     fn heuristic(&self, active: Vec<u32>) -> Option<u32> {
-        self.model.borrow().machine().heuristic(&self.checked_active(&active))
+        self.model
+            .borrow()
+            .machine()
+            .heuristic(&self.checked_active(&active))
     }
 
     fn run(&self, states: Vec<u64>, stride: u32) -> Outcome {

@@ -43,6 +43,16 @@ pub const BUILTIN: &[Builtin] = &[
         description: "spatial relations: contact, bearings, distance change, holding, at",
         wasm: ENACT_SPATIAL_FLUENTS,
     },
+    Builtin {
+        name: "ml-learner",
+        description: "the maximum-likelihood baseline (Kollar et al.) as a policy learner",
+        wasm: ENACT_ML_LEARNER,
+    },
+    Builtin {
+        name: "irl-learner",
+        description: "apprenticeship learning by inverse RL (Abbeel & Ng) as a policy learner",
+        wasm: ENACT_IRL_LEARNER,
+    },
 ];
 
 /// A built-in plugin by name.

@@ -78,7 +78,8 @@ enum ExperimentCommand {
         /// The run's seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Comma-separated curve ids (e.g. `go-2d-vfsm,go-3d-ml`); default: every curve.
+        /// Comma-separated curve ids (e.g. `go-2d-vfsm,go-3d-ml`; also `go-2d-irl-unpadded`,
+        /// `go-3d-irl-unpadded`); default: every curve of Figure 2.
         #[arg(long)]
         curves: Option<String>,
         /// Only VFSM and ML on go (a quick look).
@@ -90,6 +91,10 @@ enum ExperimentCommand {
         /// Worker threads (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
+        /// Run the ML and IRL baselines as their policy-learner components (same results as
+        /// native, slower).
+        #[arg(long)]
+        wasm_baselines: bool,
     },
 }
 
@@ -372,6 +377,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             quick,
             episodes,
             threads,
+            wasm_baselines,
         }) => teach::figure2(&teach::ExperimentArgs {
             trajectories,
             out: &out,
@@ -380,6 +386,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             quick,
             episodes,
             threads,
+            wasm_baselines,
         }),
         Command::Plugins(PluginsCommand::List) => plugins::list(),
         Command::Plugins(PluginsCommand::Check { file, config }) => plugins::check(&file, &config),

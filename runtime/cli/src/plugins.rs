@@ -91,7 +91,7 @@ fn exercise(loaded: &Loaded, kind: Kind, config: &[(String, String)]) -> Result<
             ))
         }
         // Exercising these needs a scenario or a combined model; loading checked their types.
-        Kind::WorldModel | Kind::Planner => Ok("exports type-checked".into()),
+        Kind::WorldModel | Kind::Planner | Kind::PolicyLearner => Ok("exports type-checked".into()),
     }
 }
 

@@ -388,11 +388,15 @@ pub struct ExperimentArgs<'a> {
     pub episodes: Option<u32>,
     /// Worker threads (default: the machine's cores).
     pub threads: Option<usize>,
+    /// Run the baselines as their components (`ml-learner`, `irl-learner`).
+    pub wasm_baselines: bool,
 }
 
 /// `enact experiment figure2`.
 pub fn figure2(args: &ExperimentArgs) -> Result<()> {
-    let all = experiment::figure2_curves();
+    let figure = experiment::figure2_curves();
+    let mut all = figure.clone();
+    all.extend(experiment::extra_curves());
     let curves: Vec<Curve> = match (args.curves, args.quick) {
         (Some(list), _) => list
             .split(',')
@@ -407,7 +411,7 @@ pub fn figure2(args: &ExperimentArgs) -> Result<()> {
             })
             .collect::<Result<_>>()?,
         (None, true) => experiment::quick_curves(),
-        (None, false) => all,
+        (None, false) => figure,
     };
     let settings = Settings {
         trajectories: args.trajectories,
@@ -416,6 +420,11 @@ pub fn figure2(args: &ExperimentArgs) -> Result<()> {
         threads: args
             .threads
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        engine: if args.wasm_baselines {
+            enact_teach::baselines::Engine::Wasm
+        } else {
+            enact_teach::baselines::Engine::Native
+        },
     };
     std::fs::create_dir_all(args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;

@@ -4,7 +4,10 @@
 wasmtime::component::bindgen!({
     path: "../../wit",
     world: "enact:plugin/host-view",
-    // The combined model can fail (a node the host no longer holds): such calls trap the
-    // planner with the host's message.
-    imports: { "enact:plugin/combined-model": trappable },
+    // The combined model and the simulator can fail (a node the host no longer holds): such
+    // calls trap the plugin with the host's message.
+    imports: {
+        "enact:plugin/combined-model": trappable,
+        "enact:plugin/simulator": trappable,
+    },
 });

@@ -1,9 +1,9 @@
 //! The engine, loaded components, and sandboxed instances with guarded calls.
 
 use crate::bindings::enact::plugin::types::PluginError;
-use crate::bindings::enact::plugin::{combined_model, log};
+use crate::bindings::enact::plugin::{combined_model, log, simulator};
 use crate::bindings::exports::enact::plugin::{
-    fluent_extractor, planner, verb_learner, world_model,
+    fluent_extractor, planner, policy_learner, verb_learner, world_model,
 };
 use crate::error::HostError;
 use crate::kind::Kind;
@@ -35,7 +35,8 @@ fn engine_error(e: impl std::fmt::Display) -> HostError {
 
 impl Runtime {
     /// Sets up the engine (component model, epoch interruption) and the host's imports: WASI
-    /// 0.2 (sandboxed per instance), logging, and the combined model for planners.
+    /// 0.2 (sandboxed per instance), logging, the combined model for planners and the
+    /// simulator for policy learners.
     pub fn new() -> Result<Runtime, HostError> {
         let mut config = Config::new();
         config.wasm_component_model(true).epoch_interruption(true);
@@ -45,6 +46,8 @@ impl Runtime {
         log::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
             .map_err(engine_error)?;
         combined_model::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
+            .map_err(engine_error)?;
+        simulator::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
             .map_err(engine_error)?;
         let stop = Arc::new(AtomicBool::new(false));
         let ticker = {
@@ -163,6 +166,7 @@ fn check_kind(kind: Kind, pre: &InstancePre<HostState>) -> Result<(), String> {
         Kind::FluentExtractor => fluent_extractor::GuestIndices::new(pre).map(drop),
         Kind::VerbLearner => verb_learner::GuestIndices::new(pre).map(drop),
         Kind::Planner => planner::GuestIndices::new(pre).map(drop),
+        Kind::PolicyLearner => policy_learner::GuestIndices::new(pre).map(drop),
     };
     result.map_err(|e| format!("{e:#}"))
 }
@@ -263,6 +267,7 @@ exports_of!(world_model, Kind::WorldModel);
 exports_of!(fluent_extractor, Kind::FluentExtractor);
 exports_of!(verb_learner, Kind::VerbLearner);
 exports_of!(planner, Kind::Planner);
+exports_of!(policy_learner, Kind::PolicyLearner);
 
 /// A running, sandboxed instance of a plugin of one kind.
 ///
@@ -346,6 +351,11 @@ impl<E: Exports> Instance<E> {
         self.store.data_mut().combined = Some(model);
     }
 
+    /// Installs the simulator that a policy learner's `simulator` imports reach.
+    pub fn set_simulator(&mut self, simulator: Box<dyn crate::simulator::Simulate>) {
+        self.store.data_mut().simulator = Some(simulator);
+    }
+
     /// Runs one call into the plugin under its deadline and memory limit.
     pub fn call<R>(
         &mut self,
@@ -356,6 +366,7 @@ impl<E: Exports> Instance<E> {
             let (mut store, exports) =
                 Self::start(&self.name, &self.pre, &self.sandbox, &self.config)?;
             store.data_mut().combined = self.store.data_mut().combined.take();
+            store.data_mut().simulator = self.store.data_mut().simulator.take();
             self.store = store;
             self.exports = exports;
             self.broken = false;

@@ -1,4 +1,4 @@
-//! The four plugin kinds and the interface each must export.
+//! The plugin kinds and the interface each must export.
 
 use std::fmt;
 
@@ -13,6 +13,8 @@ pub enum Kind {
     VerbLearner,
     /// Chooses actions by searching the combined model.
     Planner,
+    /// Learns a verb as a policy and acts by simulating (the baselines).
+    PolicyLearner,
 }
 
 /// The WIT package every interface belongs to, with its version.
@@ -20,11 +22,12 @@ pub const WIT_PACKAGE: &str = "enact:plugin@0.1.0";
 
 impl Kind {
     /// Every kind.
-    pub const ALL: [Kind; 4] = [
+    pub const ALL: [Kind; 5] = [
         Kind::WorldModel,
         Kind::FluentExtractor,
         Kind::VerbLearner,
         Kind::Planner,
+        Kind::PolicyLearner,
     ];
 
     /// The kind's name as users write it.
@@ -34,6 +37,7 @@ impl Kind {
             Kind::FluentExtractor => "fluent-extractor",
             Kind::VerbLearner => "verb-learner",
             Kind::Planner => "planner",
+            Kind::PolicyLearner => "policy-learner",
         }
     }
 

@@ -15,7 +15,9 @@ pub mod instance;
 pub mod kind;
 pub mod learner;
 pub mod planner;
+pub mod policy;
 pub mod sandbox;
+pub mod simulator;
 pub mod world;
 
 pub use bindings::enact::plugin::types::{FluentDecl, ObjectDecl, WorldVocabulary};
@@ -26,5 +28,7 @@ pub use instance::{Instance, Loaded, Runtime};
 pub use kind::{Kind, WIT_PACKAGE};
 pub use learner::{VerbHandle, VerbLearner};
 pub use planner::Planner;
+pub use policy::PolicyLearner;
 pub use sandbox::{DirGrant, Grants, NetworkGrant, Sandbox};
+pub use simulator::Simulate;
 pub use world::WorldModel;

@@ -135,6 +135,7 @@ pub struct HostState {
     pub(crate) limiter: Limiter,
     pub(crate) stderr: MemoryOutputPipe,
     pub(crate) combined: Option<Box<dyn crate::combined::CombinedModel>>,
+    pub(crate) simulator: Option<Box<dyn crate::simulator::Simulate>>,
 }
 
 impl WasiView for HostState {
@@ -197,6 +198,7 @@ impl HostState {
             },
             stderr,
             combined: None,
+            simulator: None,
         })
     }
 

@@ -9,6 +9,7 @@
 //! Trajectories are independent, so they run in parallel; each is a pure function of its seed,
 //! so the results do not depend on how many threads ran them.
 
+use crate::baselines::Engine;
 use crate::method::{composed, MethodKind, Vfsm};
 use crate::protocol::{episode_seed, run_episode, scenario_index};
 use crate::scenarios::{builtin, Task};
@@ -80,6 +81,15 @@ pub fn figure2_curves() -> Vec<Curve> {
     out
 }
 
+/// The extra curves beside Figure 2: IRL without padding on go, for the paper's claim that
+/// IRL succeeds on go only with padded demonstrations.
+pub fn extra_curves() -> Vec<Curve> {
+    vec![
+        Curve::new("go", "2d", MethodKind::IrlUnpadded),
+        Curve::new("go", "3d", MethodKind::IrlUnpadded),
+    ]
+}
+
 /// The quick set: VFSM and ML on go in both worlds.
 pub fn quick_curves() -> Vec<Curve> {
     figure2_curves()
@@ -134,6 +144,26 @@ pub struct Settings {
     pub episodes: Option<u32>,
     /// Worker threads.
     pub threads: usize,
+    /// Where the baselines run.
+    #[serde(with = "engine_name")]
+    pub engine: Engine,
+}
+
+mod engine_name {
+    use super::Engine;
+    use serde::{Deserialize, Deserializer, Serializer};
+    pub fn serialize<S: Serializer>(e: &Engine, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(match e {
+            Engine::Native => "native",
+            Engine::Wasm => "wasm",
+        })
+    }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Engine, D::Error> {
+        match String::deserialize(d)?.as_str() {
+            "wasm" => Ok(Engine::Wasm),
+            _ => Ok(Engine::Native),
+        }
+    }
 }
 
 /// The seed of trajectory `i`.
@@ -147,13 +177,14 @@ pub fn run_trajectory(
     trajectory: u32,
     seed: u64,
     episodes: Option<u32>,
+    engine: Engine,
 ) -> Result<Vec<Record>, TeachError> {
     let world = curve.world_kind()?;
     let taught = curve.taught.clone().unwrap_or_else(|| curve.verb.clone());
     let tasks = builtin(world, &taught)?;
     let teacher = Teacher::builtin(world, &taught)?;
     let signature: Signature = teacher.truth().signature().clone();
-    let mut method = curve.method.learner(world, signature);
+    let mut method = curve.method.learner(world, signature, engine)?;
     let n = episodes.unwrap_or(tasks.len() as u32);
     // For a bootstrapped curve: the scored verb's scenarios and teacher.
     let scored = match &curve.taught {
@@ -259,6 +290,7 @@ pub fn run(
                     t,
                     trajectory_seed(settings.seed, t),
                     settings.episodes,
+                    settings.engine,
                 ) {
                     Ok(records) => {
                         let n = done.fetch_add(1, Ordering::Relaxed) + 1;

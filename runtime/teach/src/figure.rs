@@ -17,6 +17,7 @@ fn colour(curve: &Curve) -> RGBColor {
         (MethodKind::Vfsm, true) => RGBColor(44, 160, 44),
         (MethodKind::Ml, _) => RGBColor(214, 39, 40),
         (MethodKind::Irl, _) => RGBColor(148, 103, 189),
+        (MethodKind::IrlUnpadded, _) => RGBColor(255, 127, 14),
     }
 }
 
@@ -27,6 +28,7 @@ fn legend(curve: &Curve) -> String {
             MethodKind::Vfsm => "VFSM".into(),
             MethodKind::Ml => "ML".into(),
             MethodKind::Irl => "IRL".into(),
+            MethodKind::IrlUnpadded => "IRL, unpadded".into(),
         },
     }
 }

@@ -1,7 +1,7 @@
 //! A method: a way to learn a verb from labelled traces and to carry it out. The VFSM of the
 //! paper, and the two baselines of Section VI ([`crate::baselines`]).
 
-use crate::baselines::{irl::Irl, ml::MaxLikelihood};
+use crate::baselines::{Baseline, Engine};
 use crate::scenarios::Task;
 use crate::teacher::{execute_native, planner_for};
 use crate::TeachError;
@@ -20,8 +20,12 @@ pub enum MethodKind {
     Vfsm,
     /// The maximum-likelihood model after Kollar et al. 2010.
     Ml,
-    /// Apprenticeship learning by inverse RL (Abbeel & Ng 2004).
+    /// Apprenticeship learning by inverse RL (Abbeel & Ng 2004), demonstrations padded with
+    /// the agent waiting where they end.
     Irl,
+    /// The same without padding.
+    #[serde(rename = "irl-unpadded")]
+    IrlUnpadded,
 }
 
 impl MethodKind {
@@ -31,6 +35,7 @@ impl MethodKind {
             MethodKind::Vfsm => "vfsm",
             MethodKind::Ml => "ml",
             MethodKind::Irl => "irl",
+            MethodKind::IrlUnpadded => "irl-unpadded",
         }
     }
 
@@ -40,19 +45,25 @@ impl MethodKind {
             "vfsm" => Ok(MethodKind::Vfsm),
             "ml" => Ok(MethodKind::Ml),
             "irl" => Ok(MethodKind::Irl),
+            "irl-unpadded" => Ok(MethodKind::IrlUnpadded),
             other => Err(TeachError::Invalid(format!(
-                "unknown method `{other}` (vfsm, ml or irl)"
+                "unknown method `{other}` (vfsm, ml, irl or irl-unpadded)"
             ))),
         }
     }
 
-    /// A fresh learner of this kind for a verb.
-    pub fn learner(self, world: WorldKind, signature: Signature) -> Box<dyn Method> {
-        match self {
+    /// A fresh learner of this kind for a verb; the baselines run natively or as their
+    /// components (the VFSM runs natively here; `enact verb` runs it as its component).
+    pub fn learner(
+        self,
+        world: WorldKind,
+        signature: Signature,
+        engine: Engine,
+    ) -> Result<Box<dyn Method>, TeachError> {
+        Ok(match self {
             MethodKind::Vfsm => Box::new(Vfsm::new(world, VerbModel::new(signature))),
-            MethodKind::Ml => Box::new(MaxLikelihood::new(world, signature)),
-            MethodKind::Irl => Box::new(Irl::new(world, signature, true)),
-        }
+            kind => Box::new(Baseline::new(kind, signature, engine)?),
+        })
     }
 }
 

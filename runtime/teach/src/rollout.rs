@@ -1,6 +1,6 @@
-//! A native simulator of one task for the baselines, which search over action sequences and
-//! score the lifted relations of what they see, and the loop that turns a policy into an
-//! [`Execution`] like the VFSM's.
+//! A native simulator of one task (world, relations, lifting under the command's binding, and
+//! a cache of simulated steps) for the baselines, and the loop that plays a person's actions
+//! into an [`Execution`] like the VFSM's.
 
 use crate::scenarios::Task;
 use crate::teacher::HORIZON;
@@ -97,12 +97,18 @@ impl Sim {
         &self.names
     }
 
-    /// Maps the lifted indices to a method's feature indices (`None` for features it lacks).
-    pub fn feature_map(&self, features: &HashMap<String, usize>) -> Vec<Option<usize>> {
-        self.names
-            .iter()
-            .map(|n| features.get(n).copied())
-            .collect()
+    /// The command's binding as `Role=object,...`.
+    pub fn binding_text(&self) -> String {
+        self.binding.display(&self.signature)
+    }
+
+    /// An action's name.
+    pub fn action_name(&self, action: u32) -> String {
+        self.vocabulary
+            .actions
+            .get(action as usize)
+            .cloned()
+            .unwrap_or_else(|| format!("#{action}"))
     }
 
     /// The start of a run.
@@ -151,14 +157,16 @@ impl Sim {
         Ok(moment)
     }
 
-    fn fluent_names(&self, set: &BitSet) -> Vec<String> {
+    /// The names of true ground fluents.
+    pub fn fluent_names(&self, set: &BitSet) -> Vec<String> {
         set.iter()
             .filter_map(|i| self.fluents.get(i as usize))
             .map(|f| enact_worlds::fluents::render(f, &self.vocabulary))
             .collect()
     }
 
-    fn relational(&self, lifted: &BitSet) -> Vec<String> {
+    /// A lifted state as sorted proposition strings.
+    pub fn relational(&self, lifted: &BitSet) -> Vec<String> {
         self.lifting.render_full(lifted, &self.signature)
     }
 }

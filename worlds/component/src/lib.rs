@@ -2,7 +2,9 @@
 //! the last `vocabulary` or `reset` call fixes the objects that `step` simulates.
 
 use enact_plugin_sdk::config;
-use enact_plugin_sdk::world_model::enact::plugin::types::{ObjectDecl, PluginError, WorldVocabulary};
+use enact_plugin_sdk::world_model::enact::plugin::types::{
+    ObjectDecl, PluginError, WorldVocabulary,
+};
 use enact_plugin_sdk::world_model::exports::enact::plugin::world_model::Guest;
 use enact_worlds::Scenario;
 use std::cell::RefCell;
@@ -53,7 +55,9 @@ impl Guest for Worlds {
 
     fn step(state: Vec<f64>, action: u32, seed: u64) -> Result<Vec<f64>, PluginError> {
         SCENARIO.with_borrow(|slot| match slot {
-            None => Err(PluginError::Failed("`step` before `vocabulary` or `reset`: no scenario".into())),
+            None => Err(PluginError::Failed(
+                "`step` before `vocabulary` or `reset`: no scenario".into(),
+            )),
             Some((_, s)) => enact_worlds::step(s, &state, action, seed)
                 .map_err(|e| PluginError::InvalidInput(e.to_string())),
         })

@@ -10,46 +10,68 @@
 //!
 //! Paths of the search that reach the same world state at the same depth are merged (the one
 //! with the better score so far is kept): in the deterministic 3D world, turns that cancel and
-//! actions that do nothing would otherwise multiply the search by large factors.
+//! actions that do nothing would otherwise multiply the search by large factors. Every path at
+//! one depth sees the same noise (common random numbers).
 
-use super::Features;
-use crate::method::{Example, Method, MethodKind};
-use crate::rollout::{fingerprint, run_policy, Decision, Moment, Sim};
-use crate::scenarios::Task;
-use crate::TeachError;
-use enact_exec::Execution;
+use crate::{Decision, Features, Moment, Simulator, Verdict};
 use enact_planning::mix;
-use enact_vfsm::{Label, Signature};
-use enact_worlds::WorldKind;
 use std::collections::HashMap;
 
 const MIN_SD: f64 = 0.01;
 const LOG_FLOOR: f64 = -6.907_755_278_982_137; // ln 0.001
 
 /// The maximum-likelihood learner and its breadth-first planner.
+#[derive(Clone, Debug)]
 pub struct MaxLikelihood {
-    signature: Signature,
     features: Features,
     /// Per positive trace, per feature: the fraction of steps it holds.
     positives: Vec<Vec<f64>>,
     /// Fitted (mean, sd) per feature.
     fit: Vec<(f64, f64)>,
-    depth: u32,
-    _world: WorldKind,
+    /// Search depth.
+    pub depth: u32,
 }
 
 impl MaxLikelihood {
-    /// A learner that knows nothing yet.
-    pub fn new(world: WorldKind, signature: Signature) -> MaxLikelihood {
-        let depth = if signature.name == "deliver" { 6 } else { 4 };
+    /// A learner that knows nothing yet, searching `depth` actions ahead (the paper: 4 for
+    /// `go`, 6 for `deliver`).
+    pub fn new(depth: u32) -> MaxLikelihood {
         MaxLikelihood {
-            signature,
             features: Features::default(),
             positives: Vec::new(),
             fit: Vec::new(),
-            depth,
-            _world: world,
+            depth: depth.max(1),
         }
+    }
+
+    /// The paper's depth for a verb.
+    pub fn depth_for(verb: &str) -> u32 {
+        if verb == "deliver" {
+            6
+        } else {
+            4
+        }
+    }
+
+    /// Learns from one labelled trace of relational states (fitted on successes only).
+    pub fn learn(&mut self, trace: &[Vec<u32>], verdict: Verdict) {
+        if verdict != Verdict::Success || trace.is_empty() {
+            return;
+        }
+        let mut counts: Vec<f64> = vec![0.0; self.features.len()];
+        for step in trace {
+            for &id in step {
+                let f = self.features.intern(id);
+                if f >= counts.len() {
+                    counts.resize(f + 1, 0.0);
+                }
+                counts[f] += 1.0;
+            }
+        }
+        let n = trace.len() as f64;
+        self.positives
+            .push(counts.into_iter().map(|c| c / n).collect());
+        self.refit();
     }
 
     fn refit(&mut self) {
@@ -68,6 +90,11 @@ impl MaxLikelihood {
             .collect();
     }
 
+    /// The number of fitted parameters (a mean and a deviation per relation).
+    pub fn size(&self) -> usize {
+        2 * self.fit.len()
+    }
+
     /// The log-likelihood of a trace given its per-feature counts of true steps and its length.
     pub fn score(&self, counts: &[u32], steps: u32) -> f64 {
         let steps = f64::from(steps.max(1));
@@ -83,75 +110,90 @@ impl MaxLikelihood {
             .sum()
     }
 
-    fn add_counts(counts: &mut [u32], moment: &Moment, map: &[Option<usize>]) {
-        for i in moment.lifted.iter() {
-            if let Some(Some(f)) = map.get(i as usize) {
-                counts[*f] += 1;
+    fn add_counts<S: Simulator>(
+        &self,
+        sim: &mut S,
+        counts: &mut [u32],
+        at: Moment,
+    ) -> Result<(), S::Error> {
+        for id in sim.relations(at)? {
+            if let Some(f) = self.features.get(id) {
+                counts[f] += 1;
             }
         }
+        Ok(())
     }
 
-    fn decide(
+    /// Chooses the action at step `t` of an execution in `task`, given the moments so far (the
+    /// last is the current one).
+    pub fn decide<S: Simulator>(
         &self,
-        sim: &mut Sim,
+        sim: &mut S,
+        task: u32,
         history: &[Moment],
         t: u32,
         seed: u64,
-    ) -> Result<Decision, TeachError> {
+    ) -> Result<Decision, S::Error> {
+        let Some(&last) = history.last() else {
+            return Ok(Decision::default());
+        };
         if self.fit.is_empty() {
             // Nothing learned: nothing to raise the likelihood of.
-            return Ok(Decision {
-                action: None,
-                intended: vec![],
-                expanded: 0,
-            });
+            return Ok(Decision::default());
         }
-        let map = sim.feature_map(&self.features.index);
+        let actions = sim.action_count(task)?;
         let mut counts = vec![0u32; self.features.len()];
-        for m in history {
-            Self::add_counts(&mut counts, m, &map);
+        for &m in history {
+            self.add_counts(sim, &mut counts, m)?;
         }
         let steps = history.len() as u32;
         let current = self.score(&counts, steps);
-        let Some(last) = history.last() else {
-            return Ok(Decision {
-                action: None,
-                intended: vec![],
-                expanded: 0,
-            });
-        };
-        // (moment, counts, first actions)
-        let mut frontier = vec![(last.clone(), counts, Vec::<u32>::new())];
+        // (moment, counts, actions so far); the root moment belongs to the caller.
+        let mut frontier = vec![(last, counts, Vec::<u32>::new())];
         let (mut best, mut best_score, mut expanded) = (None::<Vec<u32>>, current, 0u64);
         for d in 0..self.depth {
-            // Common random numbers: every path of the search sees the same noise at a depth.
             let noise = mix(seed ^ 0x4D4C_0000, u64::from(t) * 64 + u64::from(d));
             let mut next: HashMap<u64, (Moment, Vec<u32>, Vec<u32>, f64)> = HashMap::new();
-            for (moment, counts, actions) in &frontier {
-                for a in 0..sim.actions {
-                    let m = sim.step(moment, a, noise)?;
+            let mut dropped = Vec::new();
+            for (moment, counts, sequence) in &frontier {
+                for a in 0..actions {
+                    let m = sim.step(*moment, a, noise)?;
                     let mut c = counts.clone();
-                    Self::add_counts(&mut c, &m, &map);
+                    self.add_counts(sim, &mut c, m)?;
                     let score = self.score(&c, steps + d + 1);
                     expanded += 1;
-                    let mut seq = actions.clone();
+                    let mut seq = sequence.clone();
                     seq.push(a);
                     if score > best_score + 1e-12 {
                         best_score = score;
                         best = Some(seq.clone());
                     }
-                    let key = fingerprint(&m.state);
-                    let keep = next.get(&key).is_none_or(|(_, _, _, s)| score > *s);
-                    if keep {
-                        next.insert(key, (m, c, seq, score));
+                    let key = sim.fingerprint(m)?;
+                    match next.get(&key) {
+                        Some((_, _, _, s)) if *s >= score => dropped.push(m),
+                        _ => {
+                            if let Some((old, ..)) = next.insert(key, (m, c, seq, score)) {
+                                dropped.push(old);
+                            }
+                        }
                     }
                 }
             }
+            // The level just expanded is no longer needed (except the caller's root).
+            let done: Vec<Moment> = frontier
+                .iter()
+                .map(|(m, ..)| *m)
+                .filter(|m| *m != last)
+                .chain(dropped)
+                .collect();
+            sim.release(&done);
             let mut level: Vec<_> = next.into_values().collect();
             // Deterministic order whatever the hash map did.
             level.sort_by(|a, b| a.2.cmp(&b.2));
             frontier = level.into_iter().map(|(m, c, s, _)| (m, c, s)).collect();
         }
+        let rest: Vec<Moment> = frontier.iter().map(|(m, ..)| *m).collect();
+        sim.release(&rest);
         Ok(match best {
             Some(seq) => Decision {
                 action: seq.first().copied(),
@@ -164,45 +206,5 @@ impl MaxLikelihood {
                 expanded,
             },
         })
-    }
-}
-
-impl Method for MaxLikelihood {
-    fn kind(&self) -> MethodKind {
-        MethodKind::Ml
-    }
-    fn signature(&self) -> &Signature {
-        &self.signature
-    }
-    fn learn(&mut self, example: &Example<'_>) -> Result<(), TeachError> {
-        let states = example.states;
-        // Fitted on positive traces only.
-        if example.label != Label::Success || states.is_empty() {
-            return Ok(());
-        }
-        let mut counts: Vec<f64> = vec![0.0; self.features.len()];
-        for step in states {
-            for name in step {
-                let f = self.features.intern(name);
-                if f >= counts.len() {
-                    counts.resize(f + 1, 0.0);
-                }
-                counts[f] += 1.0;
-            }
-        }
-        let n = states.len() as f64;
-        self.positives
-            .push(counts.into_iter().map(|c| c / n).collect());
-        self.refit();
-        Ok(())
-    }
-    fn execute(&mut self, task: &Task, seed: u64) -> Result<Execution, TeachError> {
-        let mut sim = Sim::new(task, &self.signature)?;
-        run_policy(&mut sim, seed, |sim, history, t| {
-            self.decide(sim, history, t, seed)
-        })
-    }
-    fn size(&self) -> usize {
-        2 * self.fit.len()
     }
 }
