@@ -231,8 +231,31 @@ fn experiment_writes_csv_json_and_the_figure() {
             .collect()
     };
     assert_eq!(
-        strip(csv),
+        strip(csv.clone()),
         strip(std::fs::read_to_string(again.join("figure2.csv")).unwrap())
+    );
+    // The baselines as their policy-learner components give the same results as native.
+    let wasm = dir.path().join("wasm");
+    ok(enact(&[
+        "experiment",
+        "figure2",
+        "--trajectories",
+        "2",
+        "--episodes",
+        "3",
+        "--curves",
+        "go-3d-ml,go-3d-irl",
+        "--wasm-baselines",
+        "--out",
+        s(&wasm),
+    ]));
+    let native: Vec<String> = strip(csv)
+        .into_iter()
+        .filter(|l| !l.starts_with("go-3d-vfsm"))
+        .collect();
+    assert_eq!(
+        native,
+        strip(std::fs::read_to_string(wasm.join("figure2.csv")).unwrap())
     );
 }
 

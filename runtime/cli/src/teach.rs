@@ -257,14 +257,17 @@ fn interactive(
             seed: eseed,
             end_state: None,
         })?;
-        entry.traces.push(LabelledTrace {
+        let trace = |source, label, states| LabelledTrace {
             episode: k + 1,
-            source: EpisodeSource::Execution,
+            source,
             scenario: task.name.clone(),
             seed: eseed,
             label,
             states,
-        });
+        };
+        entry
+            .traces
+            .push(trace(EpisodeSource::Execution, label, states));
         let mut demonstrated = None;
         if label != Label::Success {
             let names = action_names(task).join(" ");
@@ -291,14 +294,9 @@ fn interactive(
                             seed: eseed,
                             end_state: None,
                         })?;
-                        entry.traces.push(LabelledTrace {
-                            episode: k + 1,
-                            source: EpisodeSource::Person,
-                            scenario: task.name.clone(),
-                            seed: eseed,
-                            label: Label::Success,
-                            states,
-                        });
+                        entry
+                            .traces
+                            .push(trace(EpisodeSource::Person, Label::Success, states));
                         demonstrated = Some(Label::Success);
                         println!("learned from your demonstration");
                         break;

@@ -159,11 +159,7 @@ pub fn execute(
     }
     let lifting = Arc::new(Lifting::new(&fluents, &vocabulary, verb.as_ref(), binding));
     let actions = vocabulary.actions.len() as u32;
-    let idle = vocabulary
-        .actions
-        .iter()
-        .position(|a| a == "none" || a == "stop")
-        .unwrap_or(0) as u32;
+    let idle = vocabulary.idle_action();
     // The trace shows every lifted proposition, whatever the verb knows, so it can be learned from.
     let render_rel = |n: &Node| lifting.render_full(&n.observed, verb.signature());
 

@@ -8,10 +8,10 @@ use crate::scenarios::Task;
 use crate::teacher::HORIZON;
 use crate::TeachError;
 use enact_baselines::{irl::Irl, ml::MaxLikelihood, Decision, Moment, Simulator, Verdict};
-use enact_exec::{Execution, StepRecord};
+use enact_exec::Execution;
 use enact_host::policy::Verdict as WitVerdict;
 use enact_host::{PolicyLearner, Runtime, Sandbox, Simulate};
-use enact_vfsm::{Label, Outcome, Signature};
+use enact_vfsm::{Label, Signature};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
@@ -363,20 +363,7 @@ impl Method for Baseline {
             let start = sims.sim(id)?.reset(seed)?;
             (id, start)
         };
-        let mut execution = {
-            let mut sims = self.lock();
-            let sim = sims.sim(id)?;
-            Execution {
-                verb: self.signature.to_string(),
-                binding: sim.binding_text(),
-                seed,
-                outcome: Outcome::Incomplete,
-                start_state: start.state.clone(),
-                start_fluents: sim.fluent_names(&start.fluents),
-                start_relational: sim.relational(&start.lifted),
-                steps: Vec::new(),
-            }
-        };
+        let mut execution = self.lock().sim(id)?.start_execution(seed, &start);
         let mut history = vec![self.lock().hold(id, start)];
         for t in 0..HORIZON {
             let clock = Instant::now();
@@ -396,21 +383,14 @@ impl Method for Baseline {
                 )));
             }
             let next = sim.step(&from, action, enact_worlds::step_seed(seed, u64::from(t)))?;
-            let name = |a: u32| sim.action_name(a);
-            execution.steps.push(StepRecord {
-                step: t + 1,
-                action: name(action),
+            execution.steps.push(sim.record(
+                t,
+                action,
                 planning_ms,
-                expanded: decision.expanded,
-                intended: decision.intended.iter().map(|&a| name(a)).collect(),
-                plan_reaches_goal: false,
-                state: next.state.clone(),
-                fluents: sim.fluent_names(&next.fluents),
-                relational: sim.relational(&next.lifted),
-                active: Vec::new(),
-                outcome: Outcome::Incomplete,
-                heuristic: None,
-            });
+                decision.expanded,
+                &decision.intended,
+                &next,
+            ));
             history.push(sims.hold(id, next));
         }
         self.lock().clear();

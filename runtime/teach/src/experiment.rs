@@ -200,23 +200,33 @@ pub fn run_trajectory(
         let eseed = episode_seed(seed, k);
         let result = run_episode(method.as_mut(), &teacher, task, k + 1, eseed)?;
         let e = &result.episode;
-        let record = match &scored {
-            None => Record {
+        let record =
+            |scenario: &str, seed, label, planning_ms, steps, machine_size, demonstration| Record {
                 curve: curve.id.clone(),
                 method: curve.method,
                 verb: curve.verb.clone(),
                 world: curve.world.clone(),
                 trajectory,
                 episode: k + 1,
-                scenario: e.scenario.clone(),
-                seed: eseed,
-                label: e.label,
-                planning_ms: e.planning_ms,
-                steps: e.steps,
-                machine_size: e.machine_size,
-                demonstration: e.demonstration,
+                scenario: scenario.to_string(),
+                seed,
+                label,
+                planning_ms,
+                steps,
+                machine_size,
+                demonstration,
                 teaching_ms: e.planning_ms,
-            },
+            };
+        let record = match &scored {
+            None => record(
+                &e.scenario,
+                eseed,
+                e.label,
+                e.planning_ms,
+                e.steps,
+                e.machine_size,
+                e.demonstration,
+            ),
             Some((via_tasks, via_teacher)) => {
                 let go = bootstrapped_part(method.as_ref())?;
                 let mut parts = HashMap::new();
@@ -228,22 +238,15 @@ pub fn run_trajectory(
                 let via_seed = episode_seed(seed ^ 0xB007, k);
                 let execution = crate::method::Method::execute(&mut via, via_task, via_seed)?;
                 let label = via_teacher.label(&execution.trace().states)?;
-                Record {
-                    curve: curve.id.clone(),
-                    method: curve.method,
-                    verb: curve.verb.clone(),
-                    world: curve.world.clone(),
-                    trajectory,
-                    episode: k + 1,
-                    scenario: via_task.name.clone(),
-                    seed: via_seed,
+                record(
+                    &via_task.name,
+                    via_seed,
                     label,
-                    planning_ms: execution.planning_ms(),
-                    steps: execution.steps.len() as u32,
-                    machine_size: size,
-                    demonstration: None,
-                    teaching_ms: e.planning_ms,
-                }
+                    execution.planning_ms(),
+                    execution.steps.len() as u32,
+                    size,
+                    None,
+                )
             }
         };
         out.push(record);

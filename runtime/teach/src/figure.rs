@@ -53,7 +53,7 @@ fn draw<DB: DrawingBackend>(
 ) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let panels = panels(curves);
-    let cols = panels.len().min(3).max(1);
+    let cols = panels.len().clamp(1, 3);
     let rows = panels.len().div_ceil(cols).max(1);
     let areas = root.split_evenly((rows, cols));
     for ((title, members), area) in panels.iter().zip(areas) {
@@ -72,7 +72,13 @@ fn draw<DB: DrawingBackend>(
             .map_err(|e| e.to_string())?;
         chart
             .configure_mesh()
-            .x_desc("episode")
+            .x_desc(if members.iter().any(|c| c.taught.is_some()) {
+                "episode (go episodes for the bootstrapped curve)"
+            } else {
+                "episode"
+            })
+            .x_labels(last.min(12) as usize)
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .y_desc("fraction successful")
             .label_style(("sans-serif", 13))
             .draw()

@@ -11,7 +11,6 @@ use enact_vfsm::{Binding, BitSet, Outcome, Signature, VerbModel};
 use enact_worlds::fluents::GroundFluent;
 use enact_worlds::Vocabulary;
 use std::collections::HashMap;
-use std::time::Instant;
 
 /// A task's world, relations and lifting under its command's binding.
 pub struct Sim {
@@ -71,11 +70,7 @@ impl Sim {
             }
         }
         let actions = vocabulary.actions.len() as u32;
-        let idle = vocabulary
-            .actions
-            .iter()
-            .position(|a| a == "none" || a == "stop")
-            .unwrap_or(0) as u32;
+        let idle = vocabulary.idle_action();
         Ok(Sim {
             world,
             relations,
@@ -157,6 +152,46 @@ impl Sim {
         Ok(moment)
     }
 
+    /// A new execution record starting at `start`.
+    pub fn start_execution(&self, seed: u64, start: &Moment) -> Execution {
+        Execution {
+            verb: self.signature.to_string(),
+            binding: self.binding_text(),
+            seed,
+            outcome: Outcome::Incomplete,
+            start_state: start.state.clone(),
+            start_fluents: self.fluent_names(&start.fluents),
+            start_relational: self.relational(&start.lifted),
+            steps: Vec::new(),
+        }
+    }
+
+    /// The record of step `t` (0-based), which took `action` and reached `next`.
+    pub fn record(
+        &self,
+        t: u32,
+        action: u32,
+        planning_ms: f64,
+        expanded: u64,
+        intended: &[u32],
+        next: &Moment,
+    ) -> StepRecord {
+        StepRecord {
+            step: t + 1,
+            action: self.action_name(action),
+            planning_ms,
+            expanded,
+            intended: intended.iter().map(|&a| self.action_name(a)).collect(),
+            plan_reaches_goal: false,
+            state: next.state.clone(),
+            fluents: self.fluent_names(&next.fluents),
+            relational: self.relational(&next.lifted),
+            active: Vec::new(),
+            outcome: Outcome::Incomplete,
+            heuristic: None,
+        }
+    }
+
     /// The names of true ground fluents.
     pub fn fluent_names(&self, set: &BitSet) -> Vec<String> {
         set.iter()
@@ -171,72 +206,6 @@ impl Sim {
     }
 }
 
-/// What a policy decided at one step.
-pub struct Decision {
-    /// The action to take; `None` stops the execution.
-    pub action: Option<u32>,
-    /// The intended actions from here.
-    pub intended: Vec<u32>,
-    /// Search effort (sequences scored).
-    pub expanded: u64,
-}
-
-/// Runs a policy for at most [`HORIZON`] steps, recording an [`Execution`]. The policy sees
-/// the moments so far (the last is the current one). The world's noise at step `t` is drawn
-/// from `step_seed(seed, t)`, as in Algorithm 2.
-pub fn run_policy(
-    sim: &mut Sim,
-    seed: u64,
-    mut policy: impl FnMut(&mut Sim, &[Moment], u32) -> Result<Decision, TeachError>,
-) -> Result<Execution, TeachError> {
-    let start = sim.reset(seed)?;
-    let mut execution = Execution {
-        verb: sim.signature.to_string(),
-        binding: sim.binding.display(&sim.signature),
-        seed,
-        outcome: Outcome::Incomplete,
-        start_state: start.state.clone(),
-        start_fluents: sim.fluent_names(&start.fluents),
-        start_relational: sim.relational(&start.lifted),
-        steps: Vec::new(),
-    };
-    let mut history = vec![start];
-    for t in 0..HORIZON {
-        let clock = Instant::now();
-        let decision = policy(sim, &history, t)?;
-        let planning_ms = clock.elapsed().as_secs_f64() * 1e3;
-        let Some(action) = decision.action else { break };
-        let last = history
-            .last()
-            .cloned()
-            .ok_or_else(|| TeachError::Invalid("a policy run lost its history".into()))?;
-        let next = sim.step(&last, action, enact_worlds::step_seed(seed, u64::from(t)))?;
-        let name = |a: u32| {
-            sim.vocabulary
-                .actions
-                .get(a as usize)
-                .cloned()
-                .unwrap_or_else(|| format!("#{a}"))
-        };
-        execution.steps.push(StepRecord {
-            step: t + 1,
-            action: name(action),
-            planning_ms,
-            expanded: decision.expanded,
-            intended: decision.intended.iter().map(|&a| name(a)).collect(),
-            plan_reaches_goal: false,
-            state: next.state.clone(),
-            fluents: sim.fluent_names(&next.fluents),
-            relational: sim.relational(&next.lifted),
-            active: Vec::new(),
-            outcome: Outcome::Incomplete,
-            heuristic: None,
-        });
-        history.push(next);
-    }
-    Ok(execution)
-}
-
 /// A fingerprint of a world state, equal for states equal to 1e-9, for merging search paths
 /// that meet (the deterministic 3D world's turns and no-op actions).
 pub fn fingerprint(state: &[f64]) -> u64 {
@@ -248,8 +217,8 @@ pub fn fingerprint(state: &[f64]) -> u64 {
     h.finish()
 }
 
-/// Plays a list of actions in a task (a person's demonstration), stopping early if they run
-/// out; actions are given by name, and an unknown name is refused with the list of known ones.
+/// Plays a list of actions in a task (a person's demonstration); actions are given by name,
+/// and an unknown name is refused with the list of known ones.
 pub fn play_actions(
     task: &Task,
     signature: &Signature,
@@ -272,14 +241,16 @@ pub fn play_actions(
             })?;
         ids.push(id as u32);
     }
-    run_policy(&mut sim, seed, |_, _, t| {
-        let action = ids.get(t as usize).copied();
-        Ok(Decision {
-            action,
-            intended: ids.iter().skip(t as usize).copied().collect(),
-            expanded: 0,
-        })
-    })
+    let mut at = sim.reset(seed)?;
+    let mut execution = sim.start_execution(seed, &at);
+    for (t, &action) in ids.iter().enumerate().take(HORIZON as usize) {
+        let next = sim.step(&at, action, enact_worlds::step_seed(seed, t as u64))?;
+        execution
+            .steps
+            .push(sim.record(t as u32, action, 0.0, 0, &ids[t..], &next));
+        at = next;
+    }
+    Ok(execution)
 }
 
 /// The action names of a task's world.

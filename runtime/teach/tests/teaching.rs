@@ -1,6 +1,8 @@
 //! The teacher, the protocol, the lexicon and the baselines, natively.
 
-use enact_teach::baselines::{irl::Irl, ml::MaxLikelihood};
+use enact_baselines::ml::MaxLikelihood;
+use enact_baselines::Verdict;
+use enact_teach::baselines::{Baseline, Engine};
 use enact_teach::lexicon::{Lexicon, LexiconEntry, Progress};
 use enact_teach::method::{Example, Method, MethodKind, Vfsm};
 use enact_teach::protocol::{episode_seed, run_episode, scenario_index};
@@ -120,60 +122,53 @@ fn the_lexicon_round_trips_and_reports_bad_files() {
 
 #[test]
 fn ml_prefers_traces_like_its_positives() {
-    let tasks = scenarios::builtin(WorldKind::ThreeD, "go").unwrap();
-    let signature = Signature::parse("go(Robot,Target)").unwrap();
-    let mut ml = MaxLikelihood::new(WorldKind::ThreeD, signature);
-    let positive = states(&[&["InFrontOf(Robot,Target)"], &["Contact(Robot,Target)"]]);
-    let example = |s: &Vec<Vec<String>>, label| Example {
-        states: s,
-        label,
-        demonstration: true,
-        task: &tasks[0],
-        seed: 0,
-        end_state: None,
-    };
-    // Negative traces are ignored: nothing is fitted yet.
-    ml.learn(&example(&positive, Label::Violation)).unwrap();
+    let mut ml = MaxLikelihood::new(4);
+    // Proposition 0: InFrontOf, 1: Contact. Negative traces are ignored.
+    ml.learn(&[vec![0], vec![1]], Verdict::Violation);
     assert_eq!(ml.size(), 0);
-    ml.learn(&example(&positive, Label::Success)).unwrap();
+    ml.learn(&[vec![0], vec![1]], Verdict::Success);
     assert_eq!(ml.size(), 4);
-    // Features: InFrontOf (index 0), Contact (index 1). Half the steps each, like the positive.
+    // Half the steps each, like the positive, scores higher than neither.
     let like = ml.score(&[1, 1], 2);
     let unlike = ml.score(&[0, 0], 2);
     assert!(like > unlike, "{like} <= {unlike}");
-    // And it acts: a breadth-first plan toward traces like the positive one.
-    let execution = ml.execute(&tasks[0], 0).unwrap();
-    assert!(!execution.steps.is_empty());
+    assert_eq!(MaxLikelihood::depth_for("deliver"), 6);
+    assert_eq!(MaxLikelihood::depth_for("go"), 4);
 }
 
 #[test]
-fn irl_learns_from_demonstrations_and_acts_for_the_horizon() {
+fn baselines_learn_from_demonstrations_and_act() {
     let tasks = scenarios::builtin(WorldKind::ThreeD, "go").unwrap();
     let teacher = Teacher::builtin(WorldKind::ThreeD, "go").unwrap();
     let (demo, label) = teacher.demonstrate(&tasks[0], 0).unwrap();
     assert_eq!(label, Label::Success);
     let signature = teacher.truth().signature().clone();
     let end = demo.steps.last().map(|s| s.state.clone());
-    for pad in [false, true] {
-        let mut irl = Irl::new(WorldKind::ThreeD, signature.clone(), pad);
-        let trace = demo.trace().states;
-        irl.learn(&Example {
-            states: &trace,
-            label,
-            demonstration: true,
-            task: &tasks[0],
-            seed: 0,
-            end_state: end.as_deref(),
-        })
-        .unwrap();
-        assert!(irl.size() > 0);
-        assert!(irl.iterations >= 1 && irl.iterations <= 70);
-        let run = irl.execute(&tasks[0], 0).unwrap();
-        assert_eq!(
-            run.steps.len(),
-            30,
-            "IRL has no stop rule: it acts for the horizon"
-        );
+    let trace = demo.trace().states;
+    for kind in [MethodKind::Ml, MethodKind::Irl, MethodKind::IrlUnpadded] {
+        let mut method = Baseline::new(kind, signature.clone(), Engine::Native).unwrap();
+        // Knowing nothing, a baseline does nothing.
+        assert!(method.execute(&tasks[0], 0).unwrap().steps.is_empty());
+        method
+            .learn(&Example {
+                states: &trace,
+                label,
+                demonstration: true,
+                task: &tasks[0],
+                seed: 0,
+                end_state: end.as_deref(),
+            })
+            .unwrap();
+        assert!(method.size() > 0, "{kind:?}");
+        let run = method.execute(&tasks[0], 0).unwrap();
+        assert!(!run.steps.is_empty(), "{kind:?}");
+        if kind != MethodKind::Ml {
+            assert_eq!(
+                run.steps.len(),
+                30,
+                "IRL has no stop rule: it acts for the horizon"
+            );
+        }
     }
     assert_eq!(MethodKind::parse("irl").unwrap(), MethodKind::Irl);
     assert!(MethodKind::parse("svm").is_err());

@@ -39,6 +39,14 @@ impl Vocabulary {
     pub fn attribute(&self, name: &str) -> Option<usize> {
         self.attributes.iter().position(|a| a == name)
     }
+
+    /// The action that waits (`none` in 2D, `stop` in 3D; the first action otherwise).
+    pub fn idle_action(&self) -> u32 {
+        self.actions
+            .iter()
+            .position(|a| a == "none" || a == "stop")
+            .unwrap_or(0) as u32
+    }
 }
 
 /// The world's name for people.
