@@ -198,6 +198,13 @@ impl Lexicon {
             .prefix(".tmp")
             .tempfile_in(&self.dir)
             .map_err(bad)?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            tmp.as_file()
+                .set_permissions(std::fs::Permissions::from_mode(0o644))
+                .map_err(bad)?;
+        }
         tmp.write_all(text.as_bytes()).map_err(bad)?;
         tmp.write_all(b"\n").map_err(bad)?;
         tmp.as_file().sync_all().map_err(bad)?;
