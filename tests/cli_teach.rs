@@ -404,3 +404,82 @@ fn interactive_teaching_by_keystrokes() {
     assert!(e["episodes"][1]["steps"].as_u64().unwrap() > 0);
     assert!(e["model"]["machine"]["states"].as_array().unwrap().len() > 1);
 }
+
+/// Bad requests and broken lexicon files are refused with a clear message, and nothing saved is
+/// touched.
+#[test]
+fn bad_input_is_refused_clearly() {
+    let dir = tempfile::tempdir().unwrap();
+    let lex = dir.path().join("lexicon");
+    let err = |o: Output| {
+        assert!(!o.status.success());
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let e = err(enact(&[
+        "teach",
+        "fly",
+        "--world",
+        "2d",
+        "--lexicon",
+        s(&lex),
+    ]));
+    assert!(e.contains("cannot teach `fly`"), "{e}");
+    let e = err(enact(&[
+        "teach",
+        "go",
+        "--world",
+        "4d",
+        "--lexicon",
+        s(&lex),
+    ]));
+    assert!(e.contains("unknown world `4d`"), "{e}");
+    ok(enact(&[
+        "teach",
+        "go",
+        "--world",
+        "2d",
+        "--episodes",
+        "1",
+        "--lexicon",
+        s(&lex),
+    ]));
+    let e = err(enact(&[
+        "teach",
+        "go",
+        "--world",
+        "3d",
+        "--lexicon",
+        s(&lex),
+    ]));
+    assert!(e.contains("taught in the 2d world"), "{e}");
+    // A damaged file is named with its line, and left as it is.
+    let file = lex.join("go.verb.json");
+    let damaged = "{\n  \"format\": \"enact.lexicon-verb\",\n  oops\n}\n";
+    std::fs::write(&file, damaged).unwrap();
+    let e = err(enact(&[
+        "teach",
+        "go",
+        "--world",
+        "2d",
+        "--episodes",
+        "2",
+        "--lexicon",
+        s(&lex),
+    ]));
+    assert!(e.contains("go.verb.json") && e.contains("line 3"), "{e}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), damaged);
+    let e = err(enact(&["lexicon", "list", "--lexicon", s(&lex)]));
+    assert!(e.contains("go.verb.json"), "{e}");
+    let e = err(enact(&[
+        "experiment",
+        "figure2",
+        "--curves",
+        "go-4d-vfsm",
+        "--out",
+        s(&dir.path().join("r")),
+    ]));
+    assert!(
+        e.contains("unknown curve `go-4d-vfsm`") && e.contains("go-2d-vfsm"),
+        "{e}"
+    );
+}
