@@ -180,13 +180,19 @@ fn planning(c: &mut Criterion) {
     let astar_shared = Arc::new(Mutex::new(go3d.components(&runtime)));
     let mut uct_component = planner(&runtime, "uct", &uct_shared);
     let mut astar_component = planner(&runtime, "astar", &astar_shared);
-    let reroot =
-        |m: &Arc<Mutex<Combined>>, d: &Decision| m.lock().expect("lock").reroot(d.root.clone());
+    // Every search starts cold: the combined model's step cache would otherwise replay the
+    // previous iteration's simulations.
+    let reroot = |m: &Arc<Mutex<Combined>>, d: &Decision| {
+        let mut m = m.lock().expect("lock");
+        m.forget_steps();
+        m.reroot(d.root.clone());
+    };
 
     let mut group = c.benchmark_group("decision");
     group.sample_size(10);
     group.bench_function("uct_2d_go_native", |b| {
         b.iter(|| {
+            uct_native.forget_steps();
             uct_native.reroot(go2d.root.clone());
             black_box(uct(&mut uct_native, uct_config).expect("uct"))
         })
@@ -199,6 +205,7 @@ fn planning(c: &mut Criterion) {
     });
     group.bench_function("astar_3d_go_native", |b| {
         b.iter(|| {
+            astar_native.forget_steps();
             astar_native.reroot(go3d.root.clone());
             black_box(astar(&mut astar_native, astar_config).expect("astar"))
         })
@@ -225,6 +232,7 @@ fn planning(c: &mut Criterion) {
         best
     };
     let (tn, nn) = time(&mut || {
+        astar_native.forget_steps();
         astar_native.reroot(go3d.root.clone());
         astar(&mut astar_native, astar_config)
             .expect("astar")
@@ -241,6 +249,7 @@ fn planning(c: &mut Criterion) {
         tw / tn
     );
     let (tn, _) = time(&mut || {
+        uct_native.forget_steps();
         uct_native.reroot(go2d.root.clone());
         uct(&mut uct_native, uct_config).expect("uct").expanded
     });

@@ -245,6 +245,11 @@ impl Combined {
         self.nodes.push(root);
     }
 
+    /// Forgets the cached world steps (a benchmark measuring a cold search calls this).
+    pub fn forget_steps(&mut self) {
+        self.steps.clear();
+    }
+
     /// A node by id.
     pub fn node(&self, id: u32) -> Option<&Node> {
         self.nodes.get(id as usize)
