@@ -455,7 +455,7 @@ pub fn figure2(args: &ExperimentArgs) -> Result<()> {
         crate::files::write_atomic(&path, text)
     };
     write("figure2.csv", &experiment::to_csv(&records))?;
-    write("figure2-curves.csv", &points_csv(&points))?;
+    write("figure2-curves.csv", &experiment::points_csv(&points))?;
     let json = serde_json::json!({
         "settings": settings,
         "wall_seconds": wall,
@@ -491,24 +491,4 @@ pub fn figure2(args: &ExperimentArgs) -> Result<()> {
         args.out.display()
     );
     Ok(())
-}
-
-fn points_csv(points: &[experiment::Point]) -> String {
-    let mut out = String::from(
-        "curve,episode,trajectories,success,success_sd,planning_ms,planning_sd,machine_size\n",
-    );
-    for p in points {
-        out.push_str(&format!(
-            "{},{},{},{:.4},{:.4},{:.3},{:.3},{:.2}\n",
-            p.curve,
-            p.episode,
-            p.trajectories,
-            p.success,
-            p.success_sd,
-            p.planning_ms,
-            p.planning_sd,
-            p.machine_size
-        ));
-    }
-    out
 }

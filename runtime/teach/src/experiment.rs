@@ -417,6 +417,27 @@ pub fn to_csv(records: &[Record]) -> String {
     out
 }
 
+/// The CSV of the curves' points (one row per curve and episode).
+pub fn points_csv(points: &[Point]) -> String {
+    let mut out = String::from(
+        "curve,episode,trajectories,success,success_sd,planning_ms,planning_sd,machine_size\n",
+    );
+    for p in points {
+        out.push_str(&format!(
+            "{},{},{},{:.4},{:.4},{:.3},{:.3},{:.2}\n",
+            p.curve,
+            p.episode,
+            p.trajectories,
+            p.success,
+            p.success_sd,
+            p.planning_ms,
+            p.planning_sd,
+            p.machine_size
+        ));
+    }
+    out
+}
+
 /// A Markdown table of mean planning time (s) per episode (columns) per curve (rows).
 pub fn planning_table(curves: &[Curve], points: &[Point]) -> String {
     let last = points.iter().map(|p| p.episode).max().unwrap_or(0);
