@@ -483,3 +483,41 @@ fn bad_input_is_refused_clearly() {
         "{e}"
     );
 }
+
+/// Teaching with the VFSM inside the verb-learner component gives exactly the native episodes
+/// and the same saved model.
+#[test]
+fn teaching_through_the_verb_learner_component_matches_native() {
+    let dir = tempfile::tempdir().unwrap();
+    let (native, wasm) = (dir.path().join("native"), dir.path().join("wasm"));
+    for world in ["3d", "2d"] {
+        ok(enact(&[
+            "teach",
+            "go",
+            "--world",
+            world,
+            "--episodes",
+            "3",
+            "--lexicon",
+            s(&native),
+        ]));
+        ok(enact(&[
+            "teach",
+            "go",
+            "--world",
+            world,
+            "--episodes",
+            "3",
+            "--lexicon",
+            s(&wasm),
+            "--engine",
+            "wasm",
+        ]));
+        let (a, b) = (entry(&native, "go"), entry(&wasm, "go"));
+        assert_eq!(replayable(&a), replayable(&b), "{world}");
+        assert_eq!(a["model"], b["model"], "{world}");
+        assert_eq!(a["traces"], b["traces"], "{world}");
+        std::fs::remove_dir_all(&native).unwrap();
+        std::fs::remove_dir_all(&wasm).unwrap();
+    }
+}

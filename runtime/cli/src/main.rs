@@ -180,6 +180,10 @@ enum Command {
         /// You are the teacher: judge each execution with one key, demonstrate by typing actions.
         #[arg(long)]
         interactive: bool,
+        /// `native` (the default here, for speed) or `wasm`: learn and track inside the
+        /// verb-learner component (the same episodes, tested).
+        #[arg(long, value_enum, default_value_t = Engine::Native)]
+        engine: Engine,
     },
     /// Define a verb from others in the lexicon: 'go-via(R,W,T) = go(R,W) then go(R,T)'. It
     /// improves whenever the verbs it uses are taught.
@@ -355,6 +359,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             seed,
             scenarios,
             interactive,
+            engine,
         } => teach::teach(&teach::TeachArgs {
             verb: &verb,
             world: &world,
@@ -363,6 +368,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             seed,
             scenarios: scenarios.as_deref(),
             interactive,
+            wasm: matches!(engine, Engine::Wasm),
         }),
         Command::Define {
             definition,

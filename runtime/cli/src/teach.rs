@@ -4,7 +4,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use enact_exec::Execution;
 use enact_teach::experiment::{self, Curve, Settings};
 use enact_teach::lexicon::{parse_world, LexiconEntry, Progress};
-use enact_teach::method::{Example, Method, Vfsm};
+use enact_teach::method::{ComponentVfsm, Example, Method, Vfsm};
 use enact_teach::protocol::{
     episode_seed, run_episode, scenario_index, EpisodeSource, LabelledTrace,
 };
@@ -32,6 +32,8 @@ pub struct TeachArgs<'a> {
     pub scenarios: Option<&'a Path>,
     /// A person teaches.
     pub interactive: bool,
+    /// Learn and track inside the verb-learner component instead of natively.
+    pub wasm: bool,
 }
 
 fn tasks(world: WorldKind, verb: &str, dir: Option<&Path>) -> Result<Vec<Task>> {
@@ -41,8 +43,14 @@ fn tasks(world: WorldKind, verb: &str, dir: Option<&Path>) -> Result<Vec<Task>> 
     })
 }
 
-/// Loads the verb's entry and model, or starts them from the verb's ground-truth signature.
-fn open_verb(lexicon: &Lexicon, verb: &str, world: WorldKind) -> Result<(LexiconEntry, Vfsm)> {
+/// Loads the verb's entry and model, or starts them from the verb's ground-truth signature;
+/// the learner runs natively or in the verb-learner component.
+fn open_verb(
+    lexicon: &Lexicon,
+    verb: &str,
+    world: WorldKind,
+    wasm: bool,
+) -> Result<(LexiconEntry, Box<dyn Method>)> {
     let entry = match lexicon.get(verb)? {
         Some(e) => e,
         None => {
@@ -74,7 +82,17 @@ fn open_verb(lexicon: &Lexicon, verb: &str, world: WorldKind) -> Result<(Lexicon
         )?)),
         Some(_) => Err(e),
     })?;
-    Ok((entry, Vfsm::new(world, model)))
+    let learner: Box<dyn Method> = if wasm {
+        Box::new(ComponentVfsm::new(world, &model)?)
+    } else {
+        Box::new(Vfsm::new(world, model))
+    };
+    Ok((entry, learner))
+}
+
+/// The learner's current model in its saved form.
+fn saved(learner: &dyn Method) -> Result<Option<enact_vfsm::model::SavedVerbModel>> {
+    Ok(learner.model()?.map(|m| m.to_saved()))
 }
 
 fn episode_line(e: &Episode) -> String {
@@ -97,10 +115,10 @@ fn episode_line(e: &Episode) -> String {
 pub fn teach(args: &TeachArgs) -> Result<()> {
     let world = parse_world(args.world)?;
     let lexicon = Lexicon::open(args.lexicon)?;
-    let (mut entry, mut vfsm) = open_verb(&lexicon, args.verb, world)?;
+    let (mut entry, mut vfsm) = open_verb(&lexicon, args.verb, world, args.wasm)?;
     let tasks = tasks(world, args.verb, args.scenarios)?;
     if args.interactive {
-        return interactive(&lexicon, &mut entry, &mut vfsm, &tasks);
+        return interactive(&lexicon, &mut entry, vfsm.as_mut(), &tasks);
     }
     let teacher = Teacher::builtin(world, args.verb)?;
     let progress = entry.progress.clone().unwrap_or(Progress {
@@ -135,10 +153,10 @@ pub fn teach(args: &TeachArgs) -> Result<()> {
     for k in progress.completed..target {
         let task = &tasks[scenario_index(progress.seed, k, tasks.len())];
         let seed = episode_seed(progress.seed, k);
-        let result = run_episode(&mut vfsm, &teacher, task, k + 1, seed)
+        let result = run_episode(vfsm.as_mut(), &teacher, task, k + 1, seed)
             .with_context(|| format!("episode {} in {}", k + 1, task.name))?;
         successes += usize::from(result.episode.label == Label::Success);
-        entry.model = Some(vfsm.model().to_saved());
+        entry.model = saved(vfsm.as_ref())?;
         entry.traces.extend(result.traces);
         bar.suspend(|| println!("{}", episode_line(&result.episode)));
         entry.episodes.push(result.episode);
@@ -207,10 +225,10 @@ fn show_execution(execution: &Execution) {
 fn interactive(
     lexicon: &Lexicon,
     entry: &mut LexiconEntry,
-    vfsm: &mut Vfsm,
+    vfsm: &mut dyn Method,
     tasks: &[Task],
 ) -> Result<()> {
-    let verb = vfsm.model().signature().clone();
+    let verb = vfsm.signature().clone();
     println!("Teaching `{verb}` by hand. Each episode the robot tries the verb in a scenario;");
     println!("you judge it with one key, and if it did not succeed you can show it how by");
     println!(
@@ -315,7 +333,7 @@ fn interactive(
             machine_size: vfsm.size(),
             demonstration: demonstrated,
         };
-        entry.model = Some(vfsm.model().to_saved());
+        entry.model = saved(vfsm)?;
         println!("{}", episode_line(&episode));
         entry.episodes.push(episode);
         entry.progress = Some(Progress {

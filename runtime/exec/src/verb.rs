@@ -3,9 +3,9 @@
 //! ([`ComponentVerb`]): the built-in VFSM learner, or a baseline's.
 
 use crate::ExecError;
-use enact_host::learner::{Declarations, Outcome as WOutcome};
+use enact_host::learner::{Declarations, Label as WLabel, Outcome as WOutcome};
 use enact_host::{VerbHandle, VerbLearner};
-use enact_vfsm::{ActiveSet, BitSet, Outcome, Proposition, Signature, VerbModel};
+use enact_vfsm::{ActiveSet, BitSet, Label, Outcome, Proposition, Signature, VerbModel};
 use std::sync::Mutex;
 
 /// A verb machine that the combined model can track.
@@ -79,6 +79,42 @@ impl ComponentVerb {
                 declarations: Declarations::new(),
             }),
         })
+    }
+
+    /// Algorithm 1 inside the component, on one labelled trace of role-level proposition
+    /// strings (one list per step).
+    pub fn learn<S: AsRef<str>>(&self, states: &[Vec<S>], label: Label) -> Result<(), ExecError> {
+        let mut h = self.held();
+        let sets = states
+            .iter()
+            .map(|s| h.declarations.parse_state(s, &self.signature))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| ExecError::Binding(e.to_string()))?;
+        drop(h);
+        let mut h = self.declared()?;
+        let verb = h.verb;
+        let words: Vec<Vec<u64>> = sets.iter().map(|s| s.words().to_vec()).collect();
+        let label = match label {
+            Label::Success => WLabel::Success,
+            Label::Incomplete => WLabel::Incomplete,
+            Label::Violation => WLabel::Violation,
+        };
+        h.learner.update(verb, &words, label)?;
+        Ok(())
+    }
+
+    /// The component's saved form of the verb (the `enact.verb-model` JSON).
+    pub fn save(&self) -> Result<String, ExecError> {
+        let mut h = self.held();
+        let verb = h.verb;
+        Ok(h.learner.save(verb)?)
+    }
+
+    /// The number of machine states.
+    pub fn state_count(&self) -> Result<usize, ExecError> {
+        let mut h = self.held();
+        let verb = h.verb;
+        Ok(h.learner.summary(verb)?.states as usize)
     }
 
     fn held(&self) -> std::sync::MutexGuard<'_, Held> {

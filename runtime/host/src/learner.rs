@@ -243,6 +243,16 @@ impl Declarations {
         props.iter().map(|p| self.table.intern(p.clone())).collect()
     }
 
+    /// The bitset of a relational state given as proposition strings over `signature`'s roles,
+    /// numbering new propositions.
+    pub fn parse_state<S: AsRef<str>>(
+        &mut self,
+        props: &[S],
+        signature: &enact_vfsm::Signature,
+    ) -> Result<enact_vfsm::BitSet, enact_vfsm::VfsmError> {
+        self.table.parse_state(props, signature)
+    }
+
     /// Declares the numbering to the plugin's verb if it grew since the last declaration.
     pub fn sync(&mut self, learner: &mut VerbLearner, verb: VerbHandle) -> Result<(), HostError> {
         if self.table.len() > self.declared {

@@ -202,7 +202,7 @@ enum Learner {
 }
 
 /// The engine's one runtime, shared by every component learner of the process.
-fn runtime() -> Result<&'static Runtime, TeachError> {
+pub(crate) fn runtime() -> Result<&'static Runtime, TeachError> {
     static RUNTIME: OnceLock<Result<Runtime, String>> = OnceLock::new();
     RUNTIME
         .get_or_init(|| Runtime::new().map_err(|e| e.to_string()))

@@ -5,7 +5,8 @@ use crate::baselines::{Baseline, Engine};
 use crate::scenarios::Task;
 use crate::teacher::{execute_native, planner_for};
 use crate::TeachError;
-use enact_exec::{Execution, VerbMachine};
+use enact_exec::{ComponentVerb, Execution, VerbMachine};
+use enact_host::{Sandbox, VerbLearner};
 use enact_vfsm::{compose, Definition, Label, Signature, VerbModel};
 use enact_worlds::WorldKind;
 use serde::{Deserialize, Serialize};
@@ -95,9 +96,13 @@ pub trait Method: Send {
     fn execute(&mut self, task: &Task, seed: u64) -> Result<Execution, TeachError>;
     /// The size of what was learned (machine states for the VFSM, parameters otherwise).
     fn size(&self) -> usize;
-    /// The VFSM, if this method is one (composition needs it).
+    /// The VFSM, if this method is one linked natively (composition needs it).
     fn as_vfsm(&self) -> Option<&Vfsm> {
         None
+    }
+    /// The learned verb model, for a method that learns one (the lexicon saves it).
+    fn model(&self) -> Result<Option<VerbModel>, TeachError> {
+        Ok(None)
     }
 }
 
@@ -143,6 +148,59 @@ impl Method for Vfsm {
     }
     fn as_vfsm(&self) -> Option<&Vfsm> {
         Some(self)
+    }
+    fn model(&self) -> Result<Option<VerbModel>, TeachError> {
+        Ok(Some((*self.model).clone()))
+    }
+}
+
+/// The VFSM learned and tracked inside the built-in `vfsm-learner` component (the world, the
+/// relations and the planner stay native). Gives exactly the native VFSM's episodes (tested).
+pub struct ComponentVfsm {
+    world: WorldKind,
+    verb: Arc<ComponentVerb>,
+}
+
+impl ComponentVfsm {
+    /// Loads a model (empty or from the lexicon) into a fresh verb-learner component.
+    pub fn new(world: WorldKind, model: &VerbModel) -> Result<ComponentVfsm, TeachError> {
+        let builtin = enact_builtin_plugins::builtin("vfsm-learner").ok_or_else(|| {
+            TeachError::Invalid("built-in plugin `vfsm-learner` is missing".into())
+        })?;
+        let loaded = crate::baselines::runtime()?
+            .load_bytes(builtin.name, builtin.wasm)
+            .map_err(enact_exec::ExecError::from)?;
+        let learner = VerbLearner::new(&loaded, Sandbox::default(), vec![])
+            .map_err(enact_exec::ExecError::from)?;
+        Ok(ComponentVfsm {
+            world,
+            verb: Arc::new(ComponentVerb::load(learner, &model.to_json())?),
+        })
+    }
+}
+
+impl Method for ComponentVfsm {
+    fn kind(&self) -> MethodKind {
+        MethodKind::Vfsm
+    }
+    fn signature(&self) -> &Signature {
+        VerbMachine::signature(self.verb.as_ref())
+    }
+    fn learn(&mut self, example: &Example<'_>) -> Result<(), TeachError> {
+        Ok(self.verb.learn(example.states, example.label)?)
+    }
+    fn execute(&mut self, task: &Task, seed: u64) -> Result<Execution, TeachError> {
+        let verb: Arc<dyn VerbMachine> = self.verb.clone();
+        let planner = planner_for(self.world, &VerbMachine::signature(self.verb.as_ref()).name);
+        execute_native(task, verb, planner, seed)
+    }
+    fn size(&self) -> usize {
+        // A component that cannot answer has no machine worth counting; the next call reports
+        // the failure.
+        self.verb.state_count().unwrap_or(0)
+    }
+    fn model(&self) -> Result<Option<VerbModel>, TeachError> {
+        Ok(Some(VerbModel::from_json(&self.verb.save()?)?))
     }
 }
 
