@@ -51,20 +51,22 @@ fn replayable(entry: &Value) -> Vec<(Value, Value, Value, Value, Value)> {
         .collect()
 }
 
+/// `enact teach go --world WORLD [--episodes N] --lexicon DIR EXTRA...`.
+fn teach_go(world: &str, episodes: Option<&str>, lexicon: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["teach", "go", "--world", world];
+    if let Some(n) = episodes {
+        args.extend(["--episodes", n]);
+    }
+    args.extend(["--lexicon", s(lexicon)]);
+    args.extend(extra);
+    enact(&args)
+}
+
 #[test]
 fn teach_saves_every_episode_and_resumes() {
     let dir = tempfile::tempdir().unwrap();
     let lex = dir.path().join("lexicon");
-    let out = ok(enact(&[
-        "teach",
-        "go",
-        "--world",
-        "3d",
-        "--episodes",
-        "4",
-        "--lexicon",
-        s(&lex),
-    ]));
+    let out = ok(teach_go("3d", Some("4"), &lex, &[]));
     assert_eq!(out.matches("episode ").count(), 4, "{out}");
     let e = entry(&lex, "go");
     assert_eq!(e["episodes"].as_array().unwrap().len(), 4);
@@ -74,27 +76,11 @@ fn teach_saves_every_episode_and_resumes() {
     assert_eq!(e["episodes"][0]["demonstration"], "success");
     assert_eq!(e["traces"][1]["source"], "demonstration");
     // Resuming continues at episode 5 and ends where an uninterrupted run ends.
-    let out = ok(enact(&[
-        "teach",
-        "go",
-        "--world",
-        "3d",
-        "--episodes",
-        "12",
-        "--lexicon",
-        s(&lex),
-    ]));
+    let out = ok(teach_go("3d", Some("12"), &lex, &[]));
     assert!(out.contains("resuming at episode 5"), "{out}");
     let resumed = entry(&lex, "go");
     let whole = dir.path().join("whole");
-    ok(enact(&[
-        "teach",
-        "go",
-        "--world",
-        "3d",
-        "--lexicon",
-        s(&whole),
-    ]));
+    ok(teach_go("3d", None, &whole, &[]));
     assert_eq!(replayable(&resumed), replayable(&entry(&whole, "go")));
     // VFSM masters 3D go: the last episodes succeed.
     let labels: Vec<&str> = resumed["episodes"]
@@ -122,16 +108,7 @@ fn define_composes_from_the_lexicon_and_improves_with_teaching() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("`go` is not in the lexicon"));
     assert!(!lex.join("go-via.verb.json").exists());
 
-    ok(enact(&[
-        "teach",
-        "go",
-        "--world",
-        "2d",
-        "--episodes",
-        "1",
-        "--lexicon",
-        s(&lex),
-    ]));
+    ok(teach_go("2d", Some("1"), &lex, &[]));
     let out = ok(enact(&["define", def, "--lexicon", s(&lex)]));
     assert!(out.contains("defined go-via(R,W,T)"), "{out}");
     let size = |list: &str| -> u32 {
@@ -143,16 +120,7 @@ fn define_composes_from_the_lexicon_and_improves_with_teaching() {
     let o = enact(&["teach", "go-via", "--world", "2d", "--lexicon", s(&lex)]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("composed verb"));
     // Teaching go changes go-via, which is composed afresh from the current go.
-    ok(enact(&[
-        "teach",
-        "go",
-        "--world",
-        "2d",
-        "--episodes",
-        "3",
-        "--lexicon",
-        s(&lex),
-    ]));
+    ok(teach_go("2d", Some("3"), &lex, &[]));
     let after = size(&ok(enact(&["lexicon", "list", "--lexicon", s(&lex)])));
     assert_ne!(before, after, "go-via did not change when go was taught");
     // A bad definition leaves the saved one alone.
@@ -161,11 +129,9 @@ fn define_composes_from_the_lexicon_and_improves_with_teaching() {
     assert_eq!(entry(&lex, "go-via")["definition"], def);
 }
 
-#[test]
-fn experiment_writes_csv_json_and_the_figure() {
-    let dir = tempfile::tempdir().unwrap();
-    let out_dir = dir.path().join("results");
-    let out = ok(enact(&[
+/// `enact experiment figure2` with 2 trajectories of 3 episodes of `curves`, into `out`.
+fn small_figure2(curves: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
         "experiment",
         "figure2",
         "--trajectories",
@@ -173,10 +139,22 @@ fn experiment_writes_csv_json_and_the_figure() {
         "--episodes",
         "3",
         "--curves",
+        curves,
+    ];
+    args.extend(extra);
+    args.extend(["--out", s(out)]);
+    enact(&args)
+}
+
+#[test]
+fn experiment_writes_csv_json_and_the_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("results");
+    let out = ok(small_figure2(
         "go-3d-vfsm,go-3d-ml,go-3d-irl",
-        "--out",
-        s(&out_dir),
-    ]));
+        &out_dir,
+        &[],
+    ));
     assert!(out.contains("6 trajectories"), "{out}");
     let csv = std::fs::read_to_string(out_dir.join("figure2.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().skip(1).collect();
@@ -207,20 +185,11 @@ fn experiment_writes_csv_json_and_the_figure() {
         .contains("| go-3d-ml |"));
     // The same seed gives the same results whatever the number of threads.
     let again = dir.path().join("again");
-    ok(enact(&[
-        "experiment",
-        "figure2",
-        "--trajectories",
-        "2",
-        "--episodes",
-        "3",
-        "--curves",
+    ok(small_figure2(
         "go-3d-vfsm,go-3d-ml,go-3d-irl",
-        "--threads",
-        "1",
-        "--out",
-        s(&again),
-    ]));
+        &again,
+        &["--threads", "1"],
+    ));
     let strip = |text: String| -> Vec<String> {
         // Everything but the planning-time columns.
         text.lines()
@@ -236,19 +205,11 @@ fn experiment_writes_csv_json_and_the_figure() {
     );
     // The baselines as their policy-learner components give the same results as native.
     let wasm = dir.path().join("wasm");
-    ok(enact(&[
-        "experiment",
-        "figure2",
-        "--trajectories",
-        "2",
-        "--episodes",
-        "3",
-        "--curves",
+    ok(small_figure2(
         "go-3d-ml,go-3d-irl",
-        "--wasm-baselines",
-        "--out",
-        s(&wasm),
-    ]));
+        &wasm,
+        &["--wasm-baselines"],
+    ));
     let native: Vec<String> = strip(csv)
         .into_iter()
         .filter(|l| !l.starts_with("go-3d-vfsm"))
@@ -267,14 +228,7 @@ fn lexicon_survives_kill_at_random_moments() {
     let dir = tempfile::tempdir().unwrap();
     let whole = dir.path().join("whole");
     let clock = std::time::Instant::now();
-    ok(enact(&[
-        "teach",
-        "go",
-        "--world",
-        "3d",
-        "--lexicon",
-        s(&whole),
-    ]));
+    ok(teach_go("3d", None, &whole, &[]));
     let full_run = clock.elapsed();
     let reference = replayable(&entry(&whole, "go"));
     let lex = dir.path().join("killed");
@@ -336,14 +290,7 @@ fn lexicon_survives_kill_at_random_moments() {
     }
     assert!(kills >= 5, "only {kills} runs were killed");
     assert!(seen_partial, "no kill landed between episodes");
-    ok(enact(&[
-        "teach",
-        "go",
-        "--world",
-        "3d",
-        "--lexicon",
-        s(&lex),
-    ]));
+    ok(teach_go("3d", None, &lex, &[]));
     assert_eq!(replayable(&entry(&lex, "go")), reference);
 }
 
@@ -433,39 +380,14 @@ fn bad_input_is_refused_clearly() {
         s(&lex),
     ]));
     assert!(e.contains("unknown world `4d`"), "{e}");
-    ok(enact(&[
-        "teach",
-        "go",
-        "--world",
-        "2d",
-        "--episodes",
-        "1",
-        "--lexicon",
-        s(&lex),
-    ]));
-    let e = err(enact(&[
-        "teach",
-        "go",
-        "--world",
-        "3d",
-        "--lexicon",
-        s(&lex),
-    ]));
+    ok(teach_go("2d", Some("1"), &lex, &[]));
+    let e = err(teach_go("3d", None, &lex, &[]));
     assert!(e.contains("taught in the 2d world"), "{e}");
     // A damaged file is named with its line, and left as it is.
     let file = lex.join("go.verb.json");
     let damaged = "{\n  \"format\": \"enact.lexicon-verb\",\n  oops\n}\n";
     std::fs::write(&file, damaged).unwrap();
-    let e = err(enact(&[
-        "teach",
-        "go",
-        "--world",
-        "2d",
-        "--episodes",
-        "2",
-        "--lexicon",
-        s(&lex),
-    ]));
+    let e = err(teach_go("2d", Some("2"), &lex, &[]));
     assert!(e.contains("go.verb.json") && e.contains("line 3"), "{e}");
     assert_eq!(std::fs::read_to_string(&file).unwrap(), damaged);
     let e = err(enact(&["lexicon", "list", "--lexicon", s(&lex)]));
@@ -491,28 +413,8 @@ fn teaching_through_the_verb_learner_component_matches_native() {
     let dir = tempfile::tempdir().unwrap();
     let (native, wasm) = (dir.path().join("native"), dir.path().join("wasm"));
     for world in ["3d", "2d"] {
-        ok(enact(&[
-            "teach",
-            "go",
-            "--world",
-            world,
-            "--episodes",
-            "3",
-            "--lexicon",
-            s(&native),
-        ]));
-        ok(enact(&[
-            "teach",
-            "go",
-            "--world",
-            world,
-            "--episodes",
-            "3",
-            "--lexicon",
-            s(&wasm),
-            "--engine",
-            "wasm",
-        ]));
+        ok(teach_go(world, Some("3"), &native, &[]));
+        ok(teach_go(world, Some("3"), &wasm, &["--engine", "wasm"]));
         let (a, b) = (entry(&native, "go"), entry(&wasm, "go"));
         assert_eq!(replayable(&a), replayable(&b), "{world}");
         assert_eq!(a["model"], b["model"], "{world}");
