@@ -122,8 +122,16 @@ fn carry_out(engine: &EngineChoice, saved_go: &str) -> Result<()> {
     );
     let planner = PlannerChoice::Uct(UctConfig::default());
     let native = matches!(engine, EngineChoice::Native);
-    let execution =
-        crate::execute::run_execution(native, text, &scenario, go, &binding, planner, &config)?;
+    let execution = crate::execute::run_execution(
+        native,
+        text,
+        &scenario,
+        go,
+        &binding,
+        planner,
+        &config,
+        &mut |_| {},
+    )?;
     for s in &execution.steps {
         let phi = s.heuristic.map_or("∞".to_string(), |h| h.to_string());
         println!(

@@ -3,7 +3,7 @@
 use crate::files;
 use anyhow::{anyhow, bail, Context, Result};
 use enact_exec::{
-    execute, ground_truth, ComponentRelations, ComponentVerb, ComponentWorld, ExecConfig,
+    execute_observed, ground_truth, ComponentRelations, ComponentVerb, ComponentWorld, ExecConfig,
     Execution, NativeRelations, NativeWorld, PlannerChoice, PlannerModel, Planning, VerbMachine,
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, VerbLearner, WorldModel};
@@ -35,6 +35,8 @@ pub struct ExecuteArgs<'a> {
     pub json: bool,
     /// Save the trace (verb-model trace format) here.
     pub save_trace: Option<&'a Path>,
+    /// Stream the execution to Rerun.
+    pub rerun: Option<enact_viewer::Sink>,
 }
 
 /// `enact execute`.
@@ -83,6 +85,25 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
     };
     let is_astar = matches!(planner, PlannerChoice::Astar(_));
 
+    let mut recording = match &args.rerun {
+        Some(sink) => {
+            let mut recorder = enact_viewer::Recorder::open(
+                sink,
+                "execute",
+                enact_viewer::Layout::Execution {
+                    three_d: scenario.world == WorldKind::ThreeD,
+                },
+            )
+            .context("cannot start the Rerun recording")?;
+            recorder.log_machine(&enact_vfsm::dot::describe(&verb))?;
+            Some(LiveRecording::new(
+                recorder,
+                &scenario,
+                &binding.display(&signature),
+            ))
+        }
+        None => None,
+    };
     let execution = run_execution(
         args.native,
         &text,
@@ -91,7 +112,15 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
         &binding,
         planner,
         &config,
+        &mut |so_far| {
+            if let Some(r) = recording.as_mut() {
+                r.observe(so_far)
+            }
+        },
     )?;
+    if let Some(r) = recording {
+        r.finish()?;
+    }
     if let Some(path) = args.save_trace {
         let mut record = execution.trace();
         record.label = None;
@@ -140,6 +169,7 @@ pub fn run_execution(
     binding: &Binding,
     planner: PlannerChoice,
     config: &ExecConfig,
+    observe: &mut dyn FnMut(&Execution),
 ) -> Result<Execution> {
     if native {
         let model = PlannerModel {
@@ -153,7 +183,7 @@ pub fn run_execution(
         };
         let mut relations = NativeRelations::default();
         let verb: Arc<dyn VerbMachine> = Arc::new(verb);
-        return Ok(execute(
+        return Ok(execute_observed(
             &mut env,
             &mut relations,
             model,
@@ -161,6 +191,7 @@ pub fn run_execution(
             binding,
             config,
             &mut Planning::Native(planner),
+            observe,
         )?);
     }
     let runtime = Runtime::new()?;
@@ -203,7 +234,7 @@ pub fn run_execution(
     // The verb is tracked by the verb-learner component too.
     let learner = VerbLearner::new(&load("vfsm-learner")?, Sandbox::default(), vec![])?;
     let verb: Arc<dyn VerbMachine> = Arc::new(ComponentVerb::load(learner, &verb.to_json())?);
-    Ok(execute(
+    Ok(execute_observed(
         &mut env,
         &mut env_relations,
         model,
@@ -211,5 +242,47 @@ pub fn run_execution(
         binding,
         config,
         &mut Planning::Component(&mut planner),
+        observe,
     )?)
+}
+
+/// An execution streamed to Rerun as it happens. Logging errors are kept and reported at the
+/// end: the execution itself goes on.
+pub struct LiveRecording {
+    recorder: enact_viewer::Recorder,
+    scene: enact_viewer::Scene,
+    error: Option<enact_viewer::ViewerError>,
+}
+
+impl LiveRecording {
+    /// A recording of executions in `scenario` under `binding` (`Role=object,...`).
+    pub fn new(recorder: enact_viewer::Recorder, scenario: &Scenario, binding: &str) -> Self {
+        LiveRecording {
+            recorder,
+            scene: enact_viewer::Scene::for_binding(scenario, binding),
+            error: None,
+        }
+    }
+
+    /// Logs what is new in the execution so far: its start, or its last step.
+    pub fn observe(&mut self, so_far: &Execution) {
+        if self.error.is_some() {
+            return;
+        }
+        let result = match so_far.steps.last() {
+            None => self.recorder.log_start(&mut self.scene, so_far),
+            Some(step) => self.recorder.log_step(&mut self.scene, so_far, step),
+        };
+        self.error = result.err();
+    }
+
+    /// Flushes the recording, reporting the first logging error if there was one.
+    pub fn finish(self) -> Result<()> {
+        if let Some(e) = self.error {
+            return Err(e).context("recording to Rerun");
+        }
+        self.recorder
+            .finish()
+            .context("finishing the Rerun recording")
+    }
 }

@@ -55,6 +55,25 @@ impl EngineArgs {
     }
 }
 
+/// Where a run is streamed to Rerun (off unless asked).
+#[derive(Args, Clone, Default)]
+struct RerunArgs {
+    /// Stream to Rerun: `save FILE.rrd`, `spawn` (start a local viewer) or
+    /// `connect [HOST:PORT]` (a running viewer; default 127.0.0.1:9876).
+    #[arg(long, num_args = 1..=2, value_names = ["SINK", "TARGET"])]
+    rerun: Option<Vec<String>>,
+}
+
+impl RerunArgs {
+    fn sink(&self) -> anyhow::Result<Option<enact_viewer::Sink>> {
+        self.rerun
+            .as_deref()
+            .map(enact_viewer::Sink::parse)
+            .transpose()
+            .map_err(Into::into)
+    }
+}
+
 #[derive(Subcommand)]
 enum LexiconCommand {
     /// Every verb: signature, world, machine size, episodes, traces, definition.
@@ -95,6 +114,8 @@ enum ExperimentCommand {
         /// native, slower).
         #[arg(long)]
         wasm_baselines: bool,
+        #[command(flatten)]
+        rerun: RerunArgs,
     },
 }
 
@@ -148,6 +169,13 @@ enum Command {
         /// Save the execution's trace, in the verb-model trace format, to this file.
         #[arg(long)]
         save_trace: Option<PathBuf>,
+        #[command(flatten)]
+        rerun: RerunArgs,
+    },
+    /// Open a Rerun recording (`--rerun save FILE.rrd`) in the Rerun viewer.
+    View {
+        /// The recording.
+        file: PathBuf,
     },
     /// Show a scenario: its start state, and for each action the next state and the true
     /// relations.
@@ -184,6 +212,8 @@ enum Command {
         /// verb-learner component (the same episodes, tested).
         #[arg(long, value_enum, default_value_t = Engine::Native)]
         engine: Engine,
+        #[command(flatten)]
+        rerun: RerunArgs,
     },
     /// Define a verb from others in the lexicon: 'go-via(R,W,T) = go(R,W) then go(R,T)'. It
     /// improves whenever the verbs it uses are taught.
@@ -334,6 +364,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             native,
             json,
             save_trace,
+            rerun,
         } => execute::run(&execute::ExecuteArgs {
             scenario: &scenario,
             verb: verb.as_deref(),
@@ -345,7 +376,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             native,
             json,
             save_trace: save_trace.as_deref(),
+            rerun: rerun.sink()?,
         }),
+        Command::View { file } => Ok(enact_viewer::view(&file)?),
         Command::Scenario(ScenarioCommand::Show {
             file,
             seed,
@@ -360,6 +393,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             scenarios,
             interactive,
             engine,
+            rerun,
         } => teach::teach(&teach::TeachArgs {
             verb: &verb,
             world: &world,
@@ -369,6 +403,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             scenarios: scenarios.as_deref(),
             interactive,
             wasm: matches!(engine, Engine::Wasm),
+            rerun: rerun.sink()?,
         }),
         Command::Define {
             definition,
@@ -384,6 +419,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             episodes,
             threads,
             wasm_baselines,
+            rerun,
         }) => teach::figure2(&teach::ExperimentArgs {
             trajectories,
             out: &out,
@@ -393,6 +429,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             episodes,
             threads,
             wasm_baselines,
+            rerun: rerun.sink()?,
         }),
         Command::Plugins(PluginsCommand::List) => plugins::list(),
         Command::Plugins(PluginsCommand::Check { file, config }) => plugins::check(&file, &config),

@@ -34,6 +34,66 @@ pub struct TeachArgs<'a> {
     pub interactive: bool,
     /// Learn and track inside the verb-learner component instead of natively.
     pub wasm: bool,
+    /// Stream the teaching run to Rerun.
+    pub rerun: Option<enact_viewer::Sink>,
+}
+
+/// A teaching run streamed to Rerun: per episode, the machine the agent executed with, its
+/// execution step by step, the teacher's label and the machine's size after learning.
+struct TeachingRecording {
+    recorder: enact_viewer::Recorder,
+}
+
+impl TeachingRecording {
+    fn open(sink: &Option<enact_viewer::Sink>, world: WorldKind) -> Result<Option<Self>> {
+        let Some(sink) = sink else { return Ok(None) };
+        let recorder = enact_viewer::Recorder::open(
+            sink,
+            "teach",
+            enact_viewer::Layout::Teaching {
+                three_d: world == WorldKind::ThreeD,
+            },
+        )
+        .context("cannot start the Rerun recording")?;
+        Ok(Some(TeachingRecording { recorder }))
+    }
+
+    /// Logs episode `episode`'s execution: `before` is the machine the agent executed with.
+    fn execution(
+        &mut self,
+        episode: u32,
+        before: Option<&enact_vfsm::VerbModel>,
+        task: &Task,
+        execution: &Execution,
+    ) -> Result<()> {
+        let r = &mut self.recorder;
+        r.set_episode(episode);
+        if let Some(model) = before {
+            r.log_machine(&enact_vfsm::dot::describe(model))?;
+        }
+        let mut scene = enact_viewer::Scene::for_binding(&task.scenario, &execution.binding);
+        r.log_execution(&mut scene, execution)?;
+        Ok(())
+    }
+
+    /// Logs an episode's numbers: the teacher's label, the demonstration's, the machine's size
+    /// after learning.
+    fn numbers(&self, e: &Episode) -> Result<()> {
+        self.recorder.log_episode(
+            e.episode,
+            &e.scenario,
+            &e.label.to_string(),
+            e.demonstration.map(|d| d.to_string()).as_deref(),
+            e.machine_size,
+        )?;
+        Ok(())
+    }
+
+    fn finish(self) -> Result<()> {
+        self.recorder
+            .finish()
+            .context("finishing the Rerun recording")
+    }
 }
 
 fn tasks(world: WorldKind, verb: &str, dir: Option<&Path>) -> Result<Vec<Task>> {
@@ -117,8 +177,16 @@ pub fn teach(args: &TeachArgs) -> Result<()> {
     let lexicon = Lexicon::open(args.lexicon)?;
     let (mut entry, mut vfsm) = open_verb(&lexicon, args.verb, world, args.wasm)?;
     let tasks = tasks(world, args.verb, args.scenarios)?;
+    let mut recording = TeachingRecording::open(&args.rerun, world)?;
     if args.interactive {
-        return interactive(&lexicon, &mut entry, vfsm.as_mut(), &tasks);
+        interactive(
+            &lexicon,
+            &mut entry,
+            vfsm.as_mut(),
+            &tasks,
+            recording.as_mut(),
+        )?;
+        return recording.map_or(Ok(()), TeachingRecording::finish);
     }
     let teacher = Teacher::builtin(world, args.verb)?;
     let progress = entry.progress.clone().unwrap_or(Progress {
@@ -153,8 +221,16 @@ pub fn teach(args: &TeachArgs) -> Result<()> {
     for k in progress.completed..target {
         let task = &tasks[scenario_index(progress.seed, k, tasks.len())];
         let seed = episode_seed(progress.seed, k);
+        let before = match recording {
+            Some(_) => vfsm.model()?,
+            None => None,
+        };
         let result = run_episode(vfsm.as_mut(), &teacher, task, k + 1, seed)
             .with_context(|| format!("episode {} in {}", k + 1, task.name))?;
+        if let Some(r) = recording.as_mut() {
+            r.execution(k + 1, before.as_ref(), task, &result.execution)?;
+            r.numbers(&result.episode)?;
+        }
         successes += usize::from(result.episode.label == Label::Success);
         entry.model = saved(vfsm.as_ref())?;
         entry.traces.extend(result.traces);
@@ -169,6 +245,9 @@ pub fn teach(args: &TeachArgs) -> Result<()> {
         bar.inc(1);
     }
     bar.finish_and_clear();
+    if let Some(r) = recording {
+        r.finish()?;
+    }
     println!(
         "taught `{}` for {} episodes ({} successful this run); the lexicon is in {}",
         args.verb,
@@ -227,6 +306,7 @@ fn interactive(
     entry: &mut LexiconEntry,
     vfsm: &mut dyn Method,
     tasks: &[Task],
+    mut recording: Option<&mut TeachingRecording>,
 ) -> Result<()> {
     let verb = vfsm.signature().clone();
     println!("Teaching `{verb}` by hand. Each episode the robot tries the verb in a scenario;");
@@ -248,8 +328,12 @@ fn interactive(
             task.scenario.description,
             task.binding(&verb)?.display(&verb)
         );
+        let before = vfsm.model()?;
         let execution = vfsm.execute(task, eseed)?;
         show_execution(&execution);
+        if let Some(r) = recording.as_deref_mut() {
+            r.execution(k + 1, before.as_ref(), task, &execution)?;
+        }
         let label = loop {
             match read_key("How did it do? [s]uccess [i]ncomplete [v]iolation, [q]uit: ")? {
                 None | Some('q') => {
@@ -334,6 +418,9 @@ fn interactive(
             demonstration: demonstrated,
         };
         entry.model = saved(vfsm)?;
+        if let Some(r) = recording.as_deref() {
+            r.numbers(&episode)?;
+        }
         println!("{}", episode_line(&episode));
         entry.episodes.push(episode);
         entry.progress = Some(Progress {
@@ -406,6 +493,8 @@ pub struct ExperimentArgs<'a> {
     pub threads: Option<usize>,
     /// Run the baselines as their components (`ml-learner`, `irl-learner`).
     pub wasm_baselines: bool,
+    /// Stream each finished trajectory and the curves to Rerun.
+    pub rerun: Option<enact_viewer::Sink>,
 }
 
 /// `enact experiment figure2`.
@@ -452,8 +541,25 @@ pub fn figure2(args: &ExperimentArgs) -> Result<()> {
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    let recorder = match &args.rerun {
+        Some(sink) => Some(
+            enact_viewer::Recorder::open(sink, "experiment", enact_viewer::Layout::Experiment)
+                .context("cannot start the Rerun recording")?,
+        ),
+        None => None,
+    };
+    let logging_failed = std::sync::Mutex::new(None);
     let clock = std::time::Instant::now();
     let records = experiment::run(&curves, &settings, &|_, _, records| {
+        if let (Some(r), Some(first)) = (&recorder, records.first()) {
+            let successes: Vec<(u32, bool)> = records
+                .iter()
+                .map(|x| (x.episode, x.label == Label::Success))
+                .collect();
+            if let Err(e) = r.log_trajectory(&first.curve, first.trajectory, &successes) {
+                *logging_failed.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+            }
+        }
         if let Some(first) = records.first() {
             let ok = records.iter().filter(|r| r.label == Label::Success).count();
             bar.set_message(format!(
@@ -468,6 +574,23 @@ pub fn figure2(args: &ExperimentArgs) -> Result<()> {
     bar.finish_and_clear();
     let wall = clock.elapsed().as_secs_f64();
     let points = experiment::summarise(&curves, &records);
+    if let Some(r) = recorder {
+        if let Some(e) = logging_failed
+            .into_inner()
+            .unwrap_or_else(|p| p.into_inner())
+        {
+            return Err(e).context("recording to Rerun");
+        }
+        for c in &curves {
+            let mine: Vec<(u32, f64, f64)> = points
+                .iter()
+                .filter(|p| p.curve == c.id)
+                .map(|p| (p.episode, p.success, p.planning_ms))
+                .collect();
+            r.log_curve(&c.id, &mine)?;
+        }
+        r.finish().context("finishing the Rerun recording")?;
+    }
     let write = |name: &str, text: &str| -> Result<()> {
         let path = args.out.join(name);
         crate::files::write_atomic(&path, text)

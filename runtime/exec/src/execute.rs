@@ -132,11 +132,36 @@ fn names(set: &BitSet, fluents: &[GroundFluent], vocabulary: &Vocabulary) -> Vec
 pub fn execute(
     env: &mut dyn WorldSim,
     relations: &mut dyn Relations,
+    model: PlannerModel,
+    verb: Arc<dyn VerbMachine>,
+    binding: &Binding,
+    config: &ExecConfig,
+    planning: &mut Planning<'_>,
+) -> Result<Execution, ExecError> {
+    execute_observed(
+        env,
+        relations,
+        model,
+        verb,
+        binding,
+        config,
+        planning,
+        &mut |_| {},
+    )
+}
+
+/// [`execute`], calling `observe` with the execution so far once it has started and after
+/// every step (a viewer streams it live).
+#[allow(clippy::too_many_arguments)]
+pub fn execute_observed(
+    env: &mut dyn WorldSim,
+    relations: &mut dyn Relations,
     mut model: PlannerModel,
     verb: Arc<dyn VerbMachine>,
     binding: &Binding,
     config: &ExecConfig,
     planning: &mut Planning<'_>,
+    observe: &mut dyn FnMut(&Execution),
 ) -> Result<Execution, ExecError> {
     let vocabulary = env.vocabulary()?;
     if model.world.vocabulary()? != vocabulary {
@@ -194,6 +219,7 @@ pub fn execute(
         start_relational: render_rel(&node),
         steps: Vec::new(),
     };
+    observe(&execution);
     for t in 0..config.horizon {
         // Done, or the verb has no path to success yet (nothing learned): searching for a goal
         // that does not exist would only burn the planning budget.
@@ -270,6 +296,7 @@ pub fn execute(
             outcome: node.outcome,
             heuristic: node.heuristic,
         });
+        observe(&execution);
     }
     execution.outcome = node.outcome;
     Ok(execution)

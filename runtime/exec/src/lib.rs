@@ -14,7 +14,8 @@ pub mod verb;
 
 pub use combined::Combined;
 pub use execute::{
-    execute, ExecConfig, Execution, PlannerChoice, PlannerModel, Planning, StepRecord,
+    execute, execute_observed, ExecConfig, Execution, PlannerChoice, PlannerModel, Planning,
+    StepRecord,
 };
 pub use sim::{
     ComponentRelations, ComponentWorld, NativeRelations, NativeWorld, Relations, WorldSim,

@@ -1,0 +1,413 @@
+//! End-to-end tests of the Rerun viewer: `--rerun save` on `execute`, `teach` and `experiment`,
+//! each recording read back with Rerun's own reader (the pinned `rerun-sdk`, through
+//! `viewer/tools/rrd_summary.py`) and checked against the run's own trace; and `enact view`'s
+//! refusals.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_enact")
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn enact(args: &[&str]) -> Output {
+    Command::new(bin())
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap()
+}
+
+fn ok(o: Output) -> String {
+    assert!(
+        o.status.success(),
+        "stdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The recording as Rerun's reader sees it.
+fn summary(rrd: &Path) -> Value {
+    let out = Command::new("python3")
+        .arg(root().join("viewer/tools/rrd_summary.py"))
+        .arg(rrd)
+        .output()
+        .expect("python3 runs (the set-up installs rerun-sdk: ./setup)");
+    let text = ok(out);
+    serde_json::from_str(&text).unwrap()
+}
+
+fn entity<'a>(summary: &'a Value, path: &str) -> &'a Value {
+    let e = &summary["entities"][path];
+    assert!(
+        !e.is_null(),
+        "no entity {path}; the recording has {:?}",
+        summary["entities"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .collect::<Vec<_>>()
+    );
+    e
+}
+
+fn ints(v: &Value) -> Vec<i64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_i64().unwrap())
+        .collect()
+}
+
+fn rows(summary: &Value, path: &str) -> usize {
+    entity(summary, path)["rows"].as_u64().unwrap() as usize
+}
+
+/// The rerun entity path of a relation: Rerun escapes parentheses and commas.
+fn relation_path(name: &str) -> String {
+    let escaped: String = name
+        .chars()
+        .flat_map(|c| match c {
+            '(' | ')' | ',' => vec!['\\', c],
+            c => vec![c],
+        })
+        .collect();
+    format!("/verb/relations/{escaped}")
+}
+
+#[test]
+fn a_recorded_deliver_execution_reads_back_as_its_trace() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("deliver.rrd");
+    let scenario = "worlds/scenarios/3d/deliver/01.toml";
+    let out = ok(enact(&[
+        "execute",
+        "--scenario",
+        scenario,
+        "--json",
+        "--rerun",
+        "save",
+        s(&rrd),
+    ]));
+    let execution: Value = serde_json::from_str(&out).unwrap();
+    let steps = execution["steps"].as_array().unwrap();
+    let n = steps.len();
+    assert!(n >= 3, "deliver takes several steps: {out}");
+    assert_eq!(execution["outcome"], "success");
+
+    let sum = summary(&rrd);
+    assert_eq!(sum["rerun_version"], "0.36.3");
+    assert_eq!(sum["recordings"], serde_json::json!(["enact-execute"]));
+    assert_eq!(sum["blueprints"], 1, "the recording carries its layout");
+
+    // Every object of the scenario, once at the start and once per step, on the step timeline.
+    let text = std::fs::read_to_string(root().join(scenario)).unwrap();
+    let scenario: toml::Value = toml::from_str(&text).unwrap();
+    let all_steps: Vec<i64> = (0..=n as i64).collect();
+    for object in scenario["object"].as_array().unwrap() {
+        let name = object["name"].as_str().unwrap();
+        let e = entity(&sum, &format!("/world/objects/{name}"));
+        assert_eq!(e["rows"], n + 1, "{name}");
+        assert_eq!(ints(&e["times"]["step"]), all_steps, "{name}");
+    }
+    for path in [
+        "/world/trails/robot",
+        "/world/headings/robot",
+        "/fluents/world",
+        "/fluents/verb",
+    ] {
+        assert_eq!(
+            ints(&entity(&sum, path)["times"]["step"]),
+            all_steps,
+            "{path}"
+        );
+    }
+
+    // The planner's rows sit at the step each decision was made from.
+    let decided: Vec<i64> = (0..n as i64).collect();
+    let actions: Vec<Value> = steps.iter().map(|st| st["action"].clone()).collect();
+    let action_log = entity(&sum, "/planner/action");
+    assert_eq!(ints(&action_log["times"]["step"]), decided);
+    assert_eq!(action_log["values"]["texts"], Value::Array(actions));
+    let expanded: Vec<f64> = steps
+        .iter()
+        .map(|st| st["expanded"].as_f64().unwrap())
+        .collect();
+    assert_eq!(
+        entity(&sum, "/planner/expanded")["values"]["scalars"],
+        serde_json::json!(expanded)
+    );
+    assert_eq!(ints(&entity(&sum, "/world/plan")["times"]["step"]), decided);
+    let heuristic: Vec<f64> = steps
+        .iter()
+        .filter_map(|st| st["heuristic"].as_f64())
+        .collect();
+    assert_eq!(
+        entity(&sum, "/verb/heuristic")["values"]["scalars"],
+        serde_json::json!(heuristic)
+    );
+
+    // The outcome lane ends in the execution's outcome; the active states' lane in the last
+    // step's active set.
+    let outcome = &entity(&sum, "/verb/outcome")["values"]["states"];
+    assert_eq!(outcome.as_array().unwrap().last().unwrap(), "success");
+    let active = &entity(&sum, "/verb/active")["values"]["states"];
+    let last_active: Vec<String> = steps[n - 1]["active"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| format!("s{a}"))
+        .collect();
+    assert_eq!(
+        active.as_array().unwrap().last().unwrap(),
+        &Value::String(last_active.join(" "))
+    );
+
+    // The machine: drawn once, then its active states lit at every step.
+    let machine = entity(&sum, "/verb/machine");
+    assert_eq!(
+        machine["rows"],
+        2 + n + 1,
+        "nodes, edges, then one update per step"
+    );
+    let nodes = machine["values"]["node_ids"].as_array().unwrap();
+    assert!(nodes[0].as_array().unwrap().contains(&Value::from("s0")));
+
+    // Each relation's lane changes where the trace says it does.
+    let mut relational: Vec<Vec<String>> = vec![execution["start_relational"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_str().unwrap().to_string())
+        .collect()];
+    for st in steps {
+        relational.push(
+            st["relational"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_str().unwrap().to_string())
+                .collect(),
+        );
+    }
+    let mut names: Vec<&String> = relational.iter().flatten().collect();
+    names.sort();
+    names.dedup();
+    assert!(!names.is_empty());
+    for name in names {
+        let mut expected_steps = Vec::new();
+        let mut expected_states = Vec::new();
+        let mut last: Option<bool> = None;
+        for (t, state) in relational.iter().enumerate() {
+            let now = state.contains(name);
+            let changed = match last {
+                None => now,
+                Some(l) => l != now,
+            };
+            if changed {
+                expected_steps.push(t as i64);
+                expected_states.push(if now { "true" } else { "false" });
+            }
+            if now || last.is_some() {
+                last = Some(now);
+            }
+        }
+        let e = entity(&sum, &relation_path(name));
+        assert_eq!(ints(&e["times"]["step"]), expected_steps, "{name}");
+        assert_eq!(
+            e["values"]["states"],
+            serde_json::json!(expected_states),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn a_recorded_teaching_run_has_one_row_per_episode_and_each_execution_step_by_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("teach.rrd");
+    let lexicon = dir.path().join("lexicon");
+    ok(enact(&[
+        "teach",
+        "go",
+        "--world",
+        "3d",
+        "--episodes",
+        "4",
+        "--lexicon",
+        s(&lexicon),
+        "--rerun",
+        "save",
+        s(&rrd),
+    ]));
+    let entry: Value =
+        serde_json::from_str(&std::fs::read_to_string(lexicon.join("go.verb.json")).unwrap())
+            .unwrap();
+    let episodes = entry["episodes"].as_array().unwrap();
+    assert_eq!(episodes.len(), 4);
+
+    let sum = summary(&rrd);
+    assert_eq!(sum["recordings"], serde_json::json!(["enact-teach"]));
+    assert_eq!(sum["blueprints"], 1);
+    let numbered: Vec<i64> = (1..=4).collect();
+    let labels: Vec<Value> = episodes.iter().map(|e| e["label"].clone()).collect();
+    let label = entity(&sum, "/teaching/label");
+    assert_eq!(ints(&label["times"]["episode"]), numbered);
+    assert_eq!(label["values"]["states"], Value::Array(labels));
+    let sizes: Vec<f64> = episodes
+        .iter()
+        .map(|e| e["machine_size"].as_f64().unwrap())
+        .collect();
+    assert_eq!(
+        entity(&sum, "/teaching/machine_states")["values"]["scalars"],
+        serde_json::json!(sizes)
+    );
+    assert_eq!(rows(&sum, "/teaching/log"), 4);
+
+    // Every episode's execution, step by step, on both timelines.
+    let robot = entity(&sum, "/world/objects/robot");
+    let mut expected_episode = Vec::new();
+    let mut expected_step = Vec::new();
+    for e in episodes {
+        let k = e["episode"].as_i64().unwrap();
+        for t in 0..=e["steps"].as_i64().unwrap() {
+            expected_episode.push(k);
+            expected_step.push(t);
+        }
+    }
+    assert_eq!(ints(&robot["times"]["episode"]), expected_episode);
+    assert_eq!(ints(&robot["times"]["step"]), expected_step);
+}
+
+#[test]
+fn a_recorded_experiment_streams_each_trajectory_and_the_curves() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("experiment.rrd");
+    let out_dir = dir.path().join("results");
+    ok(enact(&[
+        "experiment",
+        "figure2",
+        "--trajectories",
+        "2",
+        "--episodes",
+        "3",
+        "--curves",
+        "go-3d-vfsm",
+        "--out",
+        s(&out_dir),
+        "--rerun",
+        "save",
+        s(&rrd),
+    ]));
+    let sum = summary(&rrd);
+    assert_eq!(sum["recordings"], serde_json::json!(["enact-experiment"]));
+    for t in 0..2 {
+        let e = entity(&sum, &format!("/experiment/go-3d-vfsm/trajectory-{t}"));
+        assert_eq!(ints(&e["times"]["episode"]), vec![1, 2, 3]);
+    }
+    // The curve's points are the ones the experiment wrote.
+    let curves = std::fs::read_to_string(out_dir.join("figure2-curves.csv")).unwrap();
+    let header: Vec<&str> = curves.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "success").unwrap();
+    let written: Vec<f64> = curves
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    let curve = entity(&sum, "/curves/success/go-3d-vfsm");
+    assert_eq!(ints(&curve["times"]["episode"]), vec![1, 2, 3]);
+    let logged: Vec<f64> = curve["values"]["scalars"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    for (a, b) in logged.iter().zip(&written) {
+        assert!((a - b).abs() < 1e-6, "{logged:?} against {written:?}");
+    }
+}
+
+#[test]
+fn bad_rerun_requests_and_viewers_are_refused_clearly() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = "worlds/scenarios/3d/go/01.toml";
+    let o = enact(&[
+        "execute",
+        "--scenario",
+        scenario,
+        "--rerun",
+        "save",
+        "run.txt",
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("an .rrd file"), "{err}");
+    let o = enact(&["execute", "--scenario", scenario, "--rerun", "serve"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("expected `save FILE.rrd`, `spawn` or `connect"),
+        "{err}"
+    );
+    let missing = dir.path().join("no/such/folder/run.rrd");
+    let o = enact(&[
+        "execute",
+        "--scenario",
+        scenario,
+        "--rerun",
+        "save",
+        s(&missing),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is not a folder"));
+
+    // `enact view`: a missing file, then a viewer of the wrong version, are named.
+    let o = enact(&["view", s(&dir.path().join("none.rrd"))]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no such recording"));
+    let rrd = dir.path().join("go.rrd");
+    ok(enact(&[
+        "execute",
+        "--scenario",
+        scenario,
+        "--rerun",
+        "save",
+        s(&rrd),
+    ]));
+    let fake = dir.path().join("old-rerun");
+    std::fs::write(&fake, "#!/bin/sh\necho 'rerun-cli 0.20.0 (base)'\n").unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    let o = Command::new(bin())
+        .args(["view", s(&rrd)])
+        .env("ENACT_RERUN", &fake)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("is Rerun 0.20.0; Enact records with Rerun 0.36.3"),
+        "{err}"
+    );
+    let o = Command::new(bin())
+        .args(["view", s(&rrd)])
+        .env("ENACT_RERUN", dir.path().join("not-installed"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("./setup"));
+}

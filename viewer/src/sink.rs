@@ -1,0 +1,114 @@
+//! Where a recording goes: `--rerun save FILE.rrd`, `--rerun spawn`, `--rerun connect ADDR`.
+
+use crate::ViewerError;
+use rerun::{RecordingStream, RecordingStreamBuilder};
+use std::path::PathBuf;
+
+/// The Rerun version this crate logs with; the viewer must be the same version.
+pub const VIEWER_VERSION: &str = "0.36.3";
+
+/// A recording's destination.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Sink {
+    /// Write an `.rrd` file (complete when the command ends).
+    Save(PathBuf),
+    /// Start a local viewer (the `rerun` program on `PATH`) and stream to it.
+    Spawn,
+    /// Stream to a running viewer over gRPC: `HOST:PORT` or a `rerun+http://HOST:PORT/proxy`
+    /// address.
+    Connect(String),
+}
+
+impl Sink {
+    /// Parses the words after `--rerun`.
+    pub fn parse(words: &[String]) -> Result<Sink, ViewerError> {
+        let words: Vec<&str> = words.iter().map(String::as_str).collect();
+        match words.as_slice() {
+            ["save", file] => {
+                let path = PathBuf::from(file);
+                if path.extension().and_then(|e| e.to_str()) != Some("rrd") {
+                    return Err(ViewerError::Sink(format!(
+                        "`save {file}`: a recording is an .rrd file"
+                    )));
+                }
+                Ok(Sink::Save(path))
+            }
+            ["save"] => Err(ViewerError::Sink(
+                "`save` needs a file: save FILE.rrd".into(),
+            )),
+            ["spawn"] => Ok(Sink::Spawn),
+            ["connect"] => Ok(Sink::Connect(format!(
+                "127.0.0.1:{}",
+                rerun::DEFAULT_SERVER_PORT
+            ))),
+            ["connect", addr] => Ok(Sink::Connect(addr.to_string())),
+            _ => Err(ViewerError::Sink(format!(
+                "`{}`: expected `save FILE.rrd`, `spawn` or `connect [HOST:PORT]`",
+                words.join(" ")
+            ))),
+        }
+    }
+
+    /// The gRPC address of a `connect` sink.
+    fn url(addr: &str) -> String {
+        if addr.starts_with("rerun") {
+            addr.to_string()
+        } else {
+            format!("rerun+http://{addr}/proxy")
+        }
+    }
+
+    /// Opens the stream.
+    pub(crate) fn open(&self, application: &str) -> Result<RecordingStream, ViewerError> {
+        let builder =
+            RecordingStreamBuilder::new(rerun::ApplicationId::new_or_unknown(application));
+        Ok(match self {
+            Sink::Save(path) => {
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    if !dir.is_dir() {
+                        return Err(ViewerError::Sink(format!(
+                            "cannot save {}: {} is not a folder",
+                            path.display(),
+                            dir.display()
+                        )));
+                    }
+                }
+                builder.save(path)?
+            }
+            Sink::Spawn => {
+                crate::view::check_viewer()?;
+                builder.spawn()?
+            }
+            Sink::Connect(addr) => builder.connect_grpc_opts(Self::url(addr))?,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn words(s: &str) -> Vec<String> {
+        s.split_whitespace().map(String::from).collect()
+    }
+
+    #[test]
+    fn parses_the_three_sinks_and_refuses_the_rest() {
+        assert_eq!(
+            Sink::parse(&words("save a/b.rrd")).ok(),
+            Some(Sink::Save("a/b.rrd".into()))
+        );
+        assert_eq!(Sink::parse(&words("spawn")).ok(), Some(Sink::Spawn));
+        assert_eq!(
+            Sink::parse(&words("connect 10.0.0.2:9876")).ok(),
+            Some(Sink::Connect("10.0.0.2:9876".into()))
+        );
+        assert_eq!(
+            Sink::url("10.0.0.2:9876"),
+            "rerun+http://10.0.0.2:9876/proxy"
+        );
+        for bad in ["save", "save run.txt", "serve", "spawn now"] {
+            assert!(Sink::parse(&words(bad)).is_err(), "{bad}");
+        }
+    }
+}
