@@ -1,7 +1,7 @@
 //! The layout a recording opens with.
 
 use rerun::blueprint::{
-    Blueprint, ContainerLike, GraphView, Horizontal, Spatial2DView, Spatial3DView,
+    components::PanelState, Blueprint, BlueprintPanel, ContainerLike, SelectionPanel, GraphView, Horizontal, Spatial2DView, Spatial3DView,
     StateTimelineView, Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 
@@ -126,8 +126,11 @@ impl Layout {
                 crate::EPISODE,
             ),
         };
+        // The side panels start collapsed: the views need the room on a laptop screen.
         Blueprint::new(root)
             .with_auto_views(false)
+            .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+            .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
             .with_time_panel(TimePanel::new().with_timeline(timeline))
     }
 }

@@ -111,8 +111,11 @@ impl Recorder {
         self.stream.set_time_sequence(STEP, i64::from(step));
     }
 
-    /// Logs the verb machine (at the current time); later steps light its active states.
+    /// Logs the verb machine at step 0 (of the current episode); later steps light its active
+    /// states. Rerun shows a row only on the timelines it was logged on, so the machine needs a
+    /// step like every other row of an execution.
     pub fn log_machine(&mut self, description: &MachineDescription) -> Result<(), ViewerError> {
+        self.set_step(0);
         let view = MachineView::new(description);
         view.log(&self.stream)?;
         self.machine = Some(view);

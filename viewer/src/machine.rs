@@ -18,7 +18,40 @@ pub struct MachineView {
     /// The kind of each state node (`None` for edge-label nodes).
     kinds: Vec<Option<StateKind>>,
     edges: Vec<(String, String)>,
+    /// A fixed left-to-right layout: states in layers by their depth from the starts, each
+    /// edge's label between its ends (a force layout of a 50-state machine never settles).
+    positions: Vec<[f32; 2]>,
     states: usize,
+}
+
+/// Horizontal and vertical spacing of the layout (graph-view units).
+const LAYER: f32 = 260.0;
+const ROW: f32 = 110.0;
+
+/// Each state's layer: its breadth-first depth from the start states (unreachable states go
+/// one layer past the deepest).
+fn layers(d: &MachineDescription) -> Vec<usize> {
+    let n = d.states.len();
+    let mut depth = vec![usize::MAX; n];
+    let mut queue = std::collections::VecDeque::new();
+    for s in d.states.iter().filter(|s| s.kind == StateKind::Start) {
+        depth[s.id as usize] = 0;
+        queue.push_back(s.id as usize);
+    }
+    while let Some(at) = queue.pop_front() {
+        for e in d.edges.iter().filter(|e| e.from as usize == at) {
+            let to = e.to as usize;
+            if to < n && depth[to] == usize::MAX {
+                depth[to] = depth[at] + 1;
+                queue.push_back(to);
+            }
+        }
+    }
+    let deepest = depth.iter().filter(|&&x| x != usize::MAX).max().copied().unwrap_or(0);
+    depth
+        .into_iter()
+        .map(|x| if x == usize::MAX { deepest + 1 } else { x })
+        .collect()
 }
 
 fn kind_name(kind: StateKind, entry: bool) -> &'static str {
@@ -67,24 +100,50 @@ impl MachineView {
             ));
             kinds.push(Some(s.kind));
         }
+        let layer = layers(d);
+        let mut in_layer = std::collections::HashMap::<usize, usize>::new();
+        let mut positions: Vec<[f32; 2]> = layer
+            .iter()
+            .map(|&l| {
+                let row = in_layer.entry(l).or_default();
+                *row += 1;
+                [l as f32 * LAYER, (*row - 1) as f32 * ROW]
+            })
+            .collect();
+        // Edges between the same pair of states (or loops on one) fan out.
+        let mut between = std::collections::HashMap::<(u32, u32), usize>::new();
         let mut edges = Vec::new();
         for (n, e) in d.edges.iter().enumerate() {
+            let (a, b) = (
+                positions.get(e.from as usize).copied().unwrap_or_default(),
+                positions.get(e.to as usize).copied().unwrap_or_default(),
+            );
+            let k = between.entry((e.from, e.to)).or_default();
+            let fan = *k as f32 * 28.0;
+            *k += 1;
+            let at = if e.from == e.to {
+                [a[0], a[1] - 55.0 - fan]
+            } else {
+                [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0 - 20.0 - fan]
+            };
             let id = format!("e{n}");
             ids.push(id.clone());
             labels.push(if e.label.is_empty() {
                 "∅".to_string()
             } else {
-                e.label.join(" ∧ ")
+                e.label.join(" & ")
             });
             kinds.push(None);
             edges.push((format!("s{}", e.from), id.clone()));
             edges.push((id, format!("s{}", e.to)));
+            positions.push(at);
         }
         MachineView {
             ids,
             labels,
             kinds,
             edges,
+            positions,
             states: d.states.len(),
         }
     }
@@ -110,6 +169,7 @@ impl MachineView {
             MACHINE,
             &rerun::GraphNodes::new(self.ids.iter().map(String::as_str))
                 .with_labels(self.labels.iter().map(String::as_str))
+                .with_positions(self.positions.iter().copied())
                 .with_colors(self.kinds.iter().map(|k| kind_color(*k)))
                 .with_radii(
                     self.kinds

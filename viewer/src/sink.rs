@@ -88,6 +88,14 @@ impl Sink {
 mod tests {
     use super::*;
 
+    #[test]
+    fn the_crate_the_viewer_and_the_code_agree_on_the_rerun_version() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+        assert!(read("Cargo.toml").contains(&format!("rerun = {{ version = \"={VIEWER_VERSION}\"")));
+        assert!(read("requirements.txt").contains(&format!("rerun-sdk=={VIEWER_VERSION}\n")));
+    }
+
     fn words(s: &str) -> Vec<String> {
         s.split_whitespace().map(String::from).collect()
     }
