@@ -5,8 +5,9 @@
 //!   opened, the blueprint and the machine sent, every step logged (world, fluents, relations,
 //!   active states, the plan simulated and drawn), the file flushed and closed.
 //!
-//! Cases: `deliver-3d` (A*, 4 steps, about 10 ms of planning: the worst case for the ratio) and
-//! `go-2d` (UCT, 500 simulations per decision). After criterion, an interleaved run of each
+//! Cases: `deliver-3d` (A*, 4 steps, about 2 ms in all: the worst case for the ratio, since
+//! opening and closing a recording costs milliseconds) and `intercept-2d` (UCT, 500
+//! simulations per decision, 9 steps). After criterion, an interleaved run of each
 //! case prints the median ratio on/off.
 //!
 //! Run with `cargo bench -p enact-viewer --bench recording`.
@@ -57,8 +58,22 @@ fn case(name: &'static str, file: &str, planner: PlannerChoice) -> Case {
     }
 }
 
+/// Where a recorded execution's extra time goes (s): opening, logging steps, finishing.
+#[derive(Default, Clone, Copy)]
+struct Phases {
+    open: f64,
+    steps: f64,
+    finish: f64,
+}
+
 /// One execution; with `rrd`, recorded live to that file.
 fn run(c: &Case, rrd: Option<&Path>) -> Execution {
+    run_timed(c, rrd).0
+}
+
+fn run_timed(c: &Case, rrd: Option<&Path>) -> (Execution, Phases) {
+    let mut phases = Phases::default();
+    let clock = Instant::now();
     let mut recording = rrd.map(|path| {
         let mut r = Recorder::open(
             &Sink::Save(path.to_path_buf()),
@@ -73,6 +88,7 @@ fn run(c: &Case, rrd: Option<&Path>) -> Execution {
         let scene = Scene::for_binding(&c.scenario, &c.binding.display(c.verb.signature()));
         (r, scene)
     });
+    phases.open = clock.elapsed().as_secs_f64();
     let model = PlannerModel {
         world: Box::new(NativeWorld {
             scenario: c.scenario.clone(),
@@ -94,19 +110,23 @@ fn run(c: &Case, rrd: Option<&Path>) -> Execution {
         &mut Planning::Native(c.planner),
         &mut |so_far| {
             if let Some((r, scene)) = recording.as_mut() {
+                let t = Instant::now();
                 match so_far.steps.last() {
                     None => r.log_start(scene, so_far),
                     Some(step) => r.log_step(scene, so_far, step),
                 }
                 .expect("logging");
+                phases.steps += t.elapsed().as_secs_f64();
             }
         },
     )
     .expect("execute");
     if let Some((r, _)) = recording {
+        let t = Instant::now();
         r.finish().expect("finish");
+        phases.finish = t.elapsed().as_secs_f64();
     }
-    execution
+    (execution, phases)
 }
 
 fn cases() -> Vec<Case> {
@@ -117,8 +137,8 @@ fn cases() -> Vec<Case> {
             PlannerChoice::Astar(AstarConfig::default()),
         ),
         case(
-            "go-2d",
-            "2d/go/01.toml",
+            "intercept-2d",
+            "2d/intercept/01.toml",
             PlannerChoice::Uct(UctConfig::default()),
         ),
     ]
@@ -130,7 +150,9 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("recording");
     group.sample_size(10);
     for case in cases() {
-        group.bench_function(format!("{}/off", case.name), |b| b.iter(|| run(&case, None)));
+        group.bench_function(format!("{}/off", case.name), |b| {
+            b.iter(|| run(&case, None))
+        });
         group.bench_function(format!("{}/save", case.name), |b| {
             b.iter(|| run(&case, Some(&rrd)))
         });
@@ -142,13 +164,17 @@ fn bench(c: &mut Criterion) {
         let mut ratios = Vec::new();
         let (mut off_total, mut on_total) = (0.0, 0.0);
         let mut steps = 0;
+        let mut spent = Phases::default();
         for _ in 0..15 {
             let t = Instant::now();
             let e = run(&case, None);
             let off = t.elapsed().as_secs_f64();
             let t = Instant::now();
-            run(&case, Some(&rrd));
+            let (_, p) = run_timed(&case, Some(&rrd));
             let on = t.elapsed().as_secs_f64();
+            spent.open += p.open / 15.0;
+            spent.steps += p.steps / 15.0;
+            spent.finish += p.finish / 15.0;
             steps = e.steps.len();
             ratios.push(on / off);
             off_total += off;
@@ -164,6 +190,12 @@ fn bench(c: &mut Criterion) {
             ratios[7],
             (ratios[7] - 1.0) * 100.0,
             size / 1024
+        );
+        println!(
+            "  of which: opening the sink, blueprint and machine {:.2} ms; logging {:.0} µs per step (the plan simulated and drawn included); flushing and closing {:.2} ms",
+            spent.open * 1e3,
+            spent.steps / (steps as f64 + 1.0) * 1e6,
+            spent.finish * 1e3
         );
     }
 }

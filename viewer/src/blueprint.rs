@@ -1,8 +1,9 @@
 //! The layout a recording opens with.
 
 use rerun::blueprint::{
-    components::PanelState, Blueprint, BlueprintPanel, ContainerLike, SelectionPanel, GraphView, Horizontal, Spatial2DView, Spatial3DView,
-    StateTimelineView, Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
+    components::PanelState, Blueprint, BlueprintPanel, ContainerLike, GraphView, Horizontal,
+    SelectionPanel, Spatial2DView, Spatial3DView, StateTimelineView, Tabs, TextDocumentView,
+    TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 
 /// What a recording holds, which decides its layout.

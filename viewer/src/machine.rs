@@ -47,7 +47,12 @@ fn layers(d: &MachineDescription) -> Vec<usize> {
             }
         }
     }
-    let deepest = depth.iter().filter(|&&x| x != usize::MAX).max().copied().unwrap_or(0);
+    let deepest = depth
+        .iter()
+        .filter(|&&x| x != usize::MAX)
+        .max()
+        .copied()
+        .unwrap_or(0);
     depth
         .into_iter()
         .map(|x| if x == usize::MAX { deepest + 1 } else { x })

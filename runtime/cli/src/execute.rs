@@ -160,7 +160,9 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
 }
 
 /// Runs Algorithm 2 once, with the world, the relations and the planner linked natively
-/// (`native`) or as the built-in components.
+/// (`native`) or as the built-in components; `observe` sees the execution after its start and
+/// after every step.
+#[allow(clippy::too_many_arguments)]
 pub fn run_execution(
     native: bool,
     text: &str,
