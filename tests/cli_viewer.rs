@@ -411,3 +411,135 @@ fn bad_rerun_requests_and_viewers_are_refused_clearly() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("./setup"));
 }
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn wait_listening(port: u16) {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "nothing listens on {port}"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+}
+
+/// Stops a headless `rerun --save` with Ctrl-C (it then finishes its file) and waits for it.
+fn interrupt(pid: u32) {
+    // Received data reaches the file shortly after the sender's flush.
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let status = Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while Path::new(&format!("/proc/{pid}")).exists() {
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+        // A zombie has exited; its parent reaps it.
+        if stat.split_whitespace().nth(2) == Some("Z") {
+            break;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "rerun {pid} did not stop"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+}
+
+/// Row counts per entity, without Rerun's own bookkeeping entities.
+fn row_counts(summary: &Value) -> Vec<(String, u64)> {
+    summary["entities"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .filter(|(path, _)| !path.starts_with("/__"))
+        .map(|(path, e)| (path.clone(), e["rows"].as_u64().unwrap()))
+        .collect()
+}
+
+#[test]
+fn connect_and_spawn_stream_the_same_rows_as_a_saved_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = "worlds/scenarios/3d/deliver/01.toml";
+    let saved = dir.path().join("saved.rrd");
+    ok(enact(&[
+        "execute",
+        "--scenario",
+        scenario,
+        "--rerun",
+        "save",
+        s(&saved),
+    ]));
+    let expected = row_counts(&summary(&saved));
+    assert!(expected.len() > 20, "{expected:?}");
+
+    // `connect`: a viewer already running (headless here: it saves what it receives).
+    let port = free_port();
+    let received = dir.path().join("received.rrd");
+    let mut viewer = Command::new("rerun")
+        .args(["--port", &port.to_string(), "--save", s(&received)])
+        .env("RERUN_ANALYTICS", "false")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("the rerun viewer is installed (./setup)");
+    wait_listening(port);
+    ok(enact(&[
+        "execute",
+        "--scenario",
+        scenario,
+        "--rerun",
+        "connect",
+        &format!("127.0.0.1:{port}"),
+    ]));
+    interrupt(viewer.id());
+    viewer.wait().unwrap();
+    assert_eq!(row_counts(&summary(&received)), expected);
+
+    // `spawn`: enact starts the viewer itself (a wrapper that saves, and notes its pid).
+    let port = free_port();
+    let spawned = dir.path().join("spawned.rrd");
+    let pid_file = dir.path().join("viewer.pid");
+    let wrapper = dir.path().join("rerun-saving");
+    std::fs::write(
+        &wrapper,
+        format!(
+            // Its output goes elsewhere: a spawned viewer outlives enact, and would hold
+            // enact's stdout open.
+            "#!/bin/sh\n[ \"$1\" = --version ] && exec rerun --version\necho $$ > '{}'\nexec rerun --save '{}' \"$@\" >/dev/null 2>&1\n",
+            pid_file.display(),
+            spawned.display()
+        ),
+    )
+    .unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&wrapper, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    let o = Command::new(bin())
+        .args(["execute", "--scenario", scenario, "--rerun", "spawn"])
+        .arg(port.to_string())
+        .current_dir(root())
+        .env("ENACT_RERUN", &wrapper)
+        .env("RERUN_ANALYTICS", "false")
+        .output()
+        .unwrap();
+    ok(o);
+    let pid: u32 = std::fs::read_to_string(&pid_file)
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    interrupt(pid);
+    assert_eq!(row_counts(&summary(&spawned)), expected);
+}

@@ -12,8 +12,9 @@ pub const VIEWER_VERSION: &str = "0.36.3";
 pub enum Sink {
     /// Write an `.rrd` file (complete when the command ends).
     Save(PathBuf),
-    /// Start a local viewer (the `rerun` program on `PATH`) and stream to it.
-    Spawn,
+    /// Start a local viewer (the `rerun` program on `PATH`, or `ENACT_RERUN`) listening on this
+    /// port, and stream to it.
+    Spawn(u16),
     /// Stream to a running viewer over gRPC: `HOST:PORT` or a `rerun+http://HOST:PORT/proxy`
     /// address.
     Connect(String),
@@ -36,14 +37,18 @@ impl Sink {
             ["save"] => Err(ViewerError::Sink(
                 "`save` needs a file: save FILE.rrd".into(),
             )),
-            ["spawn"] => Ok(Sink::Spawn),
+            ["spawn"] => Ok(Sink::Spawn(rerun::DEFAULT_SERVER_PORT)),
+            ["spawn", port] => port
+                .parse()
+                .map(Sink::Spawn)
+                .map_err(|_| ViewerError::Sink(format!("`spawn {port}`: the port is a number"))),
             ["connect"] => Ok(Sink::Connect(format!(
                 "127.0.0.1:{}",
                 rerun::DEFAULT_SERVER_PORT
             ))),
             ["connect", addr] => Ok(Sink::Connect(addr.to_string())),
             _ => Err(ViewerError::Sink(format!(
-                "`{}`: expected `save FILE.rrd`, `spawn` or `connect [HOST:PORT]`",
+                "`{}`: expected `save FILE.rrd`, `spawn [PORT]` or `connect [HOST:PORT]`",
                 words.join(" ")
             ))),
         }
@@ -75,9 +80,13 @@ impl Sink {
                 }
                 builder.save(path)?
             }
-            Sink::Spawn => {
+            Sink::Spawn(port) => {
                 crate::view::check_viewer()?;
-                builder.spawn()?
+                builder.spawn_opts(&rerun::SpawnOptions {
+                    port: *port,
+                    executable_path: Some(crate::view::viewer_program()),
+                    ..Default::default()
+                })?
             }
             Sink::Connect(addr) => builder.connect_grpc_opts(Self::url(addr))?,
         })
@@ -106,7 +115,11 @@ mod tests {
             Sink::parse(&words("save a/b.rrd")).ok(),
             Some(Sink::Save("a/b.rrd".into()))
         );
-        assert_eq!(Sink::parse(&words("spawn")).ok(), Some(Sink::Spawn));
+        assert_eq!(Sink::parse(&words("spawn")).ok(), Some(Sink::Spawn(9876)));
+        assert_eq!(
+            Sink::parse(&words("spawn 9000")).ok(),
+            Some(Sink::Spawn(9000))
+        );
         assert_eq!(
             Sink::parse(&words("connect 10.0.0.2:9876")).ok(),
             Some(Sink::Connect("10.0.0.2:9876".into()))
@@ -115,7 +128,7 @@ mod tests {
             Sink::url("10.0.0.2:9876"),
             "rerun+http://10.0.0.2:9876/proxy"
         );
-        for bad in ["save", "save run.txt", "serve", "spawn now"] {
+        for bad in ["save", "save run.txt", "serve", "spawn now", "spawn 1 2"] {
             assert!(Sink::parse(&words(bad)).is_err(), "{bad}");
         }
     }

@@ -51,7 +51,13 @@ def main():
     }
     for recording in recordings:
         rows = []
-        for chunk in reader.store(store=recording).stream():
+        # A recording streamed to a viewer and saved by it (`rerun --save`) has no footer;
+        # its chunks are read in one pass then.
+        try:
+            chunks = reader.store(store=recording).stream()
+        except RuntimeError:
+            chunks = reader.stream(store=recording)
+        for chunk in chunks:
             batch = chunk.to_record_batch()
             names = batch.schema.names
             timelines = [t for t in chunk.timeline_names if t != "log_time"]

@@ -58,7 +58,7 @@ impl EngineArgs {
 /// Where a run is streamed to Rerun (off unless asked).
 #[derive(Args, Clone, Default)]
 struct RerunArgs {
-    /// Stream to Rerun: `save FILE.rrd`, `spawn` (start a local viewer) or
+    /// Stream to Rerun: `save FILE.rrd`, `spawn [PORT]` (start a local viewer) or
     /// `connect [HOST:PORT]` (a running viewer; default 127.0.0.1:9876).
     #[arg(long, num_args = 1..=2, value_names = ["SINK", "TARGET"])]
     rerun: Option<Vec<String>>,
