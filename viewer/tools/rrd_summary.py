@@ -14,6 +14,8 @@ import os
 import sys
 
 os.environ.setdefault("RERUN_ANALYTICS", "false")
+# The reader warns about every entity whose `step` restarts (one execution per episode).
+os.environ.setdefault("RUST_LOG", "error")
 
 try:
     import rerun as rr
