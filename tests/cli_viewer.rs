@@ -357,7 +357,7 @@ fn bad_rerun_requests_and_viewers_are_refused_clearly() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("expected `save FILE.rrd`, `spawn` or `connect"),
+        err.contains("expected `save FILE.rrd`, `spawn [PORT]` or `connect"),
         "{err}"
     );
     let missing = dir.path().join("no/such/folder/run.rrd");
