@@ -19,7 +19,7 @@ use enact_exec::{
 };
 use enact_planning::{AstarConfig, UctConfig};
 use enact_vfsm::{Binding, VerbModel};
-use enact_viewer::{Layout, Recorder, Scene, Sink};
+use enact_viewer::{Layout, LiveRecording, Recorder, Sink};
 use enact_worlds::{Scenario, WorldKind};
 use std::path::Path;
 use std::sync::Arc;
@@ -42,12 +42,7 @@ fn case(name: &'static str, file: &str, planner: PlannerChoice) -> Case {
     .expect("scenario");
     let scenario = Scenario::parse(&text).expect("scenario parses");
     let verb = ground_truth::load(scenario.world, &scenario.command.verb).expect("ground truth");
-    let text: Vec<String> = scenario
-        .command
-        .binding
-        .iter()
-        .map(|(r, o)| format!("{r}={o}"))
-        .collect();
+    let text = scenario.command.binding_pairs();
     let binding = Binding::parse(&text.join(","), verb.signature()).expect("binding");
     Case {
         name,
@@ -85,8 +80,7 @@ fn run_timed(c: &Case, rrd: Option<&Path>) -> (Execution, Phases) {
         .expect("recorder");
         r.log_machine(&enact_vfsm::dot::describe(&c.verb))
             .expect("machine");
-        let scene = Scene::for_binding(&c.scenario, &c.binding.display(c.verb.signature()));
-        (r, scene)
+        LiveRecording::new(r, &c.scenario, &c.binding.display(c.verb.signature()))
     });
     phases.open = clock.elapsed().as_secs_f64();
     let model = PlannerModel {
@@ -109,19 +103,15 @@ fn run_timed(c: &Case, rrd: Option<&Path>) -> (Execution, Phases) {
         },
         &mut Planning::Native(c.planner),
         &mut |so_far| {
-            if let Some((r, scene)) = recording.as_mut() {
+            if let Some(r) = recording.as_mut() {
                 let t = Instant::now();
-                match so_far.steps.last() {
-                    None => r.log_start(scene, so_far),
-                    Some(step) => r.log_step(scene, so_far, step),
-                }
-                .expect("logging");
+                r.observe(so_far);
                 phases.steps += t.elapsed().as_secs_f64();
             }
         },
     )
     .expect("execute");
-    if let Some((r, _)) = recording {
+    if let Some(r) = recording {
         let t = Instant::now();
         r.finish().expect("finish");
         phases.finish = t.elapsed().as_secs_f64();

@@ -345,6 +345,45 @@ impl Recorder {
     }
 }
 
+/// An execution streamed as it happens (the observer of `enact_exec::execute_observed`).
+/// Logging errors are kept and reported by [`LiveRecording::finish`]: the execution goes on.
+pub struct LiveRecording {
+    recorder: Recorder,
+    scene: Scene,
+    error: Option<ViewerError>,
+}
+
+impl LiveRecording {
+    /// A live recording of executions in `scenario` under `binding` (`Role=object,...`).
+    pub fn new(recorder: Recorder, scenario: &enact_worlds::Scenario, binding: &str) -> Self {
+        LiveRecording {
+            recorder,
+            scene: Scene::for_binding(scenario, binding),
+            error: None,
+        }
+    }
+
+    /// Logs what is new in the execution so far: its start, or its last step.
+    pub fn observe(&mut self, so_far: &Execution) {
+        if self.error.is_some() {
+            return;
+        }
+        let result = match so_far.steps.last() {
+            None => self.recorder.log_start(&mut self.scene, so_far),
+            Some(step) => self.recorder.log_step(&mut self.scene, so_far, step),
+        };
+        self.error = result.err();
+    }
+
+    /// Flushes the recording, or returns the first logging error.
+    pub fn finish(self) -> Result<(), ViewerError> {
+        match self.error {
+            Some(e) => Err(e),
+            None => self.recorder.finish(),
+        }
+    }
+}
+
 fn bullets(items: &[String]) -> String {
     if items.is_empty() {
         return "*(none)*".to_string();

@@ -50,12 +50,7 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
         None => ground_truth::load(scenario.world, &scenario.command.verb)?,
     };
     let signature = verb.signature().clone();
-    let binding_text: Vec<String> = scenario
-        .command
-        .binding
-        .iter()
-        .map(|(r, o)| format!("{r}={o}"))
-        .collect();
+    let binding_text = scenario.command.binding_pairs();
     let binding = Binding::parse(&binding_text.join(","), &signature).map_err(|e| {
         anyhow!(
             "{}: the command's binding does not fit {signature}: {e}",
@@ -96,7 +91,7 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
             )
             .context("cannot start the Rerun recording")?;
             recorder.log_machine(&enact_vfsm::dot::describe(&verb))?;
-            Some(LiveRecording::new(
+            Some(enact_viewer::LiveRecording::new(
                 recorder,
                 &scenario,
                 &binding.display(&signature),
@@ -119,7 +114,7 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
         },
     )?;
     if let Some(r) = recording {
-        r.finish()?;
+        r.finish().context("recording to Rerun")?;
     }
     if let Some(path) = args.save_trace {
         let mut record = execution.trace();
@@ -246,45 +241,4 @@ pub fn run_execution(
         &mut Planning::Component(&mut planner),
         observe,
     )?)
-}
-
-/// An execution streamed to Rerun as it happens. Logging errors are kept and reported at the
-/// end: the execution itself goes on.
-pub struct LiveRecording {
-    recorder: enact_viewer::Recorder,
-    scene: enact_viewer::Scene,
-    error: Option<enact_viewer::ViewerError>,
-}
-
-impl LiveRecording {
-    /// A recording of executions in `scenario` under `binding` (`Role=object,...`).
-    pub fn new(recorder: enact_viewer::Recorder, scenario: &Scenario, binding: &str) -> Self {
-        LiveRecording {
-            recorder,
-            scene: enact_viewer::Scene::for_binding(scenario, binding),
-            error: None,
-        }
-    }
-
-    /// Logs what is new in the execution so far: its start, or its last step.
-    pub fn observe(&mut self, so_far: &Execution) {
-        if self.error.is_some() {
-            return;
-        }
-        let result = match so_far.steps.last() {
-            None => self.recorder.log_start(&mut self.scene, so_far),
-            Some(step) => self.recorder.log_step(&mut self.scene, so_far, step),
-        };
-        self.error = result.err();
-    }
-
-    /// Flushes the recording, reporting the first logging error if there was one.
-    pub fn finish(self) -> Result<()> {
-        if let Some(e) = self.error {
-            return Err(e).context("recording to Rerun");
-        }
-        self.recorder
-            .finish()
-            .context("finishing the Rerun recording")
-    }
 }

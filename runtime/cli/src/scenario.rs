@@ -85,12 +85,7 @@ pub fn show(file: &Path, seed: u64, actions: &[String]) -> Result<()> {
         }
     };
 
-    let binding: Vec<String> = scenario
-        .command
-        .binding
-        .iter()
-        .map(|(r, o)| format!("{r}={o}"))
-        .collect();
+    let binding = scenario.command.binding_pairs();
     println!(
         "scenario {}: {} ({} world, seed {seed})",
         file.display(),

@@ -34,12 +34,7 @@ fn scenario_text(rel: &str) -> String {
 }
 
 fn binding(s: &Scenario, verb: &VerbModel) -> Binding {
-    let text: Vec<String> = s
-        .command
-        .binding
-        .iter()
-        .map(|(r, o)| format!("{r}={o}"))
-        .collect();
+    let text = s.command.binding_pairs();
     Binding::parse(&text.join(","), verb.signature()).expect("binding")
 }
 

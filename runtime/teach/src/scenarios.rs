@@ -32,13 +32,7 @@ impl Task {
 
     /// The command's binding under a verb's signature.
     pub fn binding(&self, signature: &Signature) -> Result<Binding, TeachError> {
-        let text: Vec<String> = self
-            .scenario
-            .command
-            .binding
-            .iter()
-            .map(|(r, o)| format!("{r}={o}"))
-            .collect();
+        let text = self.scenario.command.binding_pairs();
         Binding::parse(&text.join(","), signature).map_err(|e| {
             TeachError::Scenarios(format!(
                 "scenario {}: the command's binding does not fit {signature}: {e}",

@@ -92,6 +92,16 @@ pub struct Command {
     pub binding: BTreeMap<String, String>,
 }
 
+impl Command {
+    /// The binding as `Role=object` pairs, roles in name order.
+    pub fn binding_pairs(&self) -> Vec<String> {
+        self.binding
+            .iter()
+            .map(|(r, o)| format!("{r}={o}"))
+            .collect()
+    }
+}
+
 /// The scripted enemy's known path: straight to `goal` at `speed`.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
