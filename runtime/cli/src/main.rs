@@ -1,6 +1,7 @@
 //! `enact`: teach a robot verbs, compose them, check and recognise traces.
 
 mod backend;
+mod cosim;
 mod demo;
 mod execute;
 mod files;
@@ -11,6 +12,7 @@ mod verb;
 
 use backend::EngineChoice;
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use enact_cosim::TransportKind;
 use enact_vfsm::MatchMode;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -230,6 +232,62 @@ enum Command {
     /// Reproduce the paper's experiments.
     #[command(subcommand)]
     Experiment(ExperimentCommand),
+    /// Run a graph of nodes (environment, extractor, tracker, planner, teacher, viewer) in
+    /// lockstep over a transport, and print the execution.
+    Run {
+        /// The graph file (TOML).
+        graph: PathBuf,
+        /// `inproc` (threads of this process), `iceoryx2` (processes, shared memory) or
+        /// `zenoh` (processes, TCP).
+        #[arg(long, default_value = "inproc")]
+        transport: TransportKind,
+        /// Replace the graph's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// zenoh: the endpoint this coordinator listens on (default: a free loopback port).
+        #[arg(long, value_name = "tcp/HOST:PORT")]
+        listen: Option<String>,
+        /// Do not start this node: it is started by hand with `enact node` (repeatable).
+        #[arg(long, value_name = "NODE")]
+        external: Vec<String>,
+        /// Print the whole execution as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Save the execution as JSON.
+        #[arg(long, value_name = "FILE")]
+        save: Option<PathBuf>,
+        #[command(flatten)]
+        rerun: RerunArgs,
+    },
+    /// Run one node of a graph in this process, joining a run started by `enact run`.
+    Node {
+        /// The graph file (TOML).
+        graph: PathBuf,
+        /// The node to run.
+        #[arg(long)]
+        name: String,
+        /// The run's id (printed by the coordinator).
+        #[arg(long)]
+        run: String,
+        /// `iceoryx2` or `zenoh`.
+        #[arg(long)]
+        transport: TransportKind,
+        /// zenoh: the coordinator's endpoint.
+        #[arg(long, value_name = "tcp/HOST:PORT")]
+        connect: Option<String>,
+        /// zenoh: user name, when the coordinator asks for credentials.
+        #[arg(long)]
+        user: Option<String>,
+        /// zenoh: password (or `ENACT_ZENOH_PASSWORD`).
+        #[arg(long, env = "ENACT_ZENOH_PASSWORD", hide_env_values = true)]
+        password: Option<String>,
+        /// Replace the graph's seed (must match the coordinator's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Exit when stdin closes (set by `enact run` for the nodes it starts).
+        #[arg(long, hide = true)]
+        watch_stdin: bool,
+    },
     /// Say which verbs a trace of ground fluents completes, violates or leaves incomplete.
     Recognize {
         /// A folder of verb models (*.json).
@@ -377,6 +435,45 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             json,
             save_trace: save_trace.as_deref(),
             rerun: rerun.sink()?,
+        }),
+        Command::Run {
+            graph,
+            transport,
+            seed,
+            listen,
+            external,
+            json,
+            save,
+            rerun,
+        } => cosim::run(&cosim::RunArgs {
+            graph: &graph,
+            transport,
+            seed,
+            listen,
+            external,
+            json,
+            save: save.as_deref(),
+            rerun: rerun.sink()?,
+        }),
+        Command::Node {
+            graph,
+            name,
+            run,
+            transport,
+            connect,
+            user,
+            password,
+            seed,
+            watch_stdin,
+        } => cosim::node(&cosim::NodeArgs {
+            graph: &graph,
+            name: &name,
+            run: &run,
+            transport,
+            connect,
+            credentials: user.map(|u| (u, password.unwrap_or_default())),
+            watch_stdin,
+            seed,
         }),
         Command::View { file } => Ok(enact_viewer::view(&file)?),
         Command::Scenario(ScenarioCommand::Show {

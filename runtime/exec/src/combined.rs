@@ -97,6 +97,18 @@ impl Lifting {
         out
     }
 
+    /// Every proposition of the full numbering rendered over the signature's roles, by index
+    /// (what a bus declares once, so that later steps carry only numbers).
+    pub fn full_names(&self, signature: &enact_vfsm::Signature) -> Vec<String> {
+        (0..self.props.len() as u32)
+            .map(|i| {
+                let mut one = BitSet::new();
+                one.insert(i);
+                self.render_full(&one, signature).concat()
+            })
+            .collect()
+    }
+
     fn gather(table: &[Vec<u32>], fluents: &BitSet) -> BitSet {
         let mut out = BitSet::new();
         for i in fluents.iter() {

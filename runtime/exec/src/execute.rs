@@ -127,6 +127,55 @@ fn names(set: &BitSet, fluents: &[GroundFluent], vocabulary: &Vocabulary) -> Vec
         .collect()
 }
 
+/// One decision of Algorithm 2: the combined model rerooted at `node` and searched for the
+/// step `t` of the run `seed` with `remaining` steps left. The search's seed is derived from the
+/// run's, so a decision replays exactly wherever it is made (in this loop or in a planner node
+/// of a co-simulation).
+pub fn plan_step(
+    combined: &Arc<Mutex<Combined>>,
+    node: &Node,
+    planning: &mut Planning<'_>,
+    seed: u64,
+    t: u32,
+    remaining: u32,
+) -> Result<Plan, ExecError> {
+    let search_seed = mix(seed ^ 0x5EED_0F91_A4A4, u64::from(t));
+    combined
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .reroot(node.clone());
+    Ok(match planning {
+        Planning::Native(choice) => {
+            let mut model = combined.lock().unwrap_or_else(|p| p.into_inner());
+            match *choice {
+                PlannerChoice::Astar(c) => astar(
+                    &mut *model,
+                    AstarConfig {
+                        max_depth: c.max_depth.min(remaining),
+                        ..c
+                    },
+                )?,
+                PlannerChoice::Uct(c) => uct(
+                    &mut *model,
+                    UctConfig {
+                        max_depth: c.max_depth.min(remaining),
+                        seed: search_seed,
+                        ..c
+                    },
+                )?,
+            }
+        }
+        Planning::Component(p) => {
+            let plan = p.recommend(search_seed, remaining)?;
+            Plan {
+                actions: plan.actions,
+                expanded: plan.expanded,
+                reaches_goal: plan.reaches_goal,
+            }
+        }
+    })
+}
+
 /// Runs Algorithm 2 once. `env` is acted in and observed with `relations`; the planner
 /// searches its own [`PlannerModel`] of the same scenario.
 pub fn execute(
@@ -228,41 +277,7 @@ pub fn execute_observed(
         }
         let remaining = config.horizon - t;
         let clock = Instant::now();
-        let search_seed = mix(config.seed ^ 0x5EED_0F91_A4A4, u64::from(t));
-        combined
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .reroot(node.clone());
-        let plan: Plan = match planning {
-            Planning::Native(choice) => {
-                let mut model = combined.lock().unwrap_or_else(|p| p.into_inner());
-                match *choice {
-                    PlannerChoice::Astar(c) => astar(
-                        &mut *model,
-                        AstarConfig {
-                            max_depth: c.max_depth.min(remaining),
-                            ..c
-                        },
-                    )?,
-                    PlannerChoice::Uct(c) => uct(
-                        &mut *model,
-                        UctConfig {
-                            max_depth: c.max_depth.min(remaining),
-                            seed: search_seed,
-                            ..c
-                        },
-                    )?,
-                }
-            }
-            Planning::Component(p) => {
-                let plan = p.recommend(search_seed, remaining)?;
-                Plan {
-                    actions: plan.actions,
-                    expanded: plan.expanded,
-                    reaches_goal: plan.reaches_goal,
-                }
-            }
-        };
+        let plan = plan_step(&combined, &node, planning, config.seed, t, remaining)?;
         let planning_ms = clock.elapsed().as_secs_f64() * 1e3;
         let action = plan.actions.first().copied().unwrap_or(idle);
         let state = env.step(

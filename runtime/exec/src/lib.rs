@@ -14,11 +14,11 @@ pub mod verb;
 
 pub use combined::Combined;
 pub use execute::{
-    execute, execute_observed, ExecConfig, Execution, PlannerChoice, PlannerModel, Planning,
+    execute, execute_observed, plan_step, ExecConfig, Execution, PlannerChoice, PlannerModel, Planning,
     StepRecord,
 };
 pub use sim::{
-    ComponentRelations, ComponentWorld, NativeRelations, NativeWorld, Relations, WorldSim,
+    intern, ComponentRelations, ComponentWorld, NativeRelations, NativeWorld, Relations, WorldSim,
 };
 pub use verb::{ComponentVerb, VerbMachine};
 

@@ -130,7 +130,8 @@ impl Relations for ComponentRelations {
     }
 }
 
-fn intern(name: &str) -> &'static str {
+/// A predicate name as the `'static` string [`GroundFluent`] holds (leaked once per name).
+pub fn intern(name: &str) -> &'static str {
     use std::collections::HashSet;
     use std::sync::Mutex;
     static NAMES: Mutex<Option<HashSet<&'static str>>> = Mutex::new(None);

@@ -1,0 +1,355 @@
+//! The graph description: the nodes of a run (each a plugin and its configuration) and the
+//! topics that connect them.
+//!
+//! ```toml
+//! [run]
+//! scenario = "../scenarios/3d/deliver/01.toml"   # relative to this file
+//! seed = 7
+//!
+//! [nodes.environment]
+//! kind = "environment"
+//! plugin = "builtin:worlds"
+//!
+//! [nodes.planner]
+//! kind = "planner"
+//! plugin = "builtin:astar"
+//! settings = { max-expansions = "10000" }
+//! ```
+//!
+//! A node's ports default to topics of the same name (`state`, `fluents`, `stage`, `action`,
+//! `plan`, `label`); `inputs`/`outputs` rename them. Every topic has exactly one publisher.
+
+use crate::CosimError;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// What a node does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "kebab-case")]
+pub enum NodeKind {
+    /// The true world: publishes states, steps on actions.
+    Environment,
+    /// The fluent extractor: states to true fluents.
+    Extractor,
+    /// The verb tracker: fluents to the verb machine's stage.
+    Tracker,
+    /// The planner, searching the agent's own world model combined with the verb.
+    Planner,
+    /// The teacher: labels the execution once it ends.
+    Teacher,
+    /// A Rerun sink.
+    Viewer,
+}
+
+/// The kinds of message a topic carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "kebab-case")]
+pub enum Port {
+    /// World states.
+    State,
+    /// True fluent sets.
+    Fluents,
+    /// Verb stages: active set, outcome, Φ.
+    Stage,
+    /// The action to take (or the end of the run).
+    Action,
+    /// The planner's intended plan and statistics.
+    Plan,
+    /// The teacher's label.
+    Label,
+}
+
+impl Port {
+    /// The port's default topic name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Port::State => "state",
+            Port::Fluents => "fluents",
+            Port::Stage => "stage",
+            Port::Action => "action",
+            Port::Plan => "plan",
+            Port::Label => "label",
+        }
+    }
+
+    /// Every port, in the order of a step.
+    pub const ALL: [Port; 6] = [
+        Port::State,
+        Port::Fluents,
+        Port::Stage,
+        Port::Action,
+        Port::Plan,
+        Port::Label,
+    ];
+}
+
+impl NodeKind {
+    /// What the node reads.
+    pub fn inputs(self) -> &'static [Port] {
+        match self {
+            NodeKind::Environment => &[Port::Action],
+            NodeKind::Extractor => &[Port::State],
+            NodeKind::Tracker => &[Port::Fluents],
+            NodeKind::Planner => &[Port::State, Port::Fluents, Port::Stage],
+            NodeKind::Teacher => &[Port::Stage, Port::Action],
+            NodeKind::Viewer => &[Port::State, Port::Fluents, Port::Stage, Port::Action, Port::Plan],
+        }
+    }
+
+    /// What the node writes.
+    pub fn outputs(self) -> &'static [Port] {
+        match self {
+            NodeKind::Environment => &[Port::State],
+            NodeKind::Extractor => &[Port::Fluents],
+            NodeKind::Tracker => &[Port::Stage],
+            NodeKind::Planner => &[Port::Action, Port::Plan],
+            NodeKind::Teacher => &[Port::Label],
+            NodeKind::Viewer => &[],
+        }
+    }
+}
+
+/// The run-wide settings.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSettings {
+    /// The scenario file (relative to the graph file).
+    pub scenario: PathBuf,
+    /// A verb model file (relative to the graph file); the verb's ground truth when absent.
+    #[serde(default)]
+    pub verb: Option<PathBuf>,
+    /// The run's seed.
+    #[serde(default)]
+    pub seed: u64,
+    /// Most steps (the paper: 30).
+    #[serde(default = "default_horizon")]
+    pub horizon: u32,
+    /// Longest any step may take before the run gives up naming the silent nodes (seconds).
+    #[serde(default = "default_step_timeout")]
+    pub step_timeout_s: f64,
+}
+
+fn default_horizon() -> u32 {
+    30
+}
+fn default_step_timeout() -> f64 {
+    120.0
+}
+
+/// One node.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeSpec {
+    /// What it does.
+    pub kind: NodeKind,
+    /// Its plugin: `builtin:NAME`, `native` (linked in, no component) or a `.wasm` path.
+    #[serde(default)]
+    pub plugin: Option<String>,
+    /// Settings handed to the plugin at instantiation.
+    #[serde(default)]
+    pub settings: BTreeMap<String, String>,
+    /// Planner only: the agent's world model it searches (same forms as `plugin`).
+    #[serde(default)]
+    pub model: Option<String>,
+    /// Planner only: the fluent extractor of its world model.
+    #[serde(default)]
+    pub relations: Option<String>,
+    /// Viewer only: `save FILE.rrd`, `spawn [PORT]` or `connect [HOST:PORT]`.
+    #[serde(default)]
+    pub sink: Option<String>,
+    /// Port → topic renames for inputs.
+    #[serde(default)]
+    pub inputs: BTreeMap<String, String>,
+    /// Port → topic renames for outputs.
+    #[serde(default)]
+    pub outputs: BTreeMap<String, String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GraphFile {
+    run: RunSettings,
+    nodes: BTreeMap<String, NodeSpec>,
+}
+
+/// A checked graph.
+#[derive(Clone, Debug)]
+pub struct Graph {
+    /// Where it was read from (for messages and relative paths).
+    pub path: PathBuf,
+    /// The run settings, paths resolved.
+    pub run: RunSettings,
+    /// The nodes by name.
+    pub nodes: BTreeMap<String, NodeSpec>,
+}
+
+/// Where a plugin comes from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PluginSource {
+    /// Linked natively (no component).
+    Native,
+    /// A built-in component, by name.
+    Builtin(String),
+    /// A component file.
+    File(PathBuf),
+}
+
+impl Graph {
+    /// Reads and checks a graph file.
+    pub fn load(path: &Path) -> Result<Graph, CosimError> {
+        let text = std::fs::read_to_string(path).map_err(|e| CosimError::Graph {
+            path: path.to_path_buf(),
+            message: format!("cannot read it: {e}"),
+        })?;
+        Graph::parse(path, &text)
+    }
+
+    /// Parses and checks a graph's text; `path` names it and anchors its relative paths.
+    pub fn parse(path: &Path, text: &str) -> Result<Graph, CosimError> {
+        let bad = |message: String| CosimError::Graph {
+            path: path.to_path_buf(),
+            message,
+        };
+        let file: GraphFile = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let mut run = file.run;
+        run.scenario = base.join(&run.scenario);
+        run.verb = run.verb.map(|v| base.join(v));
+        if !(run.step_timeout_s > 0.0) {
+            return Err(bad("`run.step_timeout_s` must be positive".into()));
+        }
+        let mut nodes = file.nodes;
+        for (name, node) in nodes.iter_mut() {
+            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+                return Err(bad(format!(
+                    "node name `{name}`: use letters, digits, `-` and `_`"
+                )));
+            }
+            for (field, renames, ports) in [
+                ("inputs", &node.inputs, node.kind.inputs()),
+                ("outputs", &node.outputs, node.kind.outputs()),
+            ] {
+                for port in renames.keys() {
+                    if !ports.iter().any(|p| p.name() == port) {
+                        return Err(bad(format!(
+                            "node `{name}`: {field} has no port `{port}` (a {:?} has {})",
+                            node.kind,
+                            ports.iter().map(|p| p.name()).collect::<Vec<_>>().join(", ")
+                        )));
+                    }
+                }
+            }
+            if let Some(source) = node.plugin.as_deref() {
+                if let PluginSource::File(p) = PluginSource::parse(source) {
+                    node.plugin = Some(base.join(p).display().to_string());
+                }
+            }
+            if node.sink.is_some() && node.kind != NodeKind::Viewer {
+                return Err(bad(format!("node `{name}`: only a viewer has a `sink`")));
+            }
+            if (node.model.is_some() || node.relations.is_some()) && node.kind != NodeKind::Planner
+            {
+                return Err(bad(format!(
+                    "node `{name}`: only a planner has a `model` or `relations`"
+                )));
+            }
+        }
+        let graph = Graph {
+            path: path.to_path_buf(),
+            run,
+            nodes,
+        };
+        graph.check_topics().map_err(bad)?;
+        Ok(graph)
+    }
+
+    fn check_topics(&self) -> Result<(), String> {
+        let mut publishers: BTreeMap<String, (&str, Port)> = BTreeMap::new();
+        for (name, node) in &self.nodes {
+            for &port in node.kind.outputs() {
+                let topic = self.output_topic(name, port);
+                if let Some((other, _)) = publishers.insert(topic.clone(), (name, port)) {
+                    return Err(format!(
+                        "topic `{topic}` has two publishers: `{other}` and `{name}`"
+                    ));
+                }
+            }
+        }
+        for (name, node) in &self.nodes {
+            for &port in node.kind.inputs() {
+                let topic = self.input_topic(name, port);
+                match publishers.get(&topic) {
+                    Some((_, p)) if *p == port => {}
+                    Some((other, p)) => {
+                        return Err(format!(
+                            "node `{name}` reads {} from `{topic}`, but `{other}` publishes {} there",
+                            port.name(),
+                            p.name()
+                        ))
+                    }
+                    // A viewer shows what there is; everything else needs all its inputs.
+                    None if node.kind == NodeKind::Viewer => {}
+                    None => {
+                        return Err(format!(
+                            "node `{name}` reads `{topic}`, which no node publishes"
+                        ))
+                    }
+                }
+            }
+        }
+        for needed in [NodeKind::Environment, NodeKind::Extractor, NodeKind::Tracker, NodeKind::Planner] {
+            if !self.nodes.values().any(|n| n.kind == needed) {
+                return Err(format!("the graph has no {needed:?} node"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The topic a node reads a port from.
+    pub fn input_topic(&self, node: &str, port: Port) -> String {
+        self.nodes
+            .get(node)
+            .and_then(|n| n.inputs.get(port.name()))
+            .cloned()
+            .unwrap_or_else(|| port.name().to_string())
+    }
+
+    /// The topic a node writes a port to.
+    pub fn output_topic(&self, node: &str, port: Port) -> String {
+        self.nodes
+            .get(node)
+            .and_then(|n| n.outputs.get(port.name()))
+            .cloned()
+            .unwrap_or_else(|| port.name().to_string())
+    }
+
+    /// The topic carrying a port's messages, from whichever node publishes it.
+    pub fn published_topic(&self, port: Port) -> Option<String> {
+        self.nodes
+            .iter()
+            .find(|(_, n)| n.kind.outputs().contains(&port))
+            .map(|(name, _)| self.output_topic(name, port))
+    }
+
+    /// The node of a kind, if the graph has one.
+    pub fn node_of(&self, kind: NodeKind) -> Option<&str> {
+        self.nodes
+            .iter()
+            .find(|(_, n)| n.kind == kind)
+            .map(|(name, _)| name.as_str())
+    }
+}
+
+impl PluginSource {
+    /// `native`, `builtin:NAME` or a path.
+    pub fn parse(text: &str) -> PluginSource {
+        if text == "native" {
+            PluginSource::Native
+        } else if let Some(name) = text.strip_prefix("builtin:") {
+            PluginSource::Builtin(name.to_string())
+        } else {
+            PluginSource::File(PathBuf::from(text))
+        }
+    }
+}

@@ -1,0 +1,76 @@
+//! # enact-cosim: co-simulation over pub/sub
+//!
+//! Every run is a [`graph`] of nodes (environment, fluent extractor, verb tracker, planner,
+//! teacher, viewer), each a plugin with its configuration, connected by topics. The nodes step
+//! in lockstep ([`nodes`]): each message carries its step, and a node acts on step `k` only
+//! with all of its inputs for `k`. The same graph runs on any [`transport`] (threads of one
+//! process, iceoryx2 shared memory between processes, zenoh between hosts) and gives the same
+//! trace ([`trace`]). The coordinator of a run is in [`run`]; distributed learning experiments
+//! are in [`distributed`].
+
+pub mod distributed;
+pub mod graph;
+pub mod message;
+pub mod nodes;
+pub mod run;
+pub mod trace;
+pub mod transport;
+
+pub use graph::{Graph, NodeKind, Port};
+pub use run::{run, RunOptions, RunResult};
+pub use transport::{TransportKind, ZenohSettings};
+
+use std::path::PathBuf;
+use thiserror::Error;
+
+/// What can go wrong in a co-simulated run.
+#[derive(Debug, Error)]
+pub enum CosimError {
+    /// The graph file is wrong.
+    #[error("{}: {message}", path.display())]
+    Graph {
+        /// The graph file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A transport failed.
+    #[error("{0}")]
+    Transport(String),
+    /// A message could not be encoded or decoded.
+    #[error("message: {0}")]
+    Codec(String),
+    /// The nodes disagree on the protocol.
+    #[error("{0}")]
+    Protocol(String),
+    /// A plugin or its configuration is wrong.
+    #[error("{0}")]
+    Plugin(String),
+    /// A node reported a failure.
+    #[error("node `{node}` failed: {error}")]
+    NodeFailed {
+        /// The node.
+        node: String,
+        /// Its error.
+        error: String,
+    },
+    /// A node's process or thread ended before the run did.
+    #[error("node `{node}` stopped{}: {how}", step.map_or(String::new(), |s| format!(" after step {s}")))]
+    NodeDied {
+        /// The node.
+        node: String,
+        /// How it ended.
+        how: String,
+        /// The last complete step, when the run had started.
+        step: Option<u32>,
+    },
+    /// Executing failed.
+    #[error(transparent)]
+    Exec(#[from] enact_exec::ExecError),
+    /// A plugin failed in the host.
+    #[error(transparent)]
+    Host(#[from] enact_host::HostError),
+    /// The teacher failed.
+    #[error(transparent)]
+    Teach(#[from] enact_teach::TeachError),
+}

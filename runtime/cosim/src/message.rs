@@ -1,0 +1,124 @@
+//! What crosses the bus. Every data message carries the step it belongs to; names (objects,
+//! actions, fluents, propositions) are declared once in step 0's messages, and later steps
+//! carry only numbers.
+//!
+//! Messages are encoded with `postcard` (compact, varint integers, exact floats).
+
+use crate::CosimError;
+use enact_vfsm::{Label, Outcome};
+use serde::{Deserialize, Serialize};
+
+/// A data message: one step's output of one node.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Envelope {
+    /// The step: 0 is the start state; an action at step `k` leads to state `k + 1`.
+    pub step: u32,
+    /// What the node produced.
+    pub body: Body,
+}
+
+/// The scenario's names, declared with the first state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VocabularyDecl {
+    /// `(name, class)` of each object, in state order.
+    pub objects: Vec<(String, String)>,
+    /// Attribute names.
+    pub attributes: Vec<String>,
+    /// Action names.
+    pub actions: Vec<String>,
+}
+
+/// The extractor's fluents, declared with the first fluent set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FluentDecl {
+    /// The vocabulary they range over (forwarded, so readers of fluents need nothing else).
+    pub vocabulary: VocabularyDecl,
+    /// `(predicate, object indices)` of each fluent, by index.
+    pub fluents: Vec<(String, Vec<u32>)>,
+    /// Each fluent rendered, for people.
+    pub names: Vec<String>,
+}
+
+/// One node's output for a step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Body {
+    /// The world state (environment).
+    State {
+        /// `objects × attributes` values.
+        state: Vec<f64>,
+        /// Step 0 only.
+        vocabulary: Option<VocabularyDecl>,
+    },
+    /// The true fluents (extractor), a bitset's words.
+    Fluents {
+        /// Bit `i` of word `i / 64` is fluent `i`.
+        words: Vec<u64>,
+        /// Step 0 only.
+        declared: Option<FluentDecl>,
+    },
+    /// The verb machine after observing the step's fluents (tracker).
+    Stage {
+        /// The full relational state (every lifted proposition), a bitset's words.
+        observed: Vec<u64>,
+        /// Active machine states.
+        active: Vec<u32>,
+        /// The verb's outcome so far.
+        outcome: Outcome,
+        /// Φ (`None` is infinite).
+        heuristic: Option<u32>,
+        /// Step 0 only: the full relational numbering, rendered over the verb's roles.
+        propositions: Option<Vec<String>>,
+    },
+    /// The action to take at this step (planner); `None` ends the run here.
+    Action {
+        /// The action's index.
+        action: Option<u32>,
+    },
+    /// What the planner intends from this step on.
+    Plan {
+        /// Intended actions, the first is taken.
+        intended: Vec<u32>,
+        /// Nodes expanded or simulations run.
+        expanded: u64,
+        /// Whether the plan reaches the verb's success in the planner's model.
+        reaches_goal: bool,
+        /// Wall-clock time of the search (ms); the only field that differs between runs.
+        planning_ms: f64,
+    },
+    /// The teacher's label of the whole execution (sent at the last step).
+    Label {
+        /// The label.
+        label: Label,
+    },
+}
+
+/// Control messages, on the run's control topic.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Control {
+    /// A node has opened all its ports and waits for `Go`.
+    Ready {
+        /// The node.
+        node: String,
+    },
+    /// Every node is ready: start.
+    Go,
+    /// A node failed; the run stops.
+    Failed {
+        /// The node.
+        node: String,
+        /// Why.
+        error: String,
+    },
+    /// The run is over (or aborted): nodes exit.
+    Stop,
+}
+
+/// Encodes a message.
+pub fn encode<T: Serialize>(message: &T) -> Result<Vec<u8>, CosimError> {
+    postcard::to_allocvec(message).map_err(|e| CosimError::Codec(e.to_string()))
+}
+
+/// Decodes a message; `from` names the topic for the error.
+pub fn decode<'a, T: Deserialize<'a>>(bytes: &'a [u8], from: &str) -> Result<T, CosimError> {
+    postcard::from_bytes(bytes).map_err(|e| CosimError::Codec(format!("on `{from}`: {e}")))
+}

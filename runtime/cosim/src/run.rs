@@ -1,0 +1,327 @@
+//! The coordinator of a run: starts the graph's nodes (threads in-process, `enact node`
+//! processes otherwise), says go once all are ready, collects every topic into the trace, and
+//! stops the run when it ends or when a node fails or disappears.
+
+use crate::graph::{Graph, NodeKind, Port};
+use crate::message::{decode, Control, Envelope};
+use crate::nodes::{run_node, ControlOutlet, RunContext, CONTROL};
+use crate::trace::{LiveView, TraceBuilder};
+use crate::transport::{Bus, InprocBus, Iceoryx2Bus, TransportKind, ZenohBus, ZenohSettings};
+use crate::CosimError;
+use enact_exec::Execution;
+use enact_vfsm::Label;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How to run a graph.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// The transport between nodes.
+    pub transport: TransportKind,
+    /// The program whose `node` subcommand runs one node (the `enact` binary).
+    pub program: PathBuf,
+    /// The run's id (namespaces its topics); a fresh one when `None`.
+    pub run_id: Option<String>,
+    /// zenoh: the endpoint the coordinator listens on (`tcp/127.0.0.1:PORT`); a free loopback
+    /// port when `None`.
+    pub zenoh_listen: Option<String>,
+    /// Nodes not to spawn: they are started by hand (`enact node`) and join the run.
+    pub external: Vec<String>,
+    /// Also stream the run to Rerun.
+    pub rerun: Option<enact_viewer::Sink>,
+}
+
+/// What a run gives.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    /// The run's id.
+    pub run_id: String,
+    /// The execution, as `enact execute` records it.
+    pub execution: Execution,
+    /// The teacher's label, when the graph has a teacher.
+    pub label: Option<Label>,
+}
+
+/// A fresh run id: unique on this host, and short enough for shared-memory names.
+pub fn fresh_run_id() -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    format!("r{}x{:x}", std::process::id(), nanos)
+}
+
+/// A free TCP port on loopback (for the coordinator's zenoh endpoint).
+pub fn free_loopback_port() -> Result<u16, CosimError> {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0")
+        .map_err(|e| CosimError::Transport(format!("no free loopback port: {e}")))?;
+    listener
+        .local_addr()
+        .map(|a| a.port())
+        .map_err(|e| CosimError::Transport(format!("no free loopback port: {e}")))
+}
+
+enum Worker {
+    Thread(JoinHandle<Result<(), CosimError>>),
+    Process(Child),
+    External,
+}
+
+/// Stops whatever is still running when the coordinator returns, however it returns.
+struct Nodes {
+    workers: BTreeMap<String, Worker>,
+}
+
+impl Nodes {
+    /// A node that ended before the run did, and how.
+    fn dead(&mut self) -> Option<(String, String)> {
+        for (name, worker) in self.workers.iter_mut() {
+            match worker {
+                Worker::Process(child) => {
+                    if let Ok(Some(status)) = child.try_wait() {
+                        return Some((name.clone(), describe_exit(status)));
+                    }
+                }
+                Worker::Thread(handle) if handle.is_finished() => {
+                    return Some((name.clone(), "its thread ended".into()));
+                }
+                _ => {}
+            }
+        }
+        None
+    }
+
+    fn stop(&mut self, grace: Duration) {
+        let until = Instant::now() + grace;
+        for (_, worker) in std::mem::take(&mut self.workers) {
+            match worker {
+                Worker::Process(mut child) => {
+                    while Instant::now() < until {
+                        if let Ok(Some(_)) = child.try_wait() {
+                            break;
+                        }
+                        std::thread::sleep(Duration::from_millis(20));
+                    }
+                    if let Ok(None) = child.try_wait() {
+                        let _ = child.kill();
+                    }
+                    let _ = child.wait();
+                }
+                Worker::Thread(handle) => {
+                    // Threads stop on `Stop`, or at their own patience limit.
+                    while Instant::now() < until && !handle.is_finished() {
+                        std::thread::sleep(Duration::from_millis(5));
+                    }
+                    if handle.is_finished() {
+                        let _ = handle.join();
+                    }
+                }
+                Worker::External => {}
+            }
+        }
+    }
+}
+
+impl Drop for Nodes {
+    fn drop(&mut self) {
+        self.stop(Duration::from_secs(2));
+    }
+}
+
+fn describe_exit(status: std::process::ExitStatus) -> String {
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        if let Some(signal) = status.signal() {
+            return format!("it was killed by signal {signal}");
+        }
+    }
+    match status.code() {
+        Some(code) => format!("it exited with status {code}"),
+        None => "it exited".into(),
+    }
+}
+
+/// Runs a graph once.
+pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError> {
+    let context = RunContext::load(graph)?;
+    let run_id = options.run_id.clone().unwrap_or_else(fresh_run_id);
+    let mut inproc = None;
+    let mut zenoh_endpoint = None;
+    let mut bus: Box<dyn Bus> = match options.transport {
+        TransportKind::Inproc => {
+            let b = InprocBus::new(&run_id);
+            inproc = Some(b.clone());
+            Box::new(b)
+        }
+        TransportKind::Iceoryx2 => Box::new(Iceoryx2Bus::open(&run_id, &format!("{run_id}-run"), true)?),
+        TransportKind::Zenoh => {
+            let endpoint = match &options.zenoh_listen {
+                Some(e) => e.clone(),
+                None => format!("tcp/127.0.0.1:{}", free_loopback_port()?),
+            };
+            let session = ZenohSettings {
+                router: true,
+                listen: vec![endpoint.clone()],
+                ..ZenohSettings::default()
+            }
+            .open()?;
+            zenoh_endpoint = Some(endpoint);
+            Box::new(ZenohBus::new(&run_id, session))
+        }
+    };
+
+    // Subscribe before anything can be sent.
+    let ports: Vec<(Port, String)> = Port::ALL
+        .iter()
+        .filter_map(|&p| graph.published_topic(p).map(|t| (p, t)))
+        .collect();
+    let mut topics = vec![CONTROL.to_string()];
+    topics.extend(ports.iter().map(|(_, t)| t.clone()));
+    let mut mailbox = bus.mailbox(&topics)?;
+    let mut control = ControlOutlet::open(bus.as_mut())?;
+
+    let mut nodes = Nodes {
+        workers: BTreeMap::new(),
+    };
+    for name in graph.nodes.keys() {
+        let worker = if options.external.contains(name) {
+            Worker::External
+        } else if let Some(b) = &inproc {
+            let (graph, name, mut b) = (graph.clone(), name.clone(), b.clone());
+            Worker::Thread(std::thread::spawn(move || run_node(&graph, &name, &mut b)))
+        } else {
+            let mut command = Command::new(&options.program);
+            command
+                .arg("node")
+                .arg(&graph.path)
+                .args(["--name", name, "--run", &run_id])
+                .args(["--transport", &options.transport.to_string()])
+                // The node exits when this pipe closes: a coordinator that dies takes its
+                // nodes with it.
+                .arg("--watch-stdin")
+                .stdin(Stdio::piped())
+                .stdout(Stdio::null());
+            if let Some(e) = &zenoh_endpoint {
+                command.args(["--connect", e]);
+            }
+            let child = command.spawn().map_err(|e| {
+                CosimError::Transport(format!(
+                    "cannot start node `{name}` ({}): {e}",
+                    options.program.display()
+                ))
+            })?;
+            Worker::Process(child)
+        };
+        nodes.workers.insert(name.clone(), worker);
+    }
+    if let Some(e) = &zenoh_endpoint {
+        tracing::info!(endpoint = %e, run = %run_id, "coordinator listening");
+    }
+
+    // Everyone ready, then go.
+    let mut ready = BTreeSet::new();
+    let started = Instant::now();
+    let startup = Duration::from_secs(300);
+    let mut early: Vec<(usize, Vec<u8>)> = Vec::new();
+    while ready.len() < graph.nodes.len() {
+        match mailbox.recv(Duration::from_millis(100))? {
+            Some((0, bytes)) => match decode::<Control>(&bytes, CONTROL)? {
+                Control::Ready { node } => {
+                    ready.insert(node);
+                }
+                Control::Failed { node, error } => {
+                    let _ = control.send(&Control::Stop);
+                    return Err(CosimError::NodeFailed { node, error });
+                }
+                _ => {}
+            },
+            Some(other) => early.push(other),
+            None => {}
+        }
+        if let Some((node, how)) = nodes.dead() {
+            let _ = control.send(&Control::Stop);
+            return Err(CosimError::NodeDied {
+                node,
+                how,
+                step: None,
+            });
+        }
+        if started.elapsed() > startup {
+            let missing: Vec<&String> = graph.nodes.keys().filter(|n| !ready.contains(*n)).collect();
+            let _ = control.send(&Control::Stop);
+            return Err(CosimError::Protocol(format!(
+                "nodes never became ready: {}",
+                missing.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+            )));
+        }
+    }
+    control.send(&Control::Go)?;
+    tracing::info!(run = %run_id, transport = %options.transport, nodes = graph.nodes.len(), "run started");
+
+    let mut trace = TraceBuilder::new(&context, graph.run.seed);
+    let mut recording = match &options.rerun {
+        Some(sink) => Some(LiveView::open(sink, &context)?),
+        None => None,
+    };
+    let has_teacher = graph.node_of(NodeKind::Teacher).is_some();
+    let step_timeout = Duration::from_secs_f64(graph.run.step_timeout_s);
+    let mut last_progress = Instant::now();
+    for (i, bytes) in early {
+        let envelope: Envelope = decode(&bytes, &topics[i])?;
+        trace.push(ports[i - 1].0, envelope)?;
+    }
+    let execution = loop {
+        if let Some(execution) = trace.execution() {
+            if !has_teacher || trace.label().is_some() {
+                break execution;
+            }
+        }
+        match mailbox.recv(Duration::from_millis(50))? {
+            Some((0, bytes)) => {
+                if let Control::Failed { node, error } = decode::<Control>(&bytes, CONTROL)? {
+                    let _ = control.send(&Control::Stop);
+                    return Err(CosimError::NodeFailed { node, error });
+                }
+            }
+            Some((i, bytes)) => {
+                let envelope: Envelope = decode(&bytes, &topics[i])?;
+                trace.push(ports[i - 1].0, envelope)?;
+                last_progress = Instant::now();
+                if let Some(r) = recording.as_mut() {
+                    r.update(&trace);
+                }
+            }
+            None => {}
+        }
+        if let Some((node, how)) = nodes.dead() {
+            let _ = control.send(&Control::Stop);
+            return Err(CosimError::NodeDied {
+                node,
+                how,
+                step: Some(trace.complete_steps()),
+            });
+        }
+        if last_progress.elapsed() > step_timeout {
+            let _ = control.send(&Control::Stop);
+            return Err(CosimError::Protocol(format!(
+                "no message for {:.0} s after step {}; the run stopped",
+                step_timeout.as_secs_f64(),
+                trace.complete_steps()
+            )));
+        }
+    };
+    control.send(&Control::Stop)?;
+    nodes.stop(Duration::from_secs(10));
+    if let Some(mut r) = recording {
+        r.update(&trace);
+        r.finish()?;
+    }
+    Ok(RunResult {
+        run_id,
+        execution,
+        label: trace.label(),
+    })
+}

@@ -1,0 +1,507 @@
+//! Transports behind one interface: in-process channels, iceoryx2 shared memory (processes on
+//! one host), zenoh (processes on any hosts).
+//!
+//! A [`Bus`] opens publishers and mailboxes on topics. Topics are namespaced by the run's id, so
+//! runs on one host or one zenoh network do not see each other. Delivery is reliable and, per
+//! publisher, in order on every transport; nodes rely on that for lockstep.
+
+use crate::CosimError;
+use std::collections::HashMap;
+use std::str::FromStr;
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Which transport a run uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TransportKind {
+    /// Threads of one process.
+    Inproc,
+    /// Processes on one host, zero-copy shared memory.
+    Iceoryx2,
+    /// Processes on any hosts.
+    Zenoh,
+}
+
+impl FromStr for TransportKind {
+    type Err = CosimError;
+    fn from_str(s: &str) -> Result<Self, CosimError> {
+        match s {
+            "inproc" => Ok(TransportKind::Inproc),
+            "iceoryx2" => Ok(TransportKind::Iceoryx2),
+            "zenoh" => Ok(TransportKind::Zenoh),
+            other => Err(CosimError::Transport(format!(
+                "unknown transport `{other}` (inproc, iceoryx2 or zenoh)"
+            ))),
+        }
+    }
+}
+
+impl std::fmt::Display for TransportKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            TransportKind::Inproc => "inproc",
+            TransportKind::Iceoryx2 => "iceoryx2",
+            TransportKind::Zenoh => "zenoh",
+        })
+    }
+}
+
+/// Sends on one topic.
+pub trait Outlet {
+    /// Publishes one message; blocks rather than drop it when a reader is behind.
+    fn send(&mut self, bytes: &[u8]) -> Result<(), CosimError>;
+}
+
+/// Receives from several topics in arrival order.
+pub trait Mailbox {
+    /// The next message and the index of its topic, or `None` after `timeout`.
+    fn recv(&mut self, timeout: Duration) -> Result<Option<(usize, Vec<u8>)>, CosimError>;
+}
+
+/// Opens ports on one transport.
+pub trait Bus {
+    /// A publisher on `topic`.
+    fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, CosimError>;
+    /// One mailbox reading all of `topics`.
+    fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, CosimError>;
+}
+
+/// The full key of a topic in a run.
+pub fn key(run: &str, topic: &str) -> String {
+    format!("enact/{run}/{topic}")
+}
+
+// ---------------------------------------------------------------------------------------------
+// In-process
+
+type Subscribers = HashMap<String, Vec<(usize, Sender<(usize, Vec<u8>)>)>>;
+
+/// Channels between threads of one process. Clone it into each node's thread.
+#[derive(Clone, Default)]
+pub struct InprocBus {
+    run: String,
+    subscribers: Arc<Mutex<Subscribers>>,
+}
+
+impl InprocBus {
+    /// A fresh hub for one run.
+    pub fn new(run: &str) -> InprocBus {
+        InprocBus {
+            run: run.to_string(),
+            subscribers: Arc::default(),
+        }
+    }
+}
+
+struct InprocOutlet {
+    key: String,
+    subscribers: Arc<Mutex<Subscribers>>,
+}
+
+impl Outlet for InprocOutlet {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), CosimError> {
+        let subs = self.subscribers.lock().unwrap_or_else(|p| p.into_inner());
+        for (index, tx) in subs.get(&self.key).map_or(&[][..], Vec::as_slice) {
+            // A reader that has gone away is not this publisher's failure.
+            let _ = tx.send((*index, bytes.to_vec()));
+        }
+        Ok(())
+    }
+}
+
+struct ChannelMailbox {
+    rx: Receiver<(usize, Vec<u8>)>,
+    // Zenoh's subscribers stop delivering when dropped; the mailbox keeps them.
+    _keep: Vec<Box<dyn std::any::Any + Send>>,
+}
+
+impl Mailbox for ChannelMailbox {
+    fn recv(&mut self, timeout: Duration) -> Result<Option<(usize, Vec<u8>)>, CosimError> {
+        match self.rx.recv_timeout(timeout) {
+            Ok(m) => Ok(Some(m)),
+            Err(RecvTimeoutError::Timeout) => Ok(None),
+            Err(RecvTimeoutError::Disconnected) => Err(CosimError::Transport(
+                "the mailbox's publishers are gone".into(),
+            )),
+        }
+    }
+}
+
+impl Bus for InprocBus {
+    fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, CosimError> {
+        Ok(Box::new(InprocOutlet {
+            key: key(&self.run, topic),
+            subscribers: self.subscribers.clone(),
+        }))
+    }
+    fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, CosimError> {
+        let (tx, rx) = channel();
+        let mut subs = self.subscribers.lock().unwrap_or_else(|p| p.into_inner());
+        for (i, t) in topics.iter().enumerate() {
+            subs.entry(key(&self.run, t))
+                .or_default()
+                .push((i, tx.clone()));
+        }
+        Ok(Box::new(ChannelMailbox {
+            rx,
+            _keep: Vec::new(),
+        }))
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// iceoryx2
+
+/// Most processes on one topic (publisher and subscribers); a graph has at most a handful.
+const ICEORYX_MAX_PORTS: usize = 16;
+/// Messages a subscriber holds before its publisher waits; lockstep needs one or two.
+const ICEORYX_BUFFER: usize = 32;
+/// First slice size; larger messages grow the publisher's segment by powers of two.
+const ICEORYX_INITIAL_SLICE: usize = 4096;
+
+type IceService = iceoryx2::service::ipc::Service;
+
+/// iceoryx2 publish/subscribe over shared memory: one iceoryx2 node per process.
+pub struct Iceoryx2Bus {
+    run: String,
+    node: iceoryx2::node::Node<IceService>,
+    // One open service per topic, kept for the life of the bus.
+    services: HashMap<String, IcePortFactory>,
+}
+
+type IcePortFactory =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<IceService, [u8], ()>;
+
+impl Iceoryx2Bus {
+    /// Opens this process's iceoryx2 node; with `cleanup`, first removes what crashed processes
+    /// left behind. Only one process of a run cleans up, before the run's services exist: a
+    /// cleaner racing another process's service creation would take the half-made service for
+    /// a corrupted one and remove it.
+    pub fn open(run: &str, name: &str, cleanup: bool) -> Result<Iceoryx2Bus, CosimError> {
+        use iceoryx2::prelude::*;
+        set_log_level_from_env_or(LogLevel::Error);
+        let err = |what: &str, e: &dyn std::fmt::Debug| {
+            CosimError::Transport(format!("iceoryx2: {what}: {e:?}"))
+        };
+        let node_name = NodeName::new(name).map_err(|e| err("node name", &e))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .create::<IceService>()
+            .map_err(|e| err("cannot create the node", &e))?;
+        let cleaned = if cleanup {
+            node.try_cleanup_dead_nodes()
+        } else {
+            iceoryx2::node::CleanupState {
+                cleanups: 0,
+                failed_cleanups: 0,
+            }
+        };
+        if cleaned.cleanups > 0 || cleaned.failed_cleanups > 0 {
+            tracing::info!(
+                cleaned = cleaned.cleanups,
+                failed = cleaned.failed_cleanups,
+                "iceoryx2: removed the resources of dead processes"
+            );
+        }
+        Ok(Iceoryx2Bus {
+            run: run.to_string(),
+            node,
+            services: HashMap::new(),
+        })
+    }
+
+    fn service(&mut self, topic: &str) -> Result<&IcePortFactory, CosimError> {
+        use iceoryx2::prelude::*;
+        if self.services.contains_key(topic) {
+            return self
+                .services
+                .get(topic)
+                .ok_or_else(|| CosimError::Transport("iceoryx2: service lost".into()));
+        }
+        let name = key(&self.run, topic);
+        let service_name = ServiceName::new(&name)
+            .map_err(|e| CosimError::Transport(format!("iceoryx2: service `{name}`: {e:?}")))?;
+        let service = self
+            .node
+            .service_builder(&service_name)
+            .publish_subscribe::<[u8]>()
+            .enable_safe_overflow(false)
+            .subscriber_max_buffer_size(ICEORYX_BUFFER)
+            .max_publishers(ICEORYX_MAX_PORTS)
+            .max_subscribers(ICEORYX_MAX_PORTS)
+            .max_nodes(ICEORYX_MAX_PORTS * 2)
+            .open_or_create()
+            .map_err(|e| CosimError::Transport(format!("iceoryx2: service `{name}`: {e:?}")))?;
+        Ok(self.services.entry(topic.to_string()).or_insert(service))
+    }
+}
+
+struct IceOutlet {
+    publisher: iceoryx2::port::publisher::Publisher<IceService, [u8], ()>,
+    topic: String,
+}
+
+impl Outlet for IceOutlet {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), CosimError> {
+        let err = |e: &dyn std::fmt::Debug| {
+            CosimError::Transport(format!("iceoryx2: sending on `{}`: {e:?}", self.topic))
+        };
+        let sample = self
+            .publisher
+            .loan_slice_uninit(bytes.len())
+            .map_err(|e| err(&e))?;
+        let sample = sample.write_from_slice(bytes);
+        let delivered = sample.send().map_err(|e| err(&e))?;
+        tracing::trace!(topic = %self.topic, delivered, "iceoryx2 sent");
+        Ok(())
+    }
+}
+
+struct IceMailbox {
+    subscribers: Vec<iceoryx2::port::subscriber::Subscriber<IceService, [u8], ()>>,
+    topics: Vec<String>,
+    next: usize,
+}
+
+impl Mailbox for IceMailbox {
+    fn recv(&mut self, timeout: Duration) -> Result<Option<(usize, Vec<u8>)>, CosimError> {
+        // Polling with a backoff: a few hundred yields keep a step's latency in microseconds,
+        // then short sleeps keep an idle node off the CPU.
+        let start = Instant::now();
+        let mut idle_rounds = 0u32;
+        loop {
+            let n = self.subscribers.len();
+            for offset in 0..n {
+                // Round-robin, so one busy topic cannot starve the others.
+                let i = (self.next + offset) % n;
+                let received = self.subscribers[i].receive().map_err(|e| {
+                    CosimError::Transport(format!(
+                        "iceoryx2: receiving on `{}`: {e:?}",
+                        self.topics[i]
+                    ))
+                })?;
+                if let Some(sample) = received {
+                    self.next = (i + 1) % n;
+                    return Ok(Some((i, sample.payload().to_vec())));
+                }
+            }
+            if start.elapsed() >= timeout {
+                return Ok(None);
+            }
+            idle_rounds += 1;
+            if idle_rounds < 200 {
+                std::thread::yield_now();
+            } else {
+                std::thread::sleep(Duration::from_micros(if idle_rounds < 2000 { 20 } else { 200 }));
+            }
+        }
+    }
+}
+
+impl Bus for Iceoryx2Bus {
+    fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, CosimError> {
+        use iceoryx2::prelude::*;
+        let publisher = self
+            .service(topic)?
+            .publisher_builder()
+            .initial_max_slice_len(ICEORYX_INITIAL_SLICE)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            // Data waits for a slow reader (lockstep cannot lose a message); control messages
+            // repeat until answered, so a full control buffer may drop them.
+            .backpressure_strategy(if topic == "control" {
+                BackpressureStrategy::DiscardData
+            } else {
+                BackpressureStrategy::RetryUntilDelivered
+            })
+            .create()
+            .map_err(|e| {
+                CosimError::Transport(format!("iceoryx2: publisher on `{topic}`: {e:?}"))
+            })?;
+        Ok(Box::new(IceOutlet {
+            publisher,
+            topic: topic.to_string(),
+        }))
+    }
+    fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, CosimError> {
+        let mut subscribers = Vec::new();
+        for t in topics {
+            subscribers.push(self.service(t)?.subscriber_builder().create().map_err(|e| {
+                CosimError::Transport(format!("iceoryx2: subscriber on `{t}`: {e:?}"))
+            })?);
+        }
+        Ok(Box::new(IceMailbox {
+            subscribers,
+            topics: topics.to_vec(),
+            next: 0,
+        }))
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// zenoh
+
+/// How a process joins a zenoh network. The defaults suit a closed network: no multicast
+/// scouting, explicit endpoints only, listening on loopback.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ZenohSettings {
+    /// `router` for the process others join (a run's coordinator), `client` for joiners.
+    pub router: bool,
+    /// Endpoints to listen on (`tcp/127.0.0.1:7447`).
+    pub listen: Vec<String>,
+    /// Endpoints to connect to.
+    pub connect: Vec<String>,
+    /// This process's credentials (user, password).
+    pub credentials: Option<(String, String)>,
+    /// A router's accepted credentials: a file of `user:password` lines.
+    pub dictionary: Option<std::path::PathBuf>,
+    /// Turn multicast scouting on (off by default: a closed network names its endpoints).
+    pub multicast_scouting: bool,
+}
+
+impl ZenohSettings {
+    /// The zenoh configuration.
+    pub fn config(&self) -> Result<zenoh::Config, CosimError> {
+        let mut auth = serde_json::Map::new();
+        if let Some((user, password)) = &self.credentials {
+            auth.insert("user".into(), user.clone().into());
+            auth.insert("password".into(), password.clone().into());
+        }
+        if let Some(d) = &self.dictionary {
+            auth.insert("dictionary_file".into(), d.display().to_string().into());
+        }
+        let config = serde_json::json!({
+            "mode": if self.router { "router" } else { "client" },
+            "listen": { "endpoints": self.listen },
+            "connect": { "endpoints": self.connect },
+            "scouting": {
+                "multicast": { "enabled": self.multicast_scouting },
+                "gossip": { "enabled": false },
+            },
+            "transport": { "auth": { "usrpwd": auth } },
+            // No admin space and no plugins: this process exposes nothing but its topics.
+            "adminspace": { "enabled": false },
+        });
+        zenoh::Config::from_json5(&config.to_string())
+            .map_err(|e| CosimError::Transport(format!("zenoh configuration: {e}")))
+    }
+
+    /// Opens a session. A client that cannot reach or authenticate with its router fails here.
+    pub fn open(&self) -> Result<zenoh::Session, CosimError> {
+        use zenoh::Wait;
+        zenoh::open(self.config()?).wait().map_err(|e| {
+            CosimError::Transport(format!(
+                "zenoh: cannot open a session{}: {e}",
+                if self.connect.is_empty() {
+                    String::new()
+                } else {
+                    format!(" to {}", self.connect.join(", "))
+                }
+            ))
+        })
+    }
+}
+
+/// zenoh publish/subscribe over one session.
+pub struct ZenohBus {
+    run: String,
+    session: zenoh::Session,
+}
+
+impl ZenohBus {
+    /// A bus over an open session.
+    pub fn new(run: &str, session: zenoh::Session) -> ZenohBus {
+        ZenohBus {
+            run: run.to_string(),
+            session,
+        }
+    }
+}
+
+struct ZenohOutlet {
+    publisher: zenoh::pubsub::Publisher<'static>,
+    topic: String,
+}
+
+impl Outlet for ZenohOutlet {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), CosimError> {
+        use zenoh::Wait;
+        self.publisher
+            .put(bytes.to_vec())
+            .wait()
+            .map_err(|e| CosimError::Transport(format!("zenoh: sending on `{}`: {e}", self.topic)))
+    }
+}
+
+impl Bus for ZenohBus {
+    fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, CosimError> {
+        use zenoh::Wait;
+        let publisher = self
+            .session
+            .declare_publisher(key(&self.run, topic))
+            // Lockstep cannot lose a message: wait for room rather than drop.
+            .congestion_control(zenoh::qos::CongestionControl::Block)
+            // One message per step: send it now, do not batch.
+            .express(true)
+            .wait()
+            .map_err(|e| CosimError::Transport(format!("zenoh: publisher on `{topic}`: {e}")))?;
+        Ok(Box::new(ZenohOutlet {
+            publisher,
+            topic: topic.to_string(),
+        }))
+    }
+    fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, CosimError> {
+        use zenoh::Wait;
+        let (tx, rx) = channel();
+        let mut keep: Vec<Box<dyn std::any::Any + Send>> = Vec::new();
+        for (i, t) in topics.iter().enumerate() {
+            let tx = tx.clone();
+            let subscriber = self
+                .session
+                .declare_subscriber(key(&self.run, t))
+                .callback(move |sample| {
+                    let _ = tx.send((i, sample.payload().to_bytes().to_vec()));
+                })
+                .wait()
+                .map_err(|e| CosimError::Transport(format!("zenoh: subscriber on `{t}`: {e}")))?;
+            keep.push(Box::new(subscriber));
+        }
+        Ok(Box::new(ChannelMailbox { rx, _keep: keep }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every subscriber of a topic gets every message, whichever port was created first.
+    fn fan_out(make: &mut dyn FnMut(&str) -> Box<dyn Bus>) {
+        let mut a = make("a");
+        let mut b = make("b");
+        let mut c = make("c");
+        let mut early = a.mailbox(&["x".to_string(), "t".to_string()]).unwrap();
+        let mut publisher = c.publisher("t").unwrap();
+        let mut late = b.mailbox(&["y".to_string(), "t".to_string()]).unwrap();
+        for i in 0..3u8 {
+            publisher.send(&[i; 5]).unwrap();
+        }
+        for mailbox in [&mut early, &mut late] {
+            for i in 0..3u8 {
+                let got = mailbox.recv(Duration::from_secs(5)).unwrap();
+                assert_eq!(got, Some((1, vec![i; 5])));
+            }
+        }
+    }
+
+    #[test]
+    fn inproc_fans_out() {
+        let hub = InprocBus::new("t1");
+        fan_out(&mut |_| Box::new(hub.clone()));
+    }
+
+    #[test]
+    fn iceoryx2_fans_out() {
+        let run = crate::run::fresh_run_id();
+        fan_out(&mut |n| Box::new(Iceoryx2Bus::open(&run, &format!("{run}{n}"), false).unwrap()));
+    }
+}
