@@ -116,6 +116,16 @@ enum ExperimentCommand {
         /// native, slower).
         #[arg(long)]
         wasm_baselines: bool,
+        /// Run the trajectories on N local worker processes over zenoh (0: only workers that
+        /// join with `enact worker --connect`).
+        #[arg(long, value_name = "N")]
+        workers: Option<usize>,
+        /// Where workers connect (zenoh endpoint; loopback unless told otherwise).
+        #[arg(long, value_name = "tcp/HOST:PORT", default_value = "tcp/127.0.0.1:7447")]
+        listen: String,
+        /// Accept only workers with these credentials (`user:password` lines).
+        #[arg(long, value_name = "FILE")]
+        users: Option<PathBuf>,
         #[command(flatten)]
         rerun: RerunArgs,
     },
@@ -258,6 +268,22 @@ enum Command {
         save: Option<PathBuf>,
         #[command(flatten)]
         rerun: RerunArgs,
+    },
+    /// Join a distributed experiment (`enact experiment ... --workers N`) and run its learning
+    /// trajectories until it is done.
+    Worker {
+        /// The coordinator's endpoint.
+        #[arg(long, value_name = "tcp/HOST:PORT")]
+        connect: String,
+        /// User name, when the coordinator asks for credentials.
+        #[arg(long)]
+        user: Option<String>,
+        /// Password (or `ENACT_ZENOH_PASSWORD`).
+        #[arg(long, env = "ENACT_ZENOH_PASSWORD", hide_env_values = true)]
+        password: Option<String>,
+        /// Exit when stdin closes (set by the coordinator for the workers it starts).
+        #[arg(long, hide = true)]
+        watch_stdin: bool,
     },
     /// Run one node of a graph in this process, joining a run started by `enact run`.
     Node {
@@ -516,6 +542,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             episodes,
             threads,
             wasm_baselines,
+            workers,
+            listen,
+            users,
             rerun,
         }) => teach::figure2(&teach::ExperimentArgs {
             trajectories,
@@ -527,7 +556,32 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             threads,
             wasm_baselines,
             rerun: rerun.sink()?,
+            distributed: match workers {
+                Some(n) => Some(enact_cosim::distributed::CoordinatorOptions {
+                    listen,
+                    local_workers: n,
+                    program: std::env::current_exe()?,
+                    users,
+                    idle_limit: std::time::Duration::from_secs(120),
+                }),
+                None => None,
+            },
         }),
+        Command::Worker {
+            connect,
+            user,
+            password,
+            watch_stdin,
+        } => {
+            if watch_stdin {
+                cosim::watch_stdin();
+            }
+            Ok(enact_cosim::distributed::work(&enact_cosim::ZenohSettings {
+                connect: vec![connect],
+                credentials: user.map(|u| (u, password.unwrap_or_default())),
+                ..enact_cosim::ZenohSettings::default()
+            })?)
+        }
         Command::Plugins(PluginsCommand::List) => plugins::list(),
         Command::Plugins(PluginsCommand::Check { file, config }) => plugins::check(&file, &config),
         Command::Verb { command, engine } => {

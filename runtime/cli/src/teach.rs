@@ -495,6 +495,8 @@ pub struct ExperimentArgs<'a> {
     pub wasm_baselines: bool,
     /// Stream each finished trajectory and the curves to Rerun.
     pub rerun: Option<enact_viewer::Sink>,
+    /// Run the trajectories on worker processes over zenoh instead of threads.
+    pub distributed: Option<enact_cosim::distributed::CoordinatorOptions>,
 }
 
 /// `enact experiment figure2`.
@@ -550,7 +552,7 @@ pub fn figure2(args: &ExperimentArgs) -> Result<()> {
     };
     let logging_failed = std::sync::Mutex::new(None);
     let clock = std::time::Instant::now();
-    let records = experiment::run(&curves, &settings, &|_, _, records| {
+    let progress = |_: usize, _: usize, records: &[experiment::Record]| {
         if let (Some(r), Some(first)) = (&recorder, records.first()) {
             let successes: Vec<(u32, bool)> = records
                 .iter()
@@ -570,7 +572,12 @@ pub fn figure2(args: &ExperimentArgs) -> Result<()> {
             ));
         }
         bar.inc(1);
-    })?;
+    };
+    let records = match &args.distributed {
+        None => experiment::run(&curves, &settings, &progress)?,
+        Some(options) => enact_cosim::distributed::run(&curves, &settings, options, &progress)
+            .context("running the experiment on workers")?,
+    };
     bar.finish_and_clear();
     let wall = clock.elapsed().as_secs_f64();
     let points = experiment::summarise(&curves, &records);
@@ -626,9 +633,13 @@ pub fn figure2(args: &ExperimentArgs) -> Result<()> {
     }
     println!("{table}");
     println!(
-        "{} trajectories in {wall:.1} s on {} threads; wrote figure2.csv, figure2-curves.csv, figure2.json, figure2.png, figure2.svg and planning-time.md in {}",
+        "{} trajectories in {wall:.1} s on {}; wrote figure2.csv, figure2-curves.csv, figure2.json, figure2.png, figure2.svg and planning-time.md in {}",
         total,
-        settings.threads,
+        match &args.distributed {
+            Some(d) if d.local_workers > 0 => format!("{} worker processes", d.local_workers),
+            Some(_) => "remote workers".to_string(),
+            None => format!("{} threads", settings.threads),
+        },
         args.out.display()
     );
     Ok(())

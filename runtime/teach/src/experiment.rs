@@ -263,6 +263,23 @@ fn bootstrapped_part(method: &dyn crate::method::Method) -> Result<VerbModel, Te
         .ok_or_else(|| TeachError::Invalid(format!("only a VFSM of {signature} can be composed")))
 }
 
+/// Sorts records by curve (in `curves` order), trajectory and episode: the order of the CSV,
+/// whoever ran them and in whichever order they finished.
+pub fn sort_records(curves: &[Curve], records: &mut [Record]) {
+    let order: HashMap<&str, usize> = curves
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (c.id.as_str(), i))
+        .collect();
+    records.sort_by_key(|r| {
+        (
+            order.get(r.curve.as_str()).copied(),
+            r.trajectory,
+            r.episode,
+        )
+    });
+}
+
 /// Runs every (curve, trajectory) on `settings.threads` threads. `progress` is called after
 /// each trajectory with the number done and the total. Records come back sorted by curve,
 /// trajectory and episode.
@@ -318,18 +335,7 @@ pub fn run(
         return Err(e);
     }
     let mut records = results.into_inner().unwrap_or_else(|p| p.into_inner());
-    let order: HashMap<&str, usize> = curves
-        .iter()
-        .enumerate()
-        .map(|(i, c)| (c.id.as_str(), i))
-        .collect();
-    records.sort_by_key(|r| {
-        (
-            order.get(r.curve.as_str()).copied(),
-            r.trajectory,
-            r.episode,
-        )
-    });
+    sort_records(curves, &mut records);
     Ok(records)
 }
 
