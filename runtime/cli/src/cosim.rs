@@ -137,10 +137,9 @@ pub fn node(args: &NodeArgs) -> Result<()> {
             enact_cosim::nodes::run_node(&graph, args.name, &mut bus).with_context(context)
         }
         TransportKind::Zenoh => {
-            let connect = args
-                .connect
-                .clone()
-                .ok_or_else(|| anyhow!("zenoh needs `--connect tcp/HOST:PORT` (the coordinator)"))?;
+            let connect = args.connect.clone().ok_or_else(|| {
+                anyhow!("zenoh needs `--connect tcp/HOST:PORT` (the coordinator)")
+            })?;
             let session = ZenohSettings {
                 connect: vec![connect],
                 credentials: args.credentials.clone(),
@@ -168,4 +167,3 @@ pub fn watch_stdin() {
         std::process::exit(3);
     });
 }
-

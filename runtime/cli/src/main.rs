@@ -121,7 +121,11 @@ enum ExperimentCommand {
         #[arg(long, value_name = "N")]
         workers: Option<usize>,
         /// Where workers connect (zenoh endpoint; loopback unless told otherwise).
-        #[arg(long, value_name = "tcp/HOST:PORT", default_value = "tcp/127.0.0.1:7447")]
+        #[arg(
+            long,
+            value_name = "tcp/HOST:PORT",
+            default_value = "tcp/127.0.0.1:7447"
+        )]
         listen: String,
         /// Accept only workers with these credentials (`user:password` lines).
         #[arg(long, value_name = "FILE")]
@@ -576,11 +580,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if watch_stdin {
                 cosim::watch_stdin();
             }
-            Ok(enact_cosim::distributed::work(&enact_cosim::ZenohSettings {
-                connect: vec![connect],
-                credentials: user.map(|u| (u, password.unwrap_or_default())),
-                ..enact_cosim::ZenohSettings::default()
-            })?)
+            Ok(enact_cosim::distributed::work(
+                &enact_cosim::ZenohSettings {
+                    connect: vec![connect],
+                    credentials: user.map(|u| (u, password.unwrap_or_default())),
+                    ..enact_cosim::ZenohSettings::default()
+                },
+            )?)
         }
         Command::Plugins(PluginsCommand::List) => plugins::list(),
         Command::Plugins(PluginsCommand::Check { file, config }) => plugins::check(&file, &config),

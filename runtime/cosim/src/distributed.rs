@@ -15,7 +15,9 @@
 
 use crate::transport::ZenohSettings;
 use crate::CosimError;
-use enact_teach::experiment::{run_trajectory, sort_records, trajectory_seed, Curve, Record, Settings};
+use enact_teach::experiment::{
+    run_trajectory, sort_records, trajectory_seed, Curve, Record, Settings,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::PathBuf;
@@ -145,12 +147,15 @@ pub fn run(
                 CosimError::Transport(format!("cannot read {}: {e}", users.display()))
             })?;
             let secret = local_secret();
-            let mut file = tempfile::NamedTempFile::new()
-                .map_err(|e| CosimError::Transport(format!("cannot write a credentials file: {e}")))?;
+            let mut file = tempfile::NamedTempFile::new().map_err(|e| {
+                CosimError::Transport(format!("cannot write a credentials file: {e}"))
+            })?;
             use std::io::Write;
             writeln!(file, "{}", text.trim_end())
                 .and_then(|_| writeln!(file, "enact-local:{secret}"))
-                .map_err(|e| CosimError::Transport(format!("cannot write a credentials file: {e}")))?;
+                .map_err(|e| {
+                    CosimError::Transport(format!("cannot write a credentials file: {e}"))
+                })?;
             dictionary_file = Some(file);
             Some(("enact-local".to_string(), secret))
         }
@@ -203,7 +208,9 @@ pub fn run(
             .stdin(Stdio::piped())
             .stdout(Stdio::null());
         if let Some((user, password)) = &local_credentials {
-            command.args(["--user", user]).env("ENACT_ZENOH_PASSWORD", password);
+            command
+                .args(["--user", user])
+                .env("ENACT_ZENOH_PASSWORD", password);
         }
         local.children.push(command.spawn().map_err(|e| {
             CosimError::Transport(format!(
@@ -309,7 +316,13 @@ fn worker_id() -> String {
         .unwrap_or_else(|_| "host".into());
     let clean: String = host
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '-' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '-'
+            }
+        })
         .collect();
     format!("{clean}-{}-{}", std::process::id(), &local_secret()[..6])
 }

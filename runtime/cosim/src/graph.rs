@@ -93,7 +93,13 @@ impl NodeKind {
             NodeKind::Tracker => &[Port::Fluents],
             NodeKind::Planner => &[Port::State, Port::Fluents, Port::Stage],
             NodeKind::Teacher => &[Port::Stage, Port::Action],
-            NodeKind::Viewer => &[Port::State, Port::Fluents, Port::Stage, Port::Action, Port::Plan],
+            NodeKind::Viewer => &[
+                Port::State,
+                Port::Fluents,
+                Port::Stage,
+                Port::Action,
+                Port::Plan,
+            ],
         }
     }
 
@@ -221,7 +227,11 @@ impl Graph {
         }
         let mut nodes = file.nodes;
         for (name, node) in nodes.iter_mut() {
-            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+            if name.is_empty()
+                || !name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+            {
                 return Err(bad(format!(
                     "node name `{name}`: use letters, digits, `-` and `_`"
                 )));
@@ -235,7 +245,11 @@ impl Graph {
                         return Err(bad(format!(
                             "node `{name}`: {field} has no port `{port}` (a {:?} has {})",
                             node.kind,
-                            ports.iter().map(|p| p.name()).collect::<Vec<_>>().join(", ")
+                            ports
+                                .iter()
+                                .map(|p| p.name())
+                                .collect::<Vec<_>>()
+                                .join(", ")
                         )));
                     }
                 }
@@ -281,13 +295,11 @@ impl Graph {
                 let topic = self.input_topic(name, port);
                 match publishers.get(&topic) {
                     Some((_, p)) if *p == port => {}
-                    Some((other, p)) => {
-                        return Err(format!(
-                            "node `{name}` reads {} from `{topic}`, but `{other}` publishes {} there",
-                            port.name(),
-                            p.name()
-                        ))
-                    }
+                    Some((other, p)) => return Err(format!(
+                        "node `{name}` reads {} from `{topic}`, but `{other}` publishes {} there",
+                        port.name(),
+                        p.name()
+                    )),
                     // A viewer shows what there is; everything else needs all its inputs.
                     None if node.kind == NodeKind::Viewer => {}
                     None => {
@@ -298,7 +310,12 @@ impl Graph {
                 }
             }
         }
-        for needed in [NodeKind::Environment, NodeKind::Extractor, NodeKind::Tracker, NodeKind::Planner] {
+        for needed in [
+            NodeKind::Environment,
+            NodeKind::Extractor,
+            NodeKind::Tracker,
+            NodeKind::Planner,
+        ] {
             if !self.nodes.values().any(|n| n.kind == needed) {
                 return Err(format!("the graph has no {needed:?} node"));
             }

@@ -158,7 +158,8 @@ impl Plugins {
         Ok(match source {
             PluginSource::Native => Arc::new(context.verb.clone()),
             other => {
-                let learner = VerbLearner::new(&self.load(other)?, Sandbox::default(), pairs(settings))?;
+                let learner =
+                    VerbLearner::new(&self.load(other)?, Sandbox::default(), pairs(settings))?;
                 Arc::new(ComponentVerb::load(learner, &context.verb.to_json())?)
             }
         })
@@ -247,11 +248,9 @@ impl Behaviour for Environment {
             return Ok(Vec::new());
         };
         let t = u64::from(step - 1);
-        self.state = self.world.step(
-            &self.state,
-            action,
-            enact_worlds::step_seed(self.seed, t),
-        )?;
+        self.state = self
+            .world
+            .step(&self.state, action, enact_worlds::step_seed(self.seed, t))?;
         Ok(vec![(
             Port::State,
             Body::State {
@@ -304,12 +303,13 @@ impl Behaviour for Extractor {
 }
 
 /// The lifting of a run, built from the extractor's declaration.
-fn lifting_from(
-    decl: &FluentDecl,
-    verb: &dyn VerbMachine,
-    binding: &Binding,
-) -> Lifting {
-    Lifting::new(&fluents_of(decl), &vocabulary_of(&decl.vocabulary), verb, binding)
+fn lifting_from(decl: &FluentDecl, verb: &dyn VerbMachine, binding: &Binding) -> Lifting {
+    Lifting::new(
+        &fluents_of(decl),
+        &vocabulary_of(&decl.vocabulary),
+        verb,
+        binding,
+    )
 }
 
 struct Tracker {
@@ -411,7 +411,9 @@ impl Behaviour for PlannerNode {
             let lifting = Arc::new(lifting_from(decl, self.verb.as_ref(), &self.binding));
             self.actions = vocabulary.actions.len() as u32;
             self.idle = vocabulary.idle_action();
-            let root = self.node(state, &fluents, &lifting, observed, active, *outcome, *heuristic);
+            let root = self.node(
+                state, &fluents, &lifting, observed, active, *outcome, *heuristic,
+            );
             let combined = Arc::new(Mutex::new(Combined::new(
                 world,
                 relations,
@@ -435,7 +437,9 @@ impl Behaviour for PlannerNode {
         if *outcome != Outcome::Incomplete || heuristic.is_none() || step >= self.horizon {
             return Ok(vec![(Port::Action, Body::Action { action: None })]);
         }
-        let node = self.node(state, &fluents, &lifting, observed, active, *outcome, *heuristic);
+        let node = self.node(
+            state, &fluents, &lifting, observed, active, *outcome, *heuristic,
+        );
         let clock = Instant::now();
         let remaining = self.horizon - step;
         let plan = match &mut self.engine {
@@ -473,7 +477,12 @@ impl Behaviour for PlannerNode {
                     planning_ms,
                 },
             ),
-            (Port::Action, Body::Action { action: Some(action) }),
+            (
+                Port::Action,
+                Body::Action {
+                    action: Some(action),
+                },
+            ),
         ])
     }
 }
@@ -531,7 +540,8 @@ impl Behaviour for TeacherNode {
         if let Some(p) = propositions {
             self.propositions = p.clone();
         }
-        self.states.push(render_observed(observed, &self.propositions));
+        self.states
+            .push(render_observed(observed, &self.propositions));
         match inputs.get(&Port::Action).map(|e| &e.body) {
             Some(Body::Action { action: None }) => {
                 let label = self.teacher.label(&self.states)?;
@@ -581,11 +591,16 @@ fn build(
             state: Vec::new(),
         }),
         NodeKind::Extractor => Box::new(Extractor {
-            relations: plugins.relations(&source(plugin, "builtin:spatial-fluents"), &spec.settings)?,
+            relations: plugins
+                .relations(&source(plugin, "builtin:spatial-fluents"), &spec.settings)?,
             previous: None,
         }),
         NodeKind::Tracker => Box::new(Tracker {
-            verb: plugins.verb(&source(plugin, "builtin:vfsm-learner"), context, &spec.settings)?,
+            verb: plugins.verb(
+                &source(plugin, "builtin:vfsm-learner"),
+                context,
+                &spec.settings,
+            )?,
             binding: context.binding.clone(),
             lifting: None,
             node: None,
@@ -593,11 +608,16 @@ fn build(
         NodeKind::Planner => {
             let world = context.scenario.world;
             let default = enact_teach::teacher::planner_for(world, &context.verb.signature().name);
-            let engine = match source(plugin, match default {
-                PlannerChoice::Astar(_) => "builtin:astar",
-                PlannerChoice::Uct(_) => "builtin:uct",
-            }) {
-                PluginSource::Native => PlannerEngine::Native(native_planner(name, default, &spec.settings)?),
+            let engine = match source(
+                plugin,
+                match default {
+                    PlannerChoice::Astar(_) => "builtin:astar",
+                    PlannerChoice::Uct(_) => "builtin:uct",
+                },
+            ) {
+                PluginSource::Native => {
+                    PlannerEngine::Native(native_planner(name, default, &spec.settings)?)
+                }
                 other => PlannerEngine::Component(Box::new(Planner::new(
                     &plugins.load(&other)?,
                     Sandbox::default(),
@@ -606,8 +626,11 @@ fn build(
             };
             // The agent's world model and relations: the planner searches them thousands of
             // times per decision, so they live in the planner's process, not behind a topic.
-            let model_world =
-                plugins.world(&source(spec.model.as_deref(), "builtin:worlds"), context, &BTreeMap::new())?;
+            let model_world = plugins.world(
+                &source(spec.model.as_deref(), "builtin:worlds"),
+                context,
+                &BTreeMap::new(),
+            )?;
             let model_relations = plugins.relations(
                 &source(spec.relations.as_deref(), "builtin:spatial-fluents"),
                 &BTreeMap::new(),
@@ -671,7 +694,9 @@ fn native_planner(
             .get(key)
             .map(|v| {
                 v.parse::<f64>().map_err(|_| {
-                    CosimError::Plugin(format!("node `{name}`: setting `{key}` = `{v}` is not a number"))
+                    CosimError::Plugin(format!(
+                        "node `{name}`: setting `{key}` = `{v}` is not a number"
+                    ))
                 })
             })
             .transpose()
@@ -687,7 +712,8 @@ fn native_planner(
     };
     let astar = || -> Result<PlannerChoice, CosimError> {
         Ok(PlannerChoice::Astar(AstarConfig {
-            max_expansions: number("max-expansions")?.map_or(astar_default.max_expansions, |v| v as u64),
+            max_expansions: number("max-expansions")?
+                .map_or(astar_default.max_expansions, |v| v as u64),
             ..astar_default
         }))
     };

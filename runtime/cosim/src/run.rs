@@ -6,7 +6,7 @@ use crate::graph::{Graph, NodeKind, Port};
 use crate::message::{decode, Control, Envelope};
 use crate::nodes::{run_node, ControlOutlet, RunContext, CONTROL};
 use crate::trace::{LiveView, TraceBuilder};
-use crate::transport::{Bus, InprocBus, Iceoryx2Bus, TransportKind, ZenohBus, ZenohSettings};
+use crate::transport::{Bus, Iceoryx2Bus, InprocBus, TransportKind, ZenohBus, ZenohSettings};
 use crate::CosimError;
 use enact_exec::Execution;
 use enact_vfsm::Label;
@@ -156,7 +156,9 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
             inproc = Some(b.clone());
             Box::new(b)
         }
-        TransportKind::Iceoryx2 => Box::new(Iceoryx2Bus::open(&run_id, &format!("{run_id}-run"), true)?),
+        TransportKind::Iceoryx2 => {
+            Box::new(Iceoryx2Bus::open(&run_id, &format!("{run_id}-run"), true)?)
+        }
         TransportKind::Zenoh => {
             let endpoint = match &options.zenoh_listen {
                 Some(e) => e.clone(),
@@ -250,11 +252,16 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
             });
         }
         if started.elapsed() > startup {
-            let missing: Vec<&String> = graph.nodes.keys().filter(|n| !ready.contains(*n)).collect();
+            let missing: Vec<&String> =
+                graph.nodes.keys().filter(|n| !ready.contains(*n)).collect();
             let _ = control.send(&Control::Stop);
             return Err(CosimError::Protocol(format!(
                 "nodes never became ready: {}",
-                missing.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+                missing
+                    .iter()
+                    .map(|n| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )));
         }
     }

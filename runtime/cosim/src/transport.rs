@@ -293,7 +293,11 @@ impl Mailbox for IceMailbox {
             if idle_rounds < 200 {
                 std::thread::yield_now();
             } else {
-                std::thread::sleep(Duration::from_micros(if idle_rounds < 2000 { 20 } else { 200 }));
+                std::thread::sleep(Duration::from_micros(if idle_rounds < 2000 {
+                    20
+                } else {
+                    200
+                }));
             }
         }
     }
@@ -326,9 +330,14 @@ impl Bus for Iceoryx2Bus {
     fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, CosimError> {
         let mut subscribers = Vec::new();
         for t in topics {
-            subscribers.push(self.service(t)?.subscriber_builder().create().map_err(|e| {
-                CosimError::Transport(format!("iceoryx2: subscriber on `{t}`: {e:?}"))
-            })?);
+            subscribers.push(
+                self.service(t)?
+                    .subscriber_builder()
+                    .create()
+                    .map_err(|e| {
+                        CosimError::Transport(format!("iceoryx2: subscriber on `{t}`: {e:?}"))
+                    })?,
+            );
         }
         Ok(Box::new(IceMailbox {
             subscribers,

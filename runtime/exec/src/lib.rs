@@ -14,8 +14,8 @@ pub mod verb;
 
 pub use combined::Combined;
 pub use execute::{
-    execute, execute_observed, plan_step, ExecConfig, Execution, PlannerChoice, PlannerModel, Planning,
-    StepRecord,
+    execute, execute_observed, plan_step, ExecConfig, Execution, PlannerChoice, PlannerModel,
+    Planning, StepRecord,
 };
 pub use sim::{
     intern, ComponentRelations, ComponentWorld, NativeRelations, NativeWorld, Relations, WorldSim,

@@ -1,0 +1,356 @@
+//! End-to-end tests of co-simulation: `enact run` on every transport (nodes as separate
+//! `enact node` processes over iceoryx2 and zenoh), a node killed mid-run, distributed
+//! experiments with a worker killed mid-experiment, and zenoh credentials.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn enact() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_enact"));
+    c.current_dir(repo()).env("RUST_LOG", "warn");
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    enact().args(args).output().unwrap()
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// An execution without its wall-clock fields (the only ones that may differ between runs).
+fn without_timing(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for s in v["steps"].as_array_mut().unwrap() {
+        s["planning_ms"] = 0.into();
+    }
+    v
+}
+
+#[test]
+fn the_same_graph_and_seed_give_the_same_trace_on_every_transport() {
+    for (graph, scenario, seed) in [
+        (
+            "worlds/graphs/deliver-3d.toml",
+            "worlds/scenarios/3d/deliver/01.toml",
+            "1",
+        ),
+        (
+            "worlds/graphs/go-2d.toml",
+            "worlds/scenarios/2d/go/01.toml",
+            "3",
+        ),
+    ] {
+        let inproc = without_timing(&run(&["run", graph, "--json"]));
+        assert!(!inproc["steps"].as_array().unwrap().is_empty(), "{graph}");
+        for transport in ["iceoryx2", "zenoh"] {
+            let other = without_timing(&run(&["run", graph, "--transport", transport, "--json"]));
+            assert_eq!(inproc, other, "{graph}: inproc against {transport}");
+        }
+        // And the same as Algorithm 2 in one loop, with the same components.
+        let plain = without_timing(&run(&[
+            "execute",
+            "--scenario",
+            scenario,
+            "--seed",
+            seed,
+            "--json",
+        ]));
+        assert_eq!(inproc, plain, "{graph}: graph against `enact execute`");
+    }
+}
+
+#[test]
+fn the_teacher_node_labels_the_run() {
+    let o = run(&[
+        "run",
+        "worlds/graphs/deliver-3d.toml",
+        "--transport",
+        "zenoh",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        out.lines().last(),
+        Some("success (teacher: success)"),
+        "{out}"
+    );
+}
+
+fn pids_matching(pattern: &str) -> Vec<i32> {
+    let o = Command::new("pgrep")
+        .args(["-f", pattern])
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .filter_map(|l| l.trim().parse().ok())
+        .collect()
+}
+
+fn kill(pid: i32) {
+    Command::new("kill")
+        .args(["-9", &pid.to_string()])
+        .status()
+        .unwrap();
+}
+
+fn wait_with_limit(mut child: Child, limit: Duration) -> Output {
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            panic!("still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn killing_a_node_stops_the_run_with_an_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    // A slow planner (many simulations per decision), so the run is still going when killed.
+    let scenario = repo().join("worlds/scenarios/2d/go/01.toml");
+    let graph = dir.path().join("slow.toml");
+    std::fs::write(
+        &graph,
+        format!(
+            r#"[run]
+scenario = "{}"
+seed = 5
+step_timeout_s = 600
+[nodes.environment]
+kind = "environment"
+[nodes.extractor]
+kind = "extractor"
+[nodes.tracker]
+kind = "tracker"
+[nodes.planner]
+kind = "planner"
+plugin = "builtin:uct"
+settings = {{ iterations = "200000" }}
+"#,
+            scenario.display()
+        ),
+    )
+    .unwrap();
+    for transport in ["iceoryx2", "zenoh"] {
+        let child = enact()
+            .args(["run", graph.to_str().unwrap(), "--transport", transport])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let pattern = format!("{}.*--name planner", graph.display());
+        let start = Instant::now();
+        let planner = loop {
+            if let Some(&pid) = pids_matching(&pattern).first() {
+                break pid;
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "the planner never started"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        // Let it load its plugins and start searching.
+        std::thread::sleep(Duration::from_secs(3));
+        kill(planner);
+        let o = wait_with_limit(child, Duration::from_secs(60));
+        assert!(!o.status.success(), "{transport}: the run should fail");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("node `planner` stopped") && err.contains("signal 9"),
+            "{transport}: {err}"
+        );
+        // Its other nodes went with it.
+        std::thread::sleep(Duration::from_millis(500));
+        assert!(
+            pids_matching(&graph.display().to_string()).is_empty(),
+            "{transport}: nodes left behind"
+        );
+    }
+}
+
+#[test]
+fn a_bad_graph_is_refused_with_a_message_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let graph = dir.path().join("bad.toml");
+    std::fs::write(
+        &graph,
+        "[run]\nscenario = \"x.toml\"\n[nodes.environment]\nkind = \"environment\"\n[nodes.planner]\nkind = \"planner\"\n",
+    )
+    .unwrap();
+    let o = run(&["run", graph.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad.toml") && err.contains("which no node publishes"),
+        "{err}"
+    );
+    let o = run(&[
+        "run",
+        "worlds/graphs/deliver-3d.toml",
+        "--transport",
+        "carrier-pigeon",
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown transport"));
+}
+
+/// The CSV's rows without the wall-clock columns.
+fn rows(dir: &Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(dir.join("figure2.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines
+        .map(|l| {
+            l.split(',')
+                .zip(&header)
+                .filter(|(_, h)| !h.ends_with("_ms"))
+                .map(|(v, _)| v.to_string())
+                .collect()
+        })
+        .collect()
+}
+
+const EXPERIMENT: [&str; 9] = [
+    "experiment",
+    "figure2",
+    "--curves",
+    "go-2d-vfsm,go-3d-ml",
+    "--trajectories",
+    "3",
+    "--episodes",
+    "4",
+    "--out",
+];
+
+#[test]
+fn a_worker_killed_mid_experiment_changes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let (alone, spread) = (dir.path().join("alone"), dir.path().join("spread"));
+    let mut args = EXPERIMENT.to_vec();
+    args.push(alone.to_str().unwrap());
+    let o = run(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let mut args = EXPERIMENT.to_vec();
+    args.push(spread.to_str().unwrap());
+    args.extend(["--workers", "2", "--listen", &endpoint]);
+    let child = enact()
+        .args(&args)
+        .env("RUST_LOG", "enact_cosim=info")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pattern = format!("worker --connect {endpoint}");
+    let start = Instant::now();
+    while pids_matching(&pattern).len() < 2 {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "workers never started"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(1500));
+    kill(pids_matching(&pattern)[0]);
+    let o = wait_with_limit(child, Duration::from_secs(600));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("worker left"),
+        "the coordinator saw the worker go: {err}"
+    );
+
+    let (a, b) = (rows(&alone), rows(&spread));
+    assert_eq!(a.len(), 2 * 3 * 4, "every episode of every trajectory");
+    let mut keys: Vec<_> = b
+        .iter()
+        .map(|r| (r[0].clone(), r[4].clone(), r[5].clone()))
+        .collect();
+    keys.dedup();
+    assert_eq!(keys.len(), b.len(), "each result exactly once");
+    assert_eq!(a, b, "the same records as a single-process run");
+}
+
+#[test]
+fn a_worker_with_wrong_credentials_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let users = dir.path().join("users.txt");
+    std::fs::write(&users, "alice:correct-horse\n").unwrap();
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let out = dir.path().join("out");
+    let mut args = EXPERIMENT.to_vec();
+    args[5] = "1";
+    args[7] = "2";
+    args.push(out.to_str().unwrap());
+    args.extend([
+        "--workers",
+        "0",
+        "--listen",
+        &endpoint,
+        "--users",
+        users.to_str().unwrap(),
+    ]);
+    let coordinator = enact()
+        .args(&args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(2));
+    for credentials in [
+        vec!["--user", "alice", "--password", "wrong"],
+        vec![],
+        vec!["--user", "mallory", "--password", "correct-horse"],
+    ] {
+        let mut worker = enact();
+        worker
+            .args(["worker", "--connect", &endpoint])
+            .args(&credentials);
+        let o = wait_with_limit(
+            worker
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap(),
+            Duration::from_secs(60),
+        );
+        assert!(!o.status.success(), "{credentials:?} joined");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("cannot open a session"), "{err}");
+    }
+    assert!(
+        !out.join("figure2.csv").exists(),
+        "nothing ran without a worker"
+    );
+    let o = wait_with_limit(
+        enact()
+            .args(["worker", "--connect", &endpoint, "--user", "alice"])
+            .env("ENACT_ZENOH_PASSWORD", "correct-horse")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+        Duration::from_secs(300),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = wait_with_limit(coordinator, Duration::from_secs(60));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(rows(&out).len(), 2 * 2);
+}
