@@ -354,3 +354,54 @@ fn a_worker_with_wrong_credentials_is_refused() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(rows(&out).len(), 2 * 2);
 }
+
+/// Rows of one entity in a recording, read back with Rerun's own reader.
+fn recorded_rows(rrd: &Path, entity: &str) -> u64 {
+    let o = Command::new("python3")
+        .arg(repo().join("viewer/tools/rrd_summary.py"))
+        .arg(rrd)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    summary["entities"][entity]["rows"].as_u64().unwrap_or(0)
+}
+
+#[test]
+fn a_viewer_node_and_rerun_on_run_record_every_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let (by_node, by_flag) = (dir.path().join("node.rrd"), dir.path().join("flag.rrd"));
+    let graph = dir.path().join("viewed.toml");
+    let text = std::fs::read_to_string(repo().join("worlds/graphs/deliver-3d.toml")).unwrap();
+    std::fs::write(
+        &graph,
+        format!(
+            "{}\n[nodes.viewer]\nkind = \"viewer\"\nsink = \"save {}\"\n",
+            text.replace(
+                "../scenarios",
+                &repo().join("worlds/scenarios").display().to_string()
+            ),
+            by_node.display()
+        ),
+    )
+    .unwrap();
+    let o = run(&[
+        "run",
+        graph.to_str().unwrap(),
+        "--transport",
+        "iceoryx2",
+        "--json",
+        "--rerun",
+        "save",
+        by_flag.to_str().unwrap(),
+    ]);
+    let steps = without_timing(&o)["steps"].as_array().unwrap().len() as u64;
+    for rrd in [&by_node, &by_flag] {
+        assert_eq!(
+            recorded_rows(rrd, "/fluents/verb"),
+            steps + 1,
+            "{}",
+            rrd.display()
+        );
+    }
+}

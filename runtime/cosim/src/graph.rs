@@ -222,7 +222,7 @@ impl Graph {
         let mut run = file.run;
         run.scenario = base.join(&run.scenario);
         run.verb = run.verb.map(|v| base.join(v));
-        if !(run.step_timeout_s > 0.0) {
+        if run.step_timeout_s.is_nan() || run.step_timeout_s <= 0.0 {
             return Err(bad("`run.step_timeout_s` must be positive".into()));
         }
         let mut nodes = file.nodes;
@@ -295,11 +295,13 @@ impl Graph {
                 let topic = self.input_topic(name, port);
                 match publishers.get(&topic) {
                     Some((_, p)) if *p == port => {}
-                    Some((other, p)) => return Err(format!(
+                    Some((other, p)) => {
+                        return Err(format!(
                         "node `{name}` reads {} from `{topic}`, but `{other}` publishes {} there",
                         port.name(),
                         p.name()
-                    )),
+                    ))
+                    }
                     // A viewer shows what there is; everything else needs all its inputs.
                     None if node.kind == NodeKind::Viewer => {}
                     None => {
