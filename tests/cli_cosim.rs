@@ -405,3 +405,61 @@ fn a_viewer_node_and_rerun_on_run_record_every_step() {
         );
     }
 }
+
+#[test]
+fn a_hand_started_node_that_dies_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = repo().join("worlds/scenarios/2d/go/01.toml");
+    let graph = dir.path().join("remote.toml");
+    std::fs::write(
+        &graph,
+        format!(
+            r#"[run]
+scenario = "{}"
+seed = 5
+step_timeout_s = 5
+startup_timeout_s = 20
+[nodes.environment]
+kind = "environment"
+[nodes.extractor]
+kind = "extractor"
+[nodes.tracker]
+kind = "tracker"
+[nodes.planner]
+kind = "planner"
+plugin = "builtin:uct"
+settings = {{ iterations = "200000" }}
+"#,
+            scenario.display()
+        ),
+    )
+    .unwrap();
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let g = graph.to_str().unwrap();
+    let coordinator = enact()
+        .args(["run", g, "--transport", "zenoh", "--listen", &endpoint])
+        .args(["--external", "planner", "--run-id", "handmade"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(1));
+    let node = enact()
+        .args(["node", g, "--name", "planner", "--run", "handmade"])
+        .args(["--transport", "zenoh", "--connect", &endpoint])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(4));
+    kill(node.id() as i32);
+    let o = wait_with_limit(coordinator, Duration::from_secs(60));
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    // Killed while searching, or (on a loaded machine) before it had loaded its plugins.
+    assert!(
+        err.contains("node `planner` has not sent its")
+            || err.contains("nodes never became ready: `planner`"),
+        "{err}"
+    );
+}

@@ -18,6 +18,8 @@ pub struct RunArgs<'a> {
     pub listen: Option<String>,
     /// Nodes started by hand.
     pub external: Vec<String>,
+    /// The run's id.
+    pub run_id: Option<String>,
     /// Print the execution as JSON.
     pub json: bool,
     /// Save the execution (JSON) here.
@@ -51,7 +53,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         &RunOptions {
             transport: args.transport,
             program,
-            run_id: None,
+            run_id: args.run_id.clone(),
             zenoh_listen: args.listen.clone(),
             external: args.external.clone(),
             rerun: args.rerun.clone(),

@@ -264,6 +264,9 @@ enum Command {
         /// Do not start this node: it is started by hand with `enact node` (repeatable).
         #[arg(long, value_name = "NODE")]
         external: Vec<String>,
+        /// The run's id, which hand-started nodes need (default: a fresh one, logged with -v).
+        #[arg(long, value_name = "ID")]
+        run_id: Option<String>,
         /// Print the whole execution as JSON.
         #[arg(long)]
         json: bool,
@@ -472,6 +475,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             seed,
             listen,
             external,
+            run_id,
             json,
             save,
             rerun,
@@ -481,6 +485,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             seed,
             listen,
             external,
+            run_id,
             json,
             save: save.as_deref(),
             rerun: rerun.sink()?,

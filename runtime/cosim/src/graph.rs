@@ -134,6 +134,13 @@ pub struct RunSettings {
     /// Longest any step may take before the run gives up naming the silent nodes (seconds).
     #[serde(default = "default_step_timeout")]
     pub step_timeout_s: f64,
+    /// Longest the nodes may take to load their plugins and say they are ready (seconds).
+    #[serde(default = "default_startup_timeout")]
+    pub startup_timeout_s: f64,
+}
+
+fn default_startup_timeout() -> f64 {
+    300.0
 }
 
 fn default_horizon() -> u32 {
@@ -222,8 +229,13 @@ impl Graph {
         let mut run = file.run;
         run.scenario = base.join(&run.scenario);
         run.verb = run.verb.map(|v| base.join(v));
-        if run.step_timeout_s.is_nan() || run.step_timeout_s <= 0.0 {
-            return Err(bad("`run.step_timeout_s` must be positive".into()));
+        for (name, value) in [
+            ("step_timeout_s", run.step_timeout_s),
+            ("startup_timeout_s", run.startup_timeout_s),
+        ] {
+            if value.is_nan() || value <= 0.0 {
+                return Err(bad(format!("`run.{name}` must be positive")));
+            }
         }
         let mut nodes = file.nodes;
         for (name, node) in nodes.iter_mut() {

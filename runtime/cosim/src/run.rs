@@ -226,7 +226,7 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
     // Everyone ready, then go.
     let mut ready = BTreeSet::new();
     let started = Instant::now();
-    let startup = Duration::from_secs(300);
+    let startup = Duration::from_secs_f64(graph.run.startup_timeout_s);
     let mut early: Vec<(usize, Vec<u8>)> = Vec::new();
     while ready.len() < graph.nodes.len() {
         match mailbox.recv(Duration::from_millis(100))? {
@@ -313,10 +313,23 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
         }
         if last_progress.elapsed() > step_timeout {
             let _ = control.send(&Control::Stop);
+            let waiting = match trace.awaited(has_teacher) {
+                Some((step, port)) => {
+                    let node = graph
+                        .nodes
+                        .iter()
+                        .find(|(_, n)| n.kind.outputs().contains(&port))
+                        .map_or("?", |(name, _)| name.as_str());
+                    format!(
+                        "node `{node}` has not sent its {} for step {step}",
+                        port.name()
+                    )
+                }
+                None => "every message is in".to_string(),
+            };
             return Err(CosimError::Protocol(format!(
-                "no message for {:.0} s after step {}; the run stopped",
-                step_timeout.as_secs_f64(),
-                trace.complete_steps()
+                "no message for {:.0} s: {waiting}; the run stopped",
+                step_timeout.as_secs_f64()
             )));
         }
     };

@@ -146,6 +146,29 @@ impl TraceBuilder {
         self.label
     }
 
+    /// The first message the run still waits for: its step and port (`None` once complete).
+    pub fn awaited(&self, has_teacher: bool) -> Option<(u32, Port)> {
+        let mut k = 0;
+        loop {
+            if !self.states.contains_key(&k) {
+                return Some((k, Port::State));
+            }
+            if !self.fluents.contains_key(&k) {
+                return Some((k, Port::Fluents));
+            }
+            if !self.stages.contains_key(&k) {
+                return Some((k, Port::Stage));
+            }
+            match self.actions.get(&k) {
+                None => return Some((k, Port::Action)),
+                Some(None) if has_teacher && self.label.is_none() => return Some((k, Port::Label)),
+                Some(None) => return None,
+                Some(Some(_)) if !self.plans.contains_key(&k) => return Some((k, Port::Plan)),
+                Some(Some(_)) => k += 1,
+            }
+        }
+    }
+
     /// The most recent step whose messages are all in.
     pub fn complete_steps(&self) -> u32 {
         let mut k = 0;
