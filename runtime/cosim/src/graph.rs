@@ -384,3 +384,90 @@ impl PluginSource {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = r#"
+[run]
+scenario = "s.toml"
+[nodes.env]
+kind = "environment"
+[nodes.ex]
+kind = "extractor"
+[nodes.tr]
+kind = "tracker"
+[nodes.pl]
+kind = "planner"
+"#;
+
+    fn parse(text: &str) -> Result<Graph, String> {
+        Graph::parse(Path::new("dir/g.toml"), text).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn defaults_connect_the_four_required_nodes() {
+        let g = parse(BASE).unwrap();
+        assert_eq!(g.run.scenario, Path::new("dir/s.toml"));
+        assert_eq!(g.run.horizon, 30);
+        assert_eq!(g.input_topic("pl", Port::Stage), "stage");
+        assert_eq!(g.published_topic(Port::Fluents).as_deref(), Some("fluents"));
+    }
+
+    #[test]
+    fn renamed_topics_must_still_meet() {
+        let renamed = BASE.replace(
+            "kind = \"extractor\"",
+            "kind = \"extractor\"\noutputs = { fluents = \"true-fluents\" }",
+        );
+        let err = parse(&renamed).unwrap_err();
+        assert!(
+            err.contains("dir/g.toml") && err.contains("`fluents`, which no node publishes"),
+            "{err}"
+        );
+        let both = renamed
+            .replace(
+                "kind = \"tracker\"",
+                "kind = \"tracker\"\ninputs = { fluents = \"true-fluents\" }",
+            )
+            .replace(
+                "kind = \"planner\"",
+                "kind = \"planner\"\ninputs = { fluents = \"true-fluents\" }",
+            );
+        assert!(parse(&both).is_ok());
+    }
+
+    #[test]
+    fn mistakes_are_named() {
+        let two = format!("{BASE}[nodes.env2]\nkind = \"environment\"\n");
+        assert!(parse(&two)
+            .unwrap_err()
+            .contains("topic `state` has two publishers"));
+        let crossed = BASE.replace(
+            "kind = \"tracker\"",
+            "kind = \"tracker\"\ninputs = { fluents = \"state\" }",
+        );
+        assert!(parse(&crossed)
+            .unwrap_err()
+            .contains("reads fluents from `state`"));
+        let no_port = BASE.replace(
+            "kind = \"tracker\"",
+            "kind = \"tracker\"\ninputs = { plan = \"x\" }",
+        );
+        assert!(parse(&no_port).unwrap_err().contains("has no port `plan`"));
+        let missing = BASE.replace("[nodes.pl]\nkind = \"planner\"\n", "");
+        assert!(parse(&missing).unwrap_err().contains("no node publishes"));
+        let bad_name = format!("{BASE}[nodes.\"a b\"]\nkind = \"teacher\"\n");
+        assert!(parse(&bad_name).unwrap_err().contains("node name `a b`"));
+        let sink = BASE.replace("kind = \"planner\"", "kind = \"planner\"\nsink = \"spawn\"");
+        assert!(parse(&sink)
+            .unwrap_err()
+            .contains("only a viewer has a `sink`"));
+        let zero = BASE.replace(
+            "scenario = \"s.toml\"",
+            "scenario = \"s.toml\"\nstep_timeout_s = 0",
+        );
+        assert!(parse(&zero).unwrap_err().contains("must be positive"));
+    }
+}
