@@ -251,30 +251,47 @@ fn a_worker_killed_mid_experiment_changes_nothing() {
     let mut args = EXPERIMENT.to_vec();
     args.push(spread.to_str().unwrap());
     args.extend(["--workers", "2", "--listen", &endpoint]);
-    let child = enact()
+    let mut child = enact()
         .args(&args)
         .env("RUST_LOG", "enact_cosim=info")
+        .env("NO_COLOR", "1")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
+    // The coordinator's log, read as it comes: kill a worker only once both have work.
+    let log = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
+    let reader = {
+        let (log, stderr) = (log.clone(), child.stderr.take().unwrap());
+        std::thread::spawn(move || {
+            use std::io::BufRead;
+            for line in std::io::BufReader::new(stderr)
+                .lines()
+                .map_while(Result::ok)
+            {
+                log.lock().unwrap().push_str(&(line + "\n"));
+            }
+        })
+    };
     let pattern = format!("worker --connect {endpoint}");
     let start = Instant::now();
-    while pids_matching(&pattern).len() < 2 {
+    while log.lock().unwrap().matches("assigned").count() < 2 {
+        let so_far = log.lock().unwrap().clone();
         assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "workers never started"
+            start.elapsed() < Duration::from_secs(120),
+            "no work handed out: {so_far}"
         );
         std::thread::sleep(Duration::from_millis(50));
     }
-    std::thread::sleep(Duration::from_millis(1500));
+    std::thread::sleep(Duration::from_millis(500));
     kill(pids_matching(&pattern)[0]);
     let o = wait_with_limit(child, Duration::from_secs(600));
-    let err = String::from_utf8_lossy(&o.stderr);
+    reader.join().unwrap();
+    let err = log.lock().unwrap().clone();
     assert!(o.status.success(), "{err}");
     assert!(
-        err.contains("worker left"),
-        "the coordinator saw the worker go: {err}"
+        err.contains("worker left; re-issuing its trajectory"),
+        "the coordinator re-issued the killed worker's trajectory: {err}"
     );
 
     let (a, b) = (rows(&alone), rows(&spread));

@@ -235,7 +235,7 @@ pub fn run(
                 .congestion_control(zenoh::qos::CongestionControl::Block)
                 .wait()
                 .map_err(zerr("assigning a job"))?;
-            tracing::debug!(%worker, job, "assigned");
+            tracing::info!(%worker, job, "assigned");
             queue.pop_front();
             idle.remove(&worker);
             busy.insert(worker, job);
