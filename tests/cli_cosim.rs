@@ -118,19 +118,18 @@ fn wait_with_limit(mut child: Child, limit: Duration) -> Output {
     child.wait_with_output().unwrap()
 }
 
-#[test]
-fn killing_a_node_stops_the_run_with_an_error_naming_it() {
-    let dir = tempfile::tempdir().unwrap();
-    // A slow planner (many simulations per decision), so the run is still going when killed.
+/// A go graph whose UCT planner runs many simulations per decision (seconds a step), with
+/// `run_extra` lines in its `[run]` table.
+fn slow_graph(dir: &Path, run_extra: &str) -> PathBuf {
     let scenario = repo().join("worlds/scenarios/2d/go/01.toml");
-    let graph = dir.path().join("slow.toml");
+    let graph = dir.join("slow.toml");
     std::fs::write(
         &graph,
         format!(
             r#"[run]
 scenario = "{}"
 seed = 5
-step_timeout_s = 600
+{run_extra}
 [nodes.environment]
 kind = "environment"
 [nodes.extractor]
@@ -146,6 +145,14 @@ settings = {{ iterations = "200000" }}
         ),
     )
     .unwrap();
+    graph
+}
+
+#[test]
+fn killing_a_node_stops_the_run_with_an_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    // A slow planner (many simulations per decision), so the run is still going when killed.
+    let graph = slow_graph(dir.path(), "step_timeout_s = 600");
     for transport in ["iceoryx2", "zenoh"] {
         let child = enact()
             .args(["run", graph.to_str().unwrap(), "--transport", transport])
@@ -426,31 +433,7 @@ fn a_viewer_node_and_rerun_on_run_record_every_step() {
 #[test]
 fn a_hand_started_node_that_dies_is_named() {
     let dir = tempfile::tempdir().unwrap();
-    let scenario = repo().join("worlds/scenarios/2d/go/01.toml");
-    let graph = dir.path().join("remote.toml");
-    std::fs::write(
-        &graph,
-        format!(
-            r#"[run]
-scenario = "{}"
-seed = 5
-step_timeout_s = 5
-startup_timeout_s = 20
-[nodes.environment]
-kind = "environment"
-[nodes.extractor]
-kind = "extractor"
-[nodes.tracker]
-kind = "tracker"
-[nodes.planner]
-kind = "planner"
-plugin = "builtin:uct"
-settings = {{ iterations = "200000" }}
-"#,
-            scenario.display()
-        ),
-    )
-    .unwrap();
+    let graph = slow_graph(dir.path(), "step_timeout_s = 5\nstartup_timeout_s = 20");
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
     let g = graph.to_str().unwrap();
     let coordinator = enact()
@@ -461,7 +444,7 @@ settings = {{ iterations = "200000" }}
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_secs(1));
-    let node = enact()
+    let mut node = enact()
         .args(["node", g, "--name", "planner", "--run", "handmade"])
         .args(["--transport", "zenoh", "--connect", &endpoint])
         .stdout(Stdio::null())
@@ -470,6 +453,7 @@ settings = {{ iterations = "200000" }}
         .unwrap();
     std::thread::sleep(Duration::from_secs(4));
     kill(node.id() as i32);
+    let _ = node.wait();
     let o = wait_with_limit(coordinator, Duration::from_secs(60));
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);

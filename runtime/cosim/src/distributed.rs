@@ -79,16 +79,7 @@ impl Drop for LocalWorkers {
     fn drop(&mut self) {
         let until = Instant::now() + Duration::from_secs(5);
         for child in &mut self.children {
-            while Instant::now() < until {
-                if let Ok(Some(_)) = child.try_wait() {
-                    break;
-                }
-                std::thread::sleep(Duration::from_millis(20));
-            }
-            if let Ok(None) = child.try_wait() {
-                let _ = child.kill();
-            }
-            let _ = child.wait();
+            crate::run::stop_child(child, until);
         }
     }
 }

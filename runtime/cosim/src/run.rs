@@ -97,18 +97,7 @@ impl Nodes {
         let until = Instant::now() + grace;
         for (_, worker) in std::mem::take(&mut self.workers) {
             match worker {
-                Worker::Process(mut child) => {
-                    while Instant::now() < until {
-                        if let Ok(Some(_)) = child.try_wait() {
-                            break;
-                        }
-                        std::thread::sleep(Duration::from_millis(20));
-                    }
-                    if let Ok(None) = child.try_wait() {
-                        let _ = child.kill();
-                    }
-                    let _ = child.wait();
-                }
+                Worker::Process(mut child) => stop_child(&mut child, until),
                 Worker::Thread(handle) => {
                     // Threads stop on `Stop`, or at their own patience limit.
                     while Instant::now() < until && !handle.is_finished() {
@@ -128,6 +117,20 @@ impl Drop for Nodes {
     fn drop(&mut self) {
         self.stop(Duration::from_secs(2));
     }
+}
+
+/// Waits for a child process to exit until `until`, then kills it.
+pub(crate) fn stop_child(child: &mut Child, until: Instant) {
+    while Instant::now() < until {
+        if let Ok(Some(_)) = child.try_wait() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    if let Ok(None) = child.try_wait() {
+        let _ = child.kill();
+    }
+    let _ = child.wait();
 }
 
 fn describe_exit(status: std::process::ExitStatus) -> String {
