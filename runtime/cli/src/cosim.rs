@@ -78,12 +78,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         graph.nodes.len()
     );
     for s in &execution.steps {
-        let phi = s.heuristic.map_or("∞".to_string(), |h| h.to_string());
         println!(
-            "step {:>2}: {:<14} Φ={phi:<2} {:<10} planning {:>8.1} ms",
-            s.step,
-            s.action,
-            s.outcome.to_string(),
+            "{} planning {:>8.1} ms",
+            crate::execute::step_summary(s),
             s.planning_ms
         );
     }

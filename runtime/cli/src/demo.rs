@@ -133,12 +133,9 @@ fn carry_out(engine: &EngineChoice, saved_go: &str) -> Result<()> {
         &mut |_| {},
     )?;
     for s in &execution.steps {
-        let phi = s.heuristic.map_or("∞".to_string(), |h| h.to_string());
         println!(
-            "  step {:>2}: {:<14} Φ={phi:<2} {:<10} {}",
-            s.step,
-            s.action,
-            s.outcome.to_string(),
+            "  {} {}",
+            crate::execute::step_summary(s),
             s.relational.join(", ")
         );
     }

@@ -134,12 +134,9 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
         execution.start_fluents.join(", ")
     );
     for s in &execution.steps {
-        let phi = s.heuristic.map_or("∞".to_string(), |h| h.to_string());
         println!(
-            "step {:>2}: {:<14} Φ={phi:<2} {:<10} planning {:>8.1} ms, {:>6} {}",
-            s.step,
-            s.action,
-            s.outcome.to_string(),
+            "{} planning {:>8.1} ms, {:>6} {}",
+            step_summary(s),
             s.planning_ms,
             s.expanded,
             if is_astar { "expanded" } else { "simulations" }
@@ -152,6 +149,17 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
     );
     println!("{}", execution.outcome);
     Ok(())
+}
+
+/// One step as every command prints it: number, action, Φ and outcome, in aligned columns.
+pub fn step_summary(s: &enact_exec::StepRecord) -> String {
+    let phi = s.heuristic.map_or("∞".to_string(), |h| h.to_string());
+    format!(
+        "step {:>2}: {:<14} Φ={phi:<2} {:<10}",
+        s.step,
+        s.action,
+        s.outcome.to_string()
+    )
 }
 
 /// Runs Algorithm 2 once, with the world, the relations and the planner linked natively
