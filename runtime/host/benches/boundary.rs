@@ -135,7 +135,7 @@ fn boundary(c: &mut Criterion) {
     let mut track = c.benchmark_group("track");
     track.throughput(Throughput::Elements(observations.len() as u64));
     track.bench_function(BenchmarkId::new("native", native.state_count()), |b| {
-        b.iter(|| black_box(track_native(&native, &observations)))
+        b.iter(|| black_box(track_native(&native, &packed, stride)))
     });
     track.bench_function(
         BenchmarkId::new("wasm_one_call", native.state_count()),
@@ -159,7 +159,7 @@ fn boundary(c: &mut Criterion) {
     };
     let n = observations.len() as f64;
     let t_native = time(&mut || {
-        black_box(track_native(&native, &observations));
+        black_box(track_native(&native, &packed, stride));
     });
     let t_one = time(&mut || {
         black_box(learner.run(verb, &packed, stride).expect("run"));
@@ -179,10 +179,12 @@ fn boundary(c: &mut Criterion) {
     );
 }
 
-fn track_native(machine: &Machine, observations: &[BitSet]) -> enact_vfsm::Outcome {
+/// What the component's `verb.run` does, natively: each observation arrives as its words and is
+/// made a set before the tracker advances (the component's identity translation).
+fn track_native(machine: &Machine, packed: &[u64], stride: u32) -> enact_vfsm::Outcome {
     let mut t = Tracker::start(machine, MatchMode::AllMatching);
-    for o in observations {
-        t.advance(o);
+    for words in packed.chunks(stride as usize) {
+        t.advance(&BitSet::from_words(words));
     }
     t.outcome()
 }

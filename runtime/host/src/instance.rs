@@ -40,6 +40,10 @@ impl Runtime {
     pub fn new() -> Result<Runtime, HostError> {
         let mut config = Config::new();
         config.wasm_component_model(true).epoch_interruption(true);
+        // `perf record` can name the plugins' functions once wasmtime writes /tmp/perf-PID.map.
+        if std::env::var_os("ENACT_WASM_PERFMAP").is_some() {
+            config.profiler(wasmtime::ProfilingStrategy::PerfMap);
+        }
         let engine = Engine::new(&config).map_err(engine_error)?;
         let mut linker: Linker<HostState> = Linker::new(&engine);
         wasmtime_wasi::p2::add_to_linker_sync(&mut linker).map_err(engine_error)?;

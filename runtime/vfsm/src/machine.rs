@@ -108,6 +108,140 @@ pub struct Machine {
     distance: Vec<u32>,
     /// For each entry state of a phase above 0: the states reachable from it.
     commit_scope: HashMap<StateId, BitSet>,
+    /// The same edges laid out for tracking.
+    scan: EdgeScan,
+}
+
+/// The edges laid out for the tracking loop: one flat array of fixed-width labels per machine.
+///
+/// Tracking spends most of its time testing edge labels against the observation. With each label
+/// a `SmallVec` behind a `Vec` per state, every test branches on inline-or-heap and chases a
+/// pointer; compiled to wasm by Cranelift, that loop ran 2.5× slower than native. Fixed-width
+/// labels in one array make the test a few word operations the compiler can unroll.
+#[derive(Clone, Debug, Default)]
+struct EdgeScan {
+    /// The edges of state `s` are `start[s]..start[s + 1]`.
+    start: Vec<u32>,
+    /// Words per label: 1, 2, 4, or the longest label's width beyond that.
+    width: usize,
+    /// `width` words per edge, zero-padded.
+    labels: Vec<u64>,
+    /// The target of each edge.
+    targets: Vec<StateId>,
+}
+
+impl EdgeScan {
+    fn new(edges: &[Vec<(BitSet, StateId)>]) -> EdgeScan {
+        let widest = edges
+            .iter()
+            .flatten()
+            .map(|(label, _)| label.words().len())
+            .max()
+            .unwrap_or(0);
+        let width = match widest {
+            0 | 1 => 1,
+            2 => 2,
+            3 | 4 => 4,
+            n => n,
+        };
+        let count = edges.iter().map(Vec::len).sum::<usize>();
+        let mut scan = EdgeScan {
+            start: Vec::with_capacity(edges.len() + 1),
+            width,
+            labels: Vec::with_capacity(count * width),
+            targets: Vec::with_capacity(count),
+        };
+        scan.start.push(0);
+        for out in edges {
+            for (label, to) in out {
+                let words = label.words();
+                scan.labels.extend_from_slice(words);
+                scan.labels
+                    .extend(std::iter::repeat_n(0, width - words.len()));
+                scan.targets.push(*to);
+            }
+            scan.start.push(scan.targets.len() as u32);
+        }
+        scan
+    }
+
+    /// Pushes the target of every edge of `state` whose label is a subset of the canonical set
+    /// with words `observed`.
+    #[inline]
+    fn push_matching(&self, state: StateId, observed: &[u64], next: &mut ActiveSet) {
+        let (lo, hi) = (
+            self.start[state as usize] as usize,
+            self.start[state as usize + 1] as usize,
+        );
+        let labels = &self.labels[lo * self.width..hi * self.width];
+        let targets = &self.targets[lo..hi];
+        match self.width {
+            1 => push_fixed::<1>(labels, targets, observed, next),
+            2 => push_fixed::<2>(labels, targets, observed, next),
+            4 => push_fixed::<4>(labels, targets, observed, next),
+            width => {
+                for (label, &to) in labels.chunks_exact(width).zip(targets) {
+                    // Observed words beyond the label's are irrelevant; missing ones are zero.
+                    let inside = label
+                        .iter()
+                        .enumerate()
+                        .all(|(i, w)| w & !observed.get(i).copied().unwrap_or(0) == 0);
+                    if inside {
+                        next.push(to);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Edges tested per block in [`push_fixed`].
+const BLOCK: usize = 8;
+
+/// [`EdgeScan::push_matching`] for labels of exactly `N` words.
+///
+/// Edges are tested in blocks of [`BLOCK`] without a branch, giving a bitmask of matches; only the
+/// (rare) matches branch. The per-iteration overhead a wasm engine adds to each loop (the
+/// deadline check, the address arithmetic) is then paid per block, not per edge. Out of line on
+/// purpose: inlined into the large `step_into`, Cranelift (the wasm compiler) kept this loop's
+/// pointers on the stack.
+#[inline(never)]
+fn push_fixed<const N: usize>(
+    labels: &[u64],
+    targets: &[StateId],
+    observed: &[u64],
+    next: &mut ActiveSet,
+) {
+    let mut seen = [0u64; N];
+    for (slot, word) in seen.iter_mut().zip(observed) {
+        *slot = *word;
+    }
+    let outside = |label: &[u64]| {
+        let mut outside = 0;
+        for i in 0..N {
+            outside |= label[i] & !seen[i];
+        }
+        outside
+    };
+    let blocks = labels
+        .chunks_exact(N * BLOCK)
+        .zip(targets.chunks_exact(BLOCK));
+    for (labels, targets) in blocks {
+        let mut hits = 0u32;
+        for (j, label) in labels.chunks_exact(N).enumerate() {
+            hits |= u32::from(outside(label) == 0) << j;
+        }
+        while hits != 0 {
+            next.push(targets[hits.trailing_zeros() as usize % BLOCK]);
+            hits &= hits - 1;
+        }
+    }
+    let done = targets.len() / BLOCK * BLOCK;
+    for (label, &to) in labels[done * N..].chunks_exact(N).zip(&targets[done..]) {
+        if outside(label) == 0 {
+            next.push(to);
+        }
+    }
 }
 
 const UNREACHABLE: u32 = u32::MAX;
@@ -187,12 +321,14 @@ impl MachineBuilder {
         for &s in &starts {
             states[s as usize].entry = true;
         }
+        let scan = EdgeScan::new(&edges);
         let mut machine = Machine {
             states,
             edges,
             starts,
             distance: Vec::new(),
             commit_scope: HashMap::new(),
+            scan,
         };
         machine.distance = machine.compute_distances();
         machine.commit_scope = machine.compute_commit_scopes();
@@ -315,13 +451,7 @@ impl Machine {
             }
             let out = &self.edges[s as usize];
             match mode {
-                MatchMode::AllMatching => {
-                    for (label, to) in out {
-                        if label.is_subset(observed) {
-                            next.push(*to);
-                        }
-                    }
-                }
+                MatchMode::AllMatching => self.scan.push_matching(s, observed.words(), next),
                 MatchMode::MostSpecific => {
                     let best = out
                         .iter()

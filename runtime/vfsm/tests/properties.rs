@@ -289,3 +289,77 @@ proptest! {
         }
     }
 }
+
+/// A single-track machine of `n` stage states (state 0 the start) with the given edges.
+fn machine_with_edges(n: u32, edges: &[(u32, BitSet, u32)]) -> Machine {
+    let mut b = enact_vfsm::MachineBuilder::new();
+    for s in 0..n {
+        b.add_state(enact_vfsm::StateInfo {
+            kind: if s == 0 {
+                StateKind::Start
+            } else {
+                StateKind::Stage
+            },
+            track: 0,
+            phase: 0,
+            entry: false,
+        });
+    }
+    for (from, label, to) in edges {
+        b.add_edge(from % n, label.clone(), to % n);
+    }
+    b.finish().expect("a well-formed machine")
+}
+
+/// Labels and observations over up to `max` propositions: 1 to 7 words, so that every label
+/// width of the tracking layout (1, 2, 4 and wider) is exercised.
+fn wide_set(max: u32) -> impl Strategy<Value = BitSet> {
+    proptest::collection::btree_set(0..max, 0..6).prop_map(BitSet::from_indices)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(CASES))]
+
+    /// Tracking follows exactly the edges whose label the observation contains (vfsm.md, "the
+    /// tracker"), whatever the labels' widths and however many edges a state has.
+    #[test]
+    fn a_step_follows_exactly_the_contained_labels(
+        max in prop_oneof![Just(64u32), Just(128), Just(256), Just(448)],
+        observed in wide_set(448),
+        edges in proptest::collection::vec((0u32..3, wide_set(448), any::<bool>(), 0u32..3), 0..60),
+        active in proptest::collection::btree_set(0u32..3, 1..3),
+    ) {
+        let clip = |s: &BitSet| BitSet::from_indices(s.iter().filter(|&i| i < max));
+        let observed = clip(&observed);
+        // Half the labels are cut down to the observation, so that many edges match.
+        let edges: Vec<_> = edges
+            .iter()
+            .map(|(f, l, inside, t)| {
+                let label = if *inside {
+                    BitSet::from_indices(l.iter().filter(|&i| observed.contains(i)).chain(observed.iter().take(1)))
+                } else {
+                    clip(l)
+                };
+                (*f, label, *t)
+            })
+            .collect();
+        let m = machine_with_edges(3, &edges);
+        let active: Vec<u32> = active.into_iter().collect();
+        let mut expected: Vec<u32> = active
+            .iter()
+            .flat_map(|&s| {
+                let start = (s == 0).then_some(0);
+                let moves = m
+                    .edges_from(s)
+                    .iter()
+                    .filter(|(label, _)| label.is_subset(&observed))
+                    .map(|&(_, to)| to);
+                start.into_iter().chain(moves).collect::<Vec<_>>()
+            })
+            .collect();
+        expected.sort_unstable();
+        expected.dedup();
+        let got = m.step(&active, &observed, MatchMode::AllMatching);
+        prop_assert_eq!(got.as_slice(), expected.as_slice());
+    }
+}
