@@ -28,6 +28,7 @@ fn main() {
     let plugins = repo.join("plugins");
     for watched in [
         "plugins/Cargo.toml",
+        "plugins/.cargo/config.toml",
         "plugins/Cargo.lock",
         "plugins/sdk",
         "plugins/verb-learner",
@@ -65,7 +66,10 @@ fn main() {
     ])
     .arg(plugins.join("Cargo.toml"))
     .arg("--target-dir")
-    .arg(&wasm_target);
+    .arg(&wasm_target)
+    // Cargo reads configuration from the working folder up: `plugins/.cargo/config.toml` holds
+    // the components' compiler flags.
+    .current_dir(&plugins);
     // The outer build's settings are for the host, not for wasm.
     for var in [
         "CARGO_ENCODED_RUSTFLAGS",

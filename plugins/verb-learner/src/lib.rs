@@ -176,7 +176,7 @@ impl GuestVerb for VerbState {
         let mut tracker = model.tracker();
         if stride > 0 {
             for words in states.chunks(stride as usize) {
-                tracker.advance(&self.translate(words));
+                tracker.observe(&self.translate(words));
             }
         }
         outcome(tracker.outcome())

@@ -184,7 +184,7 @@ fn boundary(c: &mut Criterion) {
 fn track_native(machine: &Machine, packed: &[u64], stride: u32) -> enact_vfsm::Outcome {
     let mut t = Tracker::start(machine, MatchMode::AllMatching);
     for words in packed.chunks(stride as usize) {
-        t.advance(&BitSet::from_words(words));
+        t.observe(&BitSet::from_words(words));
     }
     t.outcome()
 }

@@ -36,11 +36,35 @@ impl BitSet {
     /// A set from its 64-bit words (bit `i % 64` of word `i / 64`), as it crosses the plugin
     /// boundary; trailing zero words are dropped.
     pub fn from_words(words: &[u64]) -> Self {
-        let mut set = BitSet {
-            words: words.iter().copied().collect(),
-        };
-        set.trim();
-        set
+        let len = words
+            .iter()
+            .rposition(|&w| w != 0)
+            .map_or(0, |last| last + 1);
+        BitSet {
+            words: inline_or_copied(&words[..len]),
+        }
+    }
+
+    /// Makes `self` equal to `other`, reusing its storage. Called once per observation by the
+    /// tracker.
+    pub fn assign(&mut self, other: &BitSet) {
+        if other.words.len() <= 2 {
+            self.words = inline_or_copied(&other.words);
+        } else {
+            self.words.clone_from(&other.words);
+        }
+    }
+
+    /// Whether two sets are equal, word by word (the derived `==` calls `memcmp`, a function
+    /// call that costs more than the comparison inside wasm).
+    #[inline]
+    pub fn same_as(&self, other: &BitSet) -> bool {
+        self.words.len() == other.words.len()
+            && self
+                .words
+                .iter()
+                .zip(other.words.iter())
+                .all(|(a, b)| a == b)
     }
 
     /// The 64-bit words, without trailing zero words.
@@ -140,6 +164,19 @@ impl BitSet {
         while self.words.last() == Some(&0) {
             self.words.pop();
         }
+    }
+}
+
+/// The words, stored inline without a copy loop when they fit. Sets of up to 128 propositions
+/// are built once per observation; inside wasm a general slice copy is a call to the engine's
+/// `memory.copy`, which costs more than the whole set.
+#[inline]
+fn inline_or_copied(words: &[u64]) -> Words {
+    match *words {
+        [] => Words::new(),
+        [a] => Words::from_buf_and_len([a, 0], 1),
+        [a, b] => Words::from_buf([a, b]),
+        _ => Words::from_slice(words),
     }
 }
 

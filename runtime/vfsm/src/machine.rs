@@ -27,6 +27,7 @@ use crate::bitset::BitSet;
 use serde::{Deserialize, Serialize};
 use smallvec::SmallVec;
 use std::collections::{HashMap, VecDeque};
+use wide::u64x2;
 
 /// A state's index in its machine.
 pub type StateId = u32;
@@ -117,7 +118,7 @@ pub struct Machine {
 /// Tracking spends most of its time testing edge labels against the observation. With each label
 /// a `SmallVec` behind a `Vec` per state, every test branches on inline-or-heap and chases a
 /// pointer; compiled to wasm by Cranelift, that loop ran 2.5× slower than native. Fixed-width
-/// labels in one array make the test a few word operations the compiler can unroll.
+/// labels in one array are tested [`BLOCK`] at a time with vector operations.
 #[derive(Clone, Debug, Default)]
 struct EdgeScan {
     /// The edges of state `s` are `start[s]..start[s + 1]`.
@@ -195,42 +196,47 @@ impl EdgeScan {
     }
 }
 
+/// The targets of the matching edges with the largest label ([`MatchMode::MostSpecific`]).
+#[inline(never)]
+fn push_most_specific(out: &[(BitSet, StateId)], observed: &BitSet, next: &mut ActiveSet) {
+    let best = out
+        .iter()
+        .filter(|(l, _)| l.is_subset(observed))
+        .map(|(l, _)| l.len())
+        .max();
+    if let Some(best) = best {
+        for (label, to) in out {
+            if label.len() == best && label.is_subset(observed) {
+                next.push(*to);
+            }
+        }
+    }
+}
+
 /// Edges tested per block in [`push_fixed`].
 const BLOCK: usize = 8;
 
-/// [`EdgeScan::push_matching`] for labels of exactly `N` words.
+/// [`EdgeScan::push_matching`] for labels of exactly `N` words (1, 2 or 4).
 ///
-/// Edges are tested in blocks of [`BLOCK`] without a branch, giving a bitmask of matches; only the
-/// (rare) matches branch. The per-iteration overhead a wasm engine adds to each loop (the
-/// deadline check, the address arithmetic) is then paid per block, not per edge. Out of line on
-/// purpose: inlined into the large `step_into`, Cranelift (the wasm compiler) kept this loop's
-/// pointers on the stack.
-#[inline(never)]
+/// Edges are tested a block of [`BLOCK`] at a time without a branch, two words per 128-bit
+/// operation (SSE2 natively, simd128 in wasm), giving a bitmask of matches; only the (rare)
+/// matches branch. The per-iteration overhead a wasm engine adds to each loop (the deadline
+/// check, the address arithmetic) is then paid per block, not per edge. The few edges after
+/// the last whole block are tested one by one: a whole block for them costs more than that.
+#[inline]
 fn push_fixed<const N: usize>(
     labels: &[u64],
     targets: &[StateId],
     observed: &[u64],
     next: &mut ActiveSet,
 ) {
-    let mut seen = [0u64; N];
-    for (slot, word) in seen.iter_mut().zip(observed) {
-        *slot = *word;
-    }
-    let outside = |label: &[u64]| {
-        let mut outside = 0;
-        for i in 0..N {
-            outside |= label[i] & !seen[i];
-        }
-        outside
-    };
+    // Word by word: a slice copy would be a `memory.copy` call inside wasm.
+    let seen: [u64; N] = std::array::from_fn(|i| observed.get(i).copied().unwrap_or(0));
     let blocks = labels
         .chunks_exact(N * BLOCK)
         .zip(targets.chunks_exact(BLOCK));
     for (labels, targets) in blocks {
-        let mut hits = 0u32;
-        for (j, label) in labels.chunks_exact(N).enumerate() {
-            hits |= u32::from(outside(label) == 0) << j;
-        }
+        let mut hits = block_hits::<N>(labels, &seen);
         while hits != 0 {
             next.push(targets[hits.trailing_zeros() as usize % BLOCK]);
             hits &= hits - 1;
@@ -238,10 +244,45 @@ fn push_fixed<const N: usize>(
     }
     let done = targets.len() / BLOCK * BLOCK;
     for (label, &to) in labels[done * N..].chunks_exact(N).zip(&targets[done..]) {
-        if outside(label) == 0 {
+        if label.iter().zip(&seen).all(|(l, s)| l & !s == 0) {
             next.push(to);
         }
     }
+}
+
+/// Bit `j` set iff label `j` of the block (`N` words each) lies inside `seen`.
+#[inline(always)]
+fn block_hits<const N: usize>(labels: &[u64], seen: &[u64; N]) -> u32 {
+    let pair = |i: usize| u64x2::new([labels[i], labels[i + 1]]);
+    let zero = u64x2::ZERO;
+    let mut hits = 0u32;
+    match N {
+        1 => {
+            // Two labels per vector.
+            let outside = u64x2::splat(!seen[0]);
+            for k in 0..BLOCK / 2 {
+                let inside = (pair(2 * k) & outside).simd_eq(zero).to_bitmask();
+                hits |= inside << (2 * k);
+            }
+        }
+        2 => {
+            let outside = u64x2::new([!seen[0], !seen[1 % N]]);
+            for j in 0..BLOCK {
+                let inside = (pair(2 * j) & outside).simd_eq(zero).to_bitmask();
+                hits |= u32::from(inside == 0b11) << j;
+            }
+        }
+        _ => {
+            let low = u64x2::new([!seen[0], !seen[1 % N]]);
+            let high = u64x2::new([!seen[2 % N], !seen[3 % N]]);
+            for j in 0..BLOCK {
+                let bits = (pair(4 * j) & low) | (pair(4 * j + 2) & high);
+                let inside = bits.simd_eq(zero).to_bitmask();
+                hits |= u32::from(inside == 0b11) << j;
+            }
+        }
+    }
+    hits
 }
 
 const UNREACHABLE: u32 = u32::MAX;
@@ -452,20 +493,7 @@ impl Machine {
             let out = &self.edges[s as usize];
             match mode {
                 MatchMode::AllMatching => self.scan.push_matching(s, observed.words(), next),
-                MatchMode::MostSpecific => {
-                    let best = out
-                        .iter()
-                        .filter(|(l, _)| l.is_subset(observed))
-                        .map(|(l, _)| l.len())
-                        .max();
-                    if let Some(best) = best {
-                        for (label, to) in out {
-                            if label.len() == best && label.is_subset(observed) {
-                                next.push(*to);
-                            }
-                        }
-                    }
-                }
+                MatchMode::MostSpecific => push_most_specific(out, observed, next),
             }
         }
         next.sort_unstable();
@@ -475,7 +503,10 @@ impl Machine {
         }
     }
 
-    /// Drops, per track, the states that the latest active entry cannot reach.
+    /// Drops, per track, the states that the latest active entry cannot reach. Out of line: it
+    /// runs only for concatenations, and inlined it made `step_into` too large for Cranelift
+    /// (the wasm compiler) to keep the common path in registers.
+    #[inline(never)]
     fn commit(&self, next: &mut ActiveSet) {
         for track in 0..self.starts.len() as u16 {
             let latest = next
@@ -559,7 +590,7 @@ impl Machine {
     pub fn run<'a>(&self, trace: impl IntoIterator<Item = &'a BitSet>, mode: MatchMode) -> Outcome {
         let mut tracker = Tracker::start(self, mode);
         for observed in trace {
-            tracker.advance(observed);
+            tracker.observe(observed);
         }
         tracker.outcome()
     }
@@ -798,16 +829,26 @@ impl<'m> Tracker<'m> {
 
     /// Observes one relational state.
     pub fn advance(&mut self, observed: &BitSet) -> Outcome {
-        if self.last.as_ref() != Some(observed) {
+        self.observe(observed);
+        self.outcome()
+    }
+
+    /// Observes one relational state without computing the outcome (for callers that need
+    /// only the last one).
+    pub fn observe(&mut self, observed: &BitSet) {
+        if !self
+            .last
+            .as_ref()
+            .is_some_and(|last| last.same_as(observed))
+        {
             self.machine
                 .step_into(&self.active, observed, self.mode, &mut self.scratch);
             std::mem::swap(&mut self.active, &mut self.scratch);
             match &mut self.last {
-                Some(last) => last.clone_from(observed),
+                Some(last) => last.assign(observed),
                 None => self.last = Some(observed.clone()),
             }
         }
-        self.outcome()
     }
 
     /// The outcome so far.
