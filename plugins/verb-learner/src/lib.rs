@@ -41,10 +41,20 @@ impl VerbState {
 
     fn translate(&self, words: &[u64]) -> BitSet {
         let declared = self.declared.borrow();
-        // Word for word when no bit can lie beyond the declared propositions.
-        if self.identity.get() && words.len() <= declared.len() / 64 {
+        if self.word_for_word(words.len(), &declared) {
             return BitSet::from_words(words);
         }
+        Self::renumbered(words, &declared)
+    }
+
+    /// Whether sets of `len` words can be taken word for word: the host's numbering is the
+    /// model's and no bit can lie beyond the declared propositions.
+    fn word_for_word(&self, len: usize, declared: &[u32]) -> bool {
+        self.identity.get() && len <= declared.len() / 64
+    }
+
+    /// The model's set for a set in the host's numbering; undeclared indices are dropped.
+    fn renumbered(words: &[u64], declared: &[u32]) -> BitSet {
         index_set::iter(words)
             .filter_map(|i| declared.get(i as usize).copied())
             .collect()
@@ -175,8 +185,13 @@ impl GuestVerb for VerbState {
         let model = self.model.borrow();
         let mut tracker = model.tracker();
         if stride > 0 {
-            for words in states.chunks(stride as usize) {
-                tracker.observe(&self.translate(words));
+            // Decided once for the whole trace: this loop is the hot path of tracking.
+            let declared = self.declared.borrow();
+            let chunks = states.chunks(stride as usize);
+            if self.word_for_word(stride as usize, &declared) {
+                chunks.for_each(|words| tracker.observe(&BitSet::from_words(words)));
+            } else {
+                chunks.for_each(|words| tracker.observe(&Self::renumbered(words, &declared)));
             }
         }
         outcome(tracker.outcome())

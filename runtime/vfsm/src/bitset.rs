@@ -35,6 +35,7 @@ impl BitSet {
 
     /// A set from its 64-bit words (bit `i % 64` of word `i / 64`), as it crosses the plugin
     /// boundary; trailing zero words are dropped.
+    #[inline]
     pub fn from_words(words: &[u64]) -> Self {
         let len = words
             .iter()
@@ -47,6 +48,7 @@ impl BitSet {
 
     /// Makes `self` equal to `other`, reusing its storage. Called once per observation by the
     /// tracker.
+    #[inline]
     pub fn assign(&mut self, other: &BitSet) {
         if other.words.len() <= 2 {
             self.words = inline_or_copied(&other.words);

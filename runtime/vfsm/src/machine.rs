@@ -118,7 +118,7 @@ pub struct Machine {
 /// Tracking spends most of its time testing edge labels against the observation. With each label
 /// a `SmallVec` behind a `Vec` per state, every test branches on inline-or-heap and chases a
 /// pointer; compiled to wasm by Cranelift, that loop ran 2.5× slower than native. Fixed-width
-/// labels in one array are tested [`BLOCK`] at a time with vector operations.
+/// labels in one array are tested a block at a time with vector operations.
 #[derive(Clone, Debug, Default)]
 struct EdgeScan {
     /// The edges of state `s` are `start[s]..start[s + 1]`.
@@ -213,16 +213,15 @@ fn push_most_specific(out: &[(BitSet, StateId)], observed: &BitSet, next: &mut A
     }
 }
 
-/// Edges tested per block in [`push_fixed`].
-const BLOCK: usize = 8;
-
 /// [`EdgeScan::push_matching`] for labels of exactly `N` words (1, 2 or 4).
 ///
-/// Edges are tested a block of [`BLOCK`] at a time without a branch, two words per 128-bit
-/// operation (SSE2 natively, simd128 in wasm), giving a bitmask of matches; only the (rare)
-/// matches branch. The per-iteration overhead a wasm engine adds to each loop (the deadline
-/// check, the address arithmetic) is then paid per block, not per edge. The few edges after
-/// the last whole block are tested one by one: a whole block for them costs more than that.
+/// Edges are tested a block at a time without a branch, two words per 128-bit operation (SSE2
+/// natively, simd128 in wasm), giving a bitmask of matches; only the (rare) matches branch. The
+/// per-iteration overhead a wasm engine adds to each loop (the deadline check, the address
+/// arithmetic) is then paid per block, not per edge. Blocks of 8 cover long edge lists (a
+/// start state may have hundreds), then one block of 4, and the last few edges are tested one
+/// by one: a whole block for them costs more than that. (Blocks of 16 or 32 made the wasm build
+/// a little faster and the native one slower.)
 #[inline]
 fn push_fixed<const N: usize>(
     labels: &[u64],
@@ -232,17 +231,15 @@ fn push_fixed<const N: usize>(
 ) {
     // Word by word: a slice copy would be a `memory.copy` call inside wasm.
     let seen: [u64; N] = std::array::from_fn(|i| observed.get(i).copied().unwrap_or(0));
-    let blocks = labels
-        .chunks_exact(N * BLOCK)
-        .zip(targets.chunks_exact(BLOCK));
-    for (labels, targets) in blocks {
-        let mut hits = block_hits::<N>(labels, &seen);
-        while hits != 0 {
-            next.push(targets[hits.trailing_zeros() as usize % BLOCK]);
-            hits &= hits - 1;
-        }
+    let mut done = 0;
+    done = push_blocks::<N, 8>(labels, targets, done, &seen, next);
+    if let (Some(block), Some(Ok(to))) = (
+        labels.get(done * N..(done + 4) * N),
+        targets.get(done..done + 4).map(<&[StateId; 4]>::try_from),
+    ) {
+        push_hits(block_hits::<N, 4>(block, &seen), to, next);
+        done += 4;
     }
-    let done = targets.len() / BLOCK * BLOCK;
     for (label, &to) in labels[done * N..].chunks_exact(N).zip(&targets[done..]) {
         if label.iter().zip(&seen).all(|(l, s)| l & !s == 0) {
             next.push(to);
@@ -250,9 +247,41 @@ fn push_fixed<const N: usize>(
     }
 }
 
-/// Bit `j` set iff label `j` of the block (`N` words each) lies inside `seen`.
+/// Tests the edges from `done` on in whole blocks of `B`; returns the first edge not tested.
 #[inline(always)]
-fn block_hits<const N: usize>(labels: &[u64], seen: &[u64; N]) -> u32 {
+fn push_blocks<const N: usize, const B: usize>(
+    labels: &[u64],
+    targets: &[StateId],
+    done: usize,
+    seen: &[u64; N],
+    next: &mut ActiveSet,
+) -> usize {
+    let (Some(labels), Some(targets)) = (labels.get(done * N..), targets.get(done..)) else {
+        return done;
+    };
+    let blocks = labels.chunks_exact(N * B).zip(targets.chunks_exact(B));
+    let mut tested = done;
+    for (labels, targets) in blocks {
+        if let Ok(targets) = <&[StateId; B]>::try_from(targets) {
+            push_hits(block_hits::<N, B>(labels, seen), targets, next);
+        }
+        tested += B;
+    }
+    tested
+}
+
+/// Pushes `targets[j]` for every bit `j` of `hits` (`B` bits at most).
+#[inline(always)]
+fn push_hits<const B: usize>(mut hits: u32, targets: &[StateId; B], next: &mut ActiveSet) {
+    while hits != 0 {
+        next.push(targets[hits.trailing_zeros() as usize % B]);
+        hits &= hits - 1;
+    }
+}
+
+/// Bit `j` set iff label `j` of the block (`B` labels of `N` words each) lies inside `seen`.
+#[inline(always)]
+fn block_hits<const N: usize, const B: usize>(labels: &[u64], seen: &[u64; N]) -> u32 {
     let pair = |i: usize| u64x2::new([labels[i], labels[i + 1]]);
     let zero = u64x2::ZERO;
     let mut hits = 0u32;
@@ -260,14 +289,14 @@ fn block_hits<const N: usize>(labels: &[u64], seen: &[u64; N]) -> u32 {
         1 => {
             // Two labels per vector.
             let outside = u64x2::splat(!seen[0]);
-            for k in 0..BLOCK / 2 {
+            for k in 0..B / 2 {
                 let inside = (pair(2 * k) & outside).simd_eq(zero).to_bitmask();
                 hits |= inside << (2 * k);
             }
         }
         2 => {
             let outside = u64x2::new([!seen[0], !seen[1 % N]]);
-            for j in 0..BLOCK {
+            for j in 0..B {
                 let inside = (pair(2 * j) & outside).simd_eq(zero).to_bitmask();
                 hits |= u32::from(inside == 0b11) << j;
             }
@@ -275,7 +304,7 @@ fn block_hits<const N: usize>(labels: &[u64], seen: &[u64; N]) -> u32 {
         _ => {
             let low = u64x2::new([!seen[0], !seen[1 % N]]);
             let high = u64x2::new([!seen[2 % N], !seen[3 % N]]);
-            for j in 0..BLOCK {
+            for j in 0..B {
                 let bits = (pair(4 * j) & low) | (pair(4 * j + 2) & high);
                 let inside = bits.simd_eq(zero).to_bitmask();
                 hits |= u32::from(inside == 0b11) << j;
@@ -835,6 +864,7 @@ impl<'m> Tracker<'m> {
 
     /// Observes one relational state without computing the outcome (for callers that need
     /// only the last one).
+    #[inline]
     pub fn observe(&mut self, observed: &BitSet) {
         if !self
             .last
