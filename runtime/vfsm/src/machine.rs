@@ -166,33 +166,20 @@ impl EdgeScan {
         scan
     }
 
-    /// Pushes the target of every edge of `state` whose label is a subset of the canonical set
-    /// with words `observed`.
-    #[inline]
-    fn push_matching(&self, state: StateId, observed: &[u64], next: &mut ActiveSet) {
-        let (lo, hi) = (
-            self.start[state as usize] as usize,
-            self.start[state as usize + 1] as usize,
-        );
-        let labels = &self.labels[lo * self.width..hi * self.width];
-        let targets = &self.targets[lo..hi];
-        match self.width {
-            1 => push_fixed::<1>(labels, targets, observed, next),
-            2 => push_fixed::<2>(labels, targets, observed, next),
-            4 => push_fixed::<4>(labels, targets, observed, next),
-            width => {
-                for (label, &to) in labels.chunks_exact(width).zip(targets) {
-                    // Observed words beyond the label's are irrelevant; missing ones are zero.
-                    let inside = label
-                        .iter()
-                        .enumerate()
-                        .all(|(i, w)| w & !observed.get(i).copied().unwrap_or(0) == 0);
-                    if inside {
-                        next.push(to);
-                    }
-                }
-            }
-        }
+    /// The labels (`width` words each) and targets of the edges of `state`.
+    #[inline(always)]
+    fn edges(&self, state: StateId) -> (&[u64], &[StateId]) {
+        let s = state as usize;
+        let (lo, hi) = match self.start.get(s..s + 2) {
+            Some(&[lo, hi]) => (lo as usize, hi as usize),
+            _ => (0, 0),
+        };
+        (
+            self.labels
+                .get(lo * self.width..hi * self.width)
+                .unwrap_or(&[]),
+            self.targets.get(lo..hi).unwrap_or(&[]),
+        )
     }
 }
 
@@ -213,7 +200,8 @@ fn push_most_specific(out: &[(BitSet, StateId)], observed: &BitSet, next: &mut A
     }
 }
 
-/// [`EdgeScan::push_matching`] for labels of exactly `N` words (1, 2 or 4).
+/// Pushes the targets of the edges whose label (exactly `N` words: 1, 2 or 4) lies inside
+/// `seen`.
 ///
 /// Edges are tested a block at a time without a branch, two words per 128-bit operation (SSE2
 /// natively, simd128 in wasm), giving a bitmask of matches; only the (rare) matches branch. The
@@ -226,22 +214,20 @@ fn push_most_specific(out: &[(BitSet, StateId)], observed: &BitSet, next: &mut A
 fn push_fixed<const N: usize>(
     labels: &[u64],
     targets: &[StateId],
-    observed: &[u64],
+    seen: &[u64; N],
     next: &mut ActiveSet,
 ) {
-    // Word by word: a slice copy would be a `memory.copy` call inside wasm.
-    let seen: [u64; N] = std::array::from_fn(|i| observed.get(i).copied().unwrap_or(0));
     let mut done = 0;
-    done = push_blocks::<N, 8>(labels, targets, done, &seen, next);
+    done = push_blocks::<N, 8>(labels, targets, done, seen, next);
     if let (Some(block), Some(Ok(to))) = (
         labels.get(done * N..(done + 4) * N),
         targets.get(done..done + 4).map(<&[StateId; 4]>::try_from),
     ) {
-        push_hits(block_hits::<N, 4>(block, &seen), to, next);
+        push_hits(block_hits::<N, 4>(block, seen), to, next);
         done += 4;
     }
     for (label, &to) in labels[done * N..].chunks_exact(N).zip(&targets[done..]) {
-        if label.iter().zip(&seen).all(|(l, s)| l & !s == 0) {
+        if label.iter().zip(seen).all(|(l, s)| l & !s == 0) {
             next.push(to);
         }
     }
@@ -514,21 +500,72 @@ impl Machine {
         next: &mut ActiveSet,
     ) {
         next.clear();
-        for &s in active {
-            let info = self.states[s as usize];
-            if info.entry || matches!(info.kind, StateKind::Accepting | StateKind::Violation) {
-                next.push(s);
-            }
-            let out = &self.edges[s as usize];
-            match mode {
-                MatchMode::AllMatching => self.scan.push_matching(s, observed.words(), next),
-                MatchMode::MostSpecific => push_most_specific(out, observed, next),
-            }
+        // Dispatched once per step, not per state, so that each loop is compiled for one label
+        // width.
+        match (mode, self.scan.width) {
+            (MatchMode::AllMatching, 1) => self.follow_all::<1>(active, observed.words(), next),
+            (MatchMode::AllMatching, 2) => self.follow_all::<2>(active, observed.words(), next),
+            (MatchMode::AllMatching, 4) => self.follow_all::<4>(active, observed.words(), next),
+            _ => self.follow_any_width(active, observed, mode, next),
         }
         next.sort_unstable();
         next.dedup();
         if !self.commit_scope.is_empty() {
             self.commit(next);
+        }
+    }
+
+    /// Whether `state` stays active whatever is observed: entries and absorbing states.
+    #[inline(always)]
+    fn stays(&self, state: StateId) -> bool {
+        self.states.get(state as usize).is_some_and(|info| {
+            info.entry || matches!(info.kind, StateKind::Accepting | StateKind::Violation)
+        })
+    }
+
+    /// [`MatchMode::AllMatching`] for labels of `N` words.
+    #[inline(always)]
+    fn follow_all<const N: usize>(
+        &self,
+        active: &[StateId],
+        observed: &[u64],
+        next: &mut ActiveSet,
+    ) {
+        // Word by word: a slice copy would be a `memory.copy` call inside wasm.
+        let seen: [u64; N] = std::array::from_fn(|i| observed.get(i).copied().unwrap_or(0));
+        for &s in active {
+            if self.stays(s) {
+                next.push(s);
+            }
+            let (labels, targets) = self.scan.edges(s);
+            push_fixed::<N>(labels, targets, &seen, next);
+        }
+    }
+
+    /// Either mode, for labels of any width: the general path, off the hot one.
+    #[inline(never)]
+    fn follow_any_width(
+        &self,
+        active: &[StateId],
+        observed: &BitSet,
+        mode: MatchMode,
+        next: &mut ActiveSet,
+    ) {
+        for &s in active {
+            if self.stays(s) {
+                next.push(s);
+            }
+            let out = &self.edges[s as usize];
+            match mode {
+                MatchMode::AllMatching => {
+                    for (label, to) in out {
+                        if label.is_subset(observed) {
+                            next.push(*to);
+                        }
+                    }
+                }
+                MatchMode::MostSpecific => push_most_specific(out, observed, next),
+            }
         }
     }
 
@@ -864,7 +901,7 @@ impl<'m> Tracker<'m> {
 
     /// Observes one relational state without computing the outcome (for callers that need
     /// only the last one).
-    #[inline]
+    #[inline(always)]
     pub fn observe(&mut self, observed: &BitSet) {
         if !self
             .last

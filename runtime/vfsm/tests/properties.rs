@@ -326,7 +326,7 @@ proptest! {
     fn a_step_follows_exactly_the_contained_labels(
         max in prop_oneof![Just(64u32), Just(128), Just(256), Just(448)],
         observed in wide_set(448),
-        edges in proptest::collection::vec((0u32..3, wide_set(448), any::<bool>(), 0u32..3), 0..60),
+        edges in proptest::collection::vec((0u32..3, wide_set(448), any::<bool>(), 0u32..3), 0..120),
         active in proptest::collection::btree_set(0u32..3, 1..3),
     ) {
         let clip = |s: &BitSet| BitSet::from_indices(s.iter().filter(|&i| i < max));
