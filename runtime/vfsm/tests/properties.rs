@@ -311,10 +311,10 @@ fn machine_with_edges(n: u32, edges: &[(u32, BitSet, u32)]) -> Machine {
     b.finish().expect("a well-formed machine")
 }
 
-/// Labels and observations over up to `max` propositions: 1 to 7 words, so that every label
-/// width of the tracking layout (1, 2, 4 and wider) is exercised.
-fn wide_set(max: u32) -> impl Strategy<Value = BitSet> {
-    proptest::collection::btree_set(0..max, 0..6).prop_map(BitSet::from_indices)
+/// Labels and observations over `max` propositions: 1 to 7 words, so that every label width of
+/// the tracking layout (1, 2, 4 and wider) is exercised.
+fn wide_set(max: u32, size: std::ops::Range<usize>) -> impl Strategy<Value = BitSet> {
+    proptest::collection::btree_set(0..max, size).prop_map(BitSet::from_indices)
 }
 
 proptest! {
@@ -324,26 +324,36 @@ proptest! {
     /// tracker"), whatever the labels' widths and however many edges a state has.
     #[test]
     fn a_step_follows_exactly_the_contained_labels(
-        max in prop_oneof![Just(64u32), Just(128), Just(256), Just(448)],
-        observed in wide_set(448),
-        edges in proptest::collection::vec((0u32..3, wide_set(448), any::<bool>(), 0u32..3), 0..120),
+        (observed, edges) in prop_oneof![Just(64u32), Just(128), Just(256), Just(448)]
+            .prop_flat_map(|max| (
+                wide_set(max, 0..12),
+                proptest::collection::vec(
+                    (0u32..3, wide_set(max, 0..6), any::<Option<u16>>(), 0u32..64),
+                    0..120,
+                ),
+            )),
         active in proptest::collection::btree_set(0u32..3, 1..3),
     ) {
-        let clip = |s: &BitSet| BitSet::from_indices(s.iter().filter(|&i| i < max));
-        let observed = clip(&observed);
-        // Half the labels are cut down to the observation, so that many edges match.
+        // Some labels are subsets of the observation (a bit mask picks its members), so that
+        // many edges match, in every position of a block.
         let edges: Vec<_> = edges
             .iter()
-            .map(|(f, l, inside, t)| {
-                let label = if *inside {
-                    BitSet::from_indices(l.iter().filter(|&i| observed.contains(i)).chain(observed.iter().take(1)))
-                } else {
-                    clip(l)
+            .map(|(from, label, pick, to)| {
+                let label = match pick {
+                    Some(mask) => BitSet::from_indices(
+                        observed
+                            .iter()
+                            .enumerate()
+                            .filter(|(k, _)| mask >> k & 1 == 1)
+                            .map(|(_, i)| i),
+                    ),
+                    None => label.clone(),
                 };
-                (*f, label, *t)
+                (*from, label, *to)
             })
             .collect();
-        let m = machine_with_edges(3, &edges);
+        // Many targets, so that a dropped edge shows in the next active set.
+        let m = machine_with_edges(64, &edges);
         let active: Vec<u32> = active.into_iter().collect();
         let mut expected: Vec<u32> = active
             .iter()
