@@ -6,7 +6,9 @@
 //! - `call/verb_step_256_bits`: one `verb.step` call with a 256-bit observed set.
 //! - `track/*`: tracking throughput on a machine of about 1,000 states, natively and inside the
 //!   verb-learner component (the whole observation stream in one `verb.run` call, and one
-//!   `verb.step` call per observation). At the end the ratios are printed.
+//!   `verb.step` call per observation). The native side does what `verb.run` does inside the
+//!   component: it makes each observation a set from its words, then the tracker observes it.
+//!   At the end the ratios are printed (best of 30 runs each).
 //!
 //! Run with `cargo bench -p enact-host --bench boundary`.
 
@@ -147,26 +149,32 @@ fn boundary(c: &mut Criterion) {
     );
     track.finish();
 
-    // Ratios from a direct measurement (criterion reports each figure, not their ratio).
+    // Ratios from a direct measurement (criterion reports each figure, not their ratio). The
+    // three are interleaved, round after round, so that a slow spell of a shared machine hits
+    // them alike; each keeps its best round.
     let time = |f: &mut dyn FnMut()| {
-        let mut best = Duration::MAX;
-        for _ in 0..30 {
-            let t = Instant::now();
-            f();
-            best = best.min(t.elapsed());
-        }
-        best.as_secs_f64()
+        let t = Instant::now();
+        f();
+        t.elapsed()
     };
+    let (mut t_native, mut t_one, mut t_each) = (Duration::MAX, Duration::MAX, Duration::MAX);
+    for _ in 0..60 {
+        t_native = t_native.min(time(&mut || {
+            black_box(track_native(&native, &packed, stride));
+        }));
+        t_one = t_one.min(time(&mut || {
+            black_box(learner.run(verb, &packed, stride).expect("run"));
+        }));
+        t_each = t_each.min(time(&mut || {
+            black_box(track_per_step(&mut learner, verb, &words));
+        }));
+    }
+    let (t_native, t_one, t_each) = (
+        t_native.as_secs_f64(),
+        t_one.as_secs_f64(),
+        t_each.as_secs_f64(),
+    );
     let n = observations.len() as f64;
-    let t_native = time(&mut || {
-        black_box(track_native(&native, &packed, stride));
-    });
-    let t_one = time(&mut || {
-        black_box(learner.run(verb, &packed, stride).expect("run"));
-    });
-    let t_each = time(&mut || {
-        black_box(track_per_step(&mut learner, verb, &words));
-    });
     println!(
         "tracking a {}-state machine, {} observations: native {:.0} ns/advance; wasm one call {:.0} ns/advance ({:.2}x native); wasm one call per step {:.0} ns/advance ({:.1}x native)",
         native.state_count(),
