@@ -506,6 +506,15 @@ impl Machine {
             (MatchMode::AllMatching, 1) => self.follow_all::<1>(active, observed.words(), next),
             (MatchMode::AllMatching, 2) => self.follow_all::<2>(active, observed.words(), next),
             (MatchMode::AllMatching, 4) => self.follow_all::<4>(active, observed.words(), next),
+            (MatchMode::MostSpecific, 1) => {
+                self.follow_most_specific::<1>(active, observed.words(), next)
+            }
+            (MatchMode::MostSpecific, 2) => {
+                self.follow_most_specific::<2>(active, observed.words(), next)
+            }
+            (MatchMode::MostSpecific, 4) => {
+                self.follow_most_specific::<4>(active, observed.words(), next)
+            }
             _ => self.follow_any_width(active, observed, mode, next),
         }
         next.sort_unstable();
@@ -539,6 +548,34 @@ impl Machine {
             }
             let (labels, targets) = self.scan.edges(s);
             push_fixed::<N>(labels, targets, &seen, next);
+        }
+    }
+
+    /// [`MatchMode::MostSpecific`] for labels of `N` words: per state, the matching edges with
+    /// the most propositions.
+    #[inline(never)]
+    fn follow_most_specific<const N: usize>(
+        &self,
+        active: &[StateId],
+        observed: &[u64],
+        next: &mut ActiveSet,
+    ) {
+        let seen: [u64; N] = std::array::from_fn(|i| observed.get(i).copied().unwrap_or(0));
+        let inside = |label: &[u64]| label.iter().zip(&seen).all(|(l, s)| l & !s == 0);
+        let size = |label: &[u64]| label.iter().map(|w| w.count_ones()).sum::<u32>();
+        for &s in active {
+            if self.stays(s) {
+                next.push(s);
+            }
+            let (labels, targets) = self.scan.edges(s);
+            let best = labels.chunks_exact(N).filter(|l| inside(l)).map(size).max();
+            if let Some(best) = best {
+                for (label, &to) in labels.chunks_exact(N).zip(targets) {
+                    if inside(label) && size(label) == best {
+                        next.push(to);
+                    }
+                }
+            }
         }
     }
 

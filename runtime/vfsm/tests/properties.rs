@@ -321,7 +321,8 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(CASES))]
 
     /// Tracking follows exactly the edges whose label the observation contains (vfsm.md, "the
-    /// tracker"), whatever the labels' widths and however many edges a state has.
+    /// tracker"), or in the most-specific mode the largest of them, whatever the labels' widths
+    /// and however many edges a state has.
     #[test]
     fn a_step_follows_exactly_the_contained_labels(
         (observed, edges) in prop_oneof![Just(64u32), Just(128), Just(256), Just(448)]
@@ -370,6 +371,30 @@ proptest! {
         expected.sort_unstable();
         expected.dedup();
         let got = m.step(&active, &observed, MatchMode::AllMatching);
+        prop_assert_eq!(got.as_slice(), expected.as_slice());
+
+        // The original implementation's mode: per state, only the matching edges with the
+        // largest label.
+        let mut expected: Vec<u32> = active
+            .iter()
+            .flat_map(|&s| {
+                let start = (s == 0).then_some(0);
+                let matching: Vec<_> = m
+                    .edges_from(s)
+                    .iter()
+                    .filter(|(label, _)| label.is_subset(&observed))
+                    .collect();
+                let best = matching.iter().map(|(label, _)| label.len()).max();
+                let moves = matching
+                    .into_iter()
+                    .filter(|(label, _)| Some(label.len()) == best)
+                    .map(|&(_, to)| to);
+                start.into_iter().chain(moves).collect::<Vec<_>>()
+            })
+            .collect();
+        expected.sort_unstable();
+        expected.dedup();
+        let got = m.step(&active, &observed, MatchMode::MostSpecific);
         prop_assert_eq!(got.as_slice(), expected.as_slice());
     }
 }
