@@ -356,45 +356,35 @@ proptest! {
         // Many targets, so that a dropped edge shows in the next active set.
         let m = machine_with_edges(64, &edges);
         let active: Vec<u32> = active.into_iter().collect();
-        let mut expected: Vec<u32> = active
-            .iter()
-            .flat_map(|&s| {
-                let start = (s == 0).then_some(0);
-                let moves = m
-                    .edges_from(s)
-                    .iter()
-                    .filter(|(label, _)| label.is_subset(&observed))
-                    .map(|&(_, to)| to);
-                start.into_iter().chain(moves).collect::<Vec<_>>()
-            })
-            .collect();
-        expected.sort_unstable();
-        expected.dedup();
-        let got = m.step(&active, &observed, MatchMode::AllMatching);
-        prop_assert_eq!(got.as_slice(), expected.as_slice());
-
-        // The original implementation's mode: per state, only the matching edges with the
-        // largest label.
-        let mut expected: Vec<u32> = active
-            .iter()
-            .flat_map(|&s| {
-                let start = (s == 0).then_some(0);
-                let matching: Vec<_> = m
-                    .edges_from(s)
-                    .iter()
-                    .filter(|(label, _)| label.is_subset(&observed))
-                    .collect();
-                let best = matching.iter().map(|(label, _)| label.len()).max();
-                let moves = matching
-                    .into_iter()
-                    .filter(|(label, _)| Some(label.len()) == best)
-                    .map(|&(_, to)| to);
-                start.into_iter().chain(moves).collect::<Vec<_>>()
-            })
-            .collect();
-        expected.sort_unstable();
-        expected.dedup();
-        let got = m.step(&active, &observed, MatchMode::MostSpecific);
-        prop_assert_eq!(got.as_slice(), expected.as_slice());
+        // The definition: the start stays; each state follows its matching edges, or in the
+        // original implementation's mode only those with the largest label.
+        let expected = |mode: MatchMode| {
+            let mut next: Vec<u32> = active
+                .iter()
+                .flat_map(|&s| {
+                    let matching: Vec<_> = m
+                        .edges_from(s)
+                        .iter()
+                        .filter(|(label, _)| label.is_subset(&observed))
+                        .collect();
+                    let best = matching.iter().map(|(label, _)| label.len()).max();
+                    let moves = matching
+                        .into_iter()
+                        .filter(move |(label, _)| {
+                            mode == MatchMode::AllMatching || Some(label.len()) == best
+                        })
+                        .map(|&(_, to)| to);
+                    (s == 0).then_some(0).into_iter().chain(moves).collect::<Vec<_>>()
+                })
+                .collect();
+            next.sort_unstable();
+            next.dedup();
+            next
+        };
+        for mode in [MatchMode::AllMatching, MatchMode::MostSpecific] {
+            let got = m.step(&active, &observed, mode);
+            let want = expected(mode);
+            prop_assert_eq!(got.as_slice(), want.as_slice(), "{:?}", mode);
+        }
     }
 }
