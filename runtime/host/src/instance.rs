@@ -39,9 +39,7 @@ impl Runtime {
     /// simulator for policy learners.
     pub fn new() -> Result<Runtime, HostError> {
         let mut config = Config::new();
-        config
-            .wasm_component_model(true)
-            .epoch_interruption(std::env::var_os("NOEPOCH").is_none());
+        config.wasm_component_model(true).epoch_interruption(true);
         // `perf record` can name the plugins' functions once wasmtime writes /tmp/perf-PID.map.
         if std::env::var_os("ENACT_WASM_PERFMAP").is_some() {
             config.profiler(wasmtime::ProfilingStrategy::PerfMap);
