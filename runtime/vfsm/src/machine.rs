@@ -123,7 +123,8 @@ pub struct Machine {
 struct EdgeScan {
     /// The edges of state `s` are `start[s]..start[s + 1]`.
     start: Vec<u32>,
-    /// Words per label: 1, 2, 4, or the longest label's width beyond that.
+    /// Words per label: 1, 2, 4, or the longest label's width beyond that (then the arrays are
+    /// empty).
     width: usize,
     /// `width` words per edge, zero-padded.
     labels: Vec<u64>,
@@ -145,6 +146,13 @@ impl EdgeScan {
             3 | 4 => 4,
             n => n,
         };
+        if width > 4 {
+            // Wider labels take the general path, which reads the machine's own edges.
+            return EdgeScan {
+                width,
+                ..EdgeScan::default()
+            };
+        }
         let count = edges.iter().map(Vec::len).sum::<usize>();
         let mut scan = EdgeScan {
             start: Vec::with_capacity(edges.len() + 1),
