@@ -235,7 +235,7 @@ fn push_fixed<const N: usize>(
         done += 4;
     }
     for (label, &to) in labels[done * N..].chunks_exact(N).zip(&targets[done..]) {
-        if label.iter().zip(seen).all(|(l, s)| l & !s == 0) {
+        if inside(label, seen) {
             next.push(to);
         }
     }
@@ -262,6 +262,12 @@ fn push_blocks<const N: usize, const B: usize>(
         tested += B;
     }
     tested
+}
+
+/// Whether `label` (its words) lies inside `seen`.
+#[inline(always)]
+fn inside(label: &[u64], seen: &[u64]) -> bool {
+    label.iter().zip(seen).all(|(l, s)| l & !s == 0)
 }
 
 /// Pushes `targets[j]` for every bit `j` of `hits` (`B` bits at most).
@@ -540,13 +546,15 @@ impl Machine {
         })
     }
 
-    /// [`MatchMode::AllMatching`] for labels of `N` words.
+    /// Follows the edges of every active state whose labels are `N` words wide: the states that
+    /// stay, then what `follow` pushes for the state's edges.
     #[inline(always)]
-    fn follow_all<const N: usize>(
+    fn follow_fixed<const N: usize>(
         &self,
         active: &[StateId],
         observed: &[u64],
         next: &mut ActiveSet,
+        follow: impl Fn(&[u64], &[StateId], &[u64; N], &mut ActiveSet),
     ) {
         // Word by word: a slice copy would be a `memory.copy` call inside wasm.
         let seen: [u64; N] = std::array::from_fn(|i| observed.get(i).copied().unwrap_or(0));
@@ -555,8 +563,19 @@ impl Machine {
                 next.push(s);
             }
             let (labels, targets) = self.scan.edges(s);
-            push_fixed::<N>(labels, targets, &seen, next);
+            follow(labels, targets, &seen, next);
         }
+    }
+
+    /// [`MatchMode::AllMatching`] for labels of `N` words.
+    #[inline(always)]
+    fn follow_all<const N: usize>(
+        &self,
+        active: &[StateId],
+        observed: &[u64],
+        next: &mut ActiveSet,
+    ) {
+        self.follow_fixed::<N>(active, observed, next, push_fixed::<N>);
     }
 
     /// [`MatchMode::MostSpecific`] for labels of `N` words: per state, the matching edges with
@@ -568,23 +587,20 @@ impl Machine {
         observed: &[u64],
         next: &mut ActiveSet,
     ) {
-        let seen: [u64; N] = std::array::from_fn(|i| observed.get(i).copied().unwrap_or(0));
-        let inside = |label: &[u64]| label.iter().zip(&seen).all(|(l, s)| l & !s == 0);
         let size = |label: &[u64]| label.iter().map(|w| w.count_ones()).sum::<u32>();
-        for &s in active {
-            if self.stays(s) {
-                next.push(s);
-            }
-            let (labels, targets) = self.scan.edges(s);
-            let best = labels.chunks_exact(N).filter(|l| inside(l)).map(size).max();
-            if let Some(best) = best {
-                for (label, &to) in labels.chunks_exact(N).zip(targets) {
-                    if inside(label) && size(label) == best {
-                        next.push(to);
-                    }
+        self.follow_fixed::<N>(active, observed, next, |labels, targets, seen, next| {
+            let matching = || {
+                labels
+                    .chunks_exact(N)
+                    .zip(targets)
+                    .filter(|(l, _)| inside(l, seen))
+            };
+            if let Some(best) = matching().map(|(l, _)| size(l)).max() {
+                for (_, &to) in matching().filter(|(l, _)| size(l) == best) {
+                    next.push(to);
                 }
             }
-        }
+        });
     }
 
     /// Either mode, for labels of any width: the general path, off the hot one.
