@@ -128,9 +128,16 @@ struct EdgeScan {
     width: usize,
     /// `width` words per edge, zero-padded.
     labels: Vec<u64>,
-    /// The target of each edge.
+    /// The target of each edge; [`PADDING`] for the filler edges.
     targets: Vec<StateId>,
 }
+
+/// The target of the filler edges that round each state's edge list up to a whole number of
+/// blocks of 4: never pushed. Their labels are all ones, so they rarely even match (only an
+/// observation holding every proposition of the label's words), and a match is dropped when its
+/// target is pushed. A few dead edges cost less than the scalar loop over the last 1–3 edges
+/// that they replace: inside wasm every loop iteration pays a deadline check.
+const PADDING: StateId = StateId::MAX;
 
 impl EdgeScan {
     fn new(edges: &[Vec<(BitSet, StateId)>]) -> EdgeScan {
@@ -169,12 +176,17 @@ impl EdgeScan {
                     .extend(std::iter::repeat_n(0, width - words.len()));
                 scan.targets.push(*to);
             }
+            let filler = out.len().next_multiple_of(4) - out.len();
+            scan.labels
+                .extend(std::iter::repeat_n(u64::MAX, filler * width));
+            scan.targets.extend(std::iter::repeat_n(PADDING, filler));
             scan.start.push(scan.targets.len() as u32);
         }
         scan
     }
 
-    /// The labels (`width` words each) and targets of the edges of `state`.
+    /// The labels (`width` words each) and targets of the edges of `state`, with the filler
+    /// edges: a multiple of 4.
     #[inline(always)]
     fn edges(&self, state: StateId) -> (&[u64], &[StateId]) {
         let s = state as usize;
@@ -209,15 +221,14 @@ fn push_most_specific(out: &[(BitSet, StateId)], observed: &BitSet, next: &mut A
 }
 
 /// Pushes the targets of the edges whose label (exactly `N` words: 1, 2 or 4) lies inside
-/// `seen`.
+/// `seen`; the edges come in whole blocks of 4 (with filler, see [`PADDING`]).
 ///
 /// Edges are tested a block at a time without a branch, two words per 128-bit operation (SSE2
 /// natively, simd128 in wasm), giving a bitmask of matches; only the (rare) matches branch. The
 /// per-iteration overhead a wasm engine adds to each loop (the deadline check, the address
 /// arithmetic) is then paid per block, not per edge. Blocks of 8 cover long edge lists (a
-/// start state may have hundreds), then one block of 4, and the last few edges are tested one
-/// by one: a whole block for them costs more than that. (Blocks of 16 or 32 made the wasm build
-/// a little faster and the native one slower.)
+/// start state may have hundreds), then one block of 4 the rest. (Blocks of 16 or 32 made the
+/// wasm build a little faster and the native one slower.)
 #[inline]
 fn push_fixed<const N: usize>(
     labels: &[u64],
@@ -225,36 +236,25 @@ fn push_fixed<const N: usize>(
     seen: &[u64; N],
     next: &mut ActiveSet,
 ) {
-    let mut done = 0;
-    done = push_blocks::<N, 8>(labels, targets, done, seen, next);
+    let done = push_blocks::<N, 8>(labels, targets, seen, next);
     if let (Some(block), Some(Ok(to))) = (
         labels.get(done * N..(done + 4) * N),
         targets.get(done..done + 4).map(<&[StateId; 4]>::try_from),
     ) {
         push_hits(block_hits::<N, 4>(block, seen), to, next);
-        done += 4;
-    }
-    for (label, &to) in labels[done * N..].chunks_exact(N).zip(&targets[done..]) {
-        if inside(label, seen) {
-            next.push(to);
-        }
     }
 }
 
-/// Tests the edges from `done` on in whole blocks of `B`; returns the first edge not tested.
+/// Tests the edges in whole blocks of `B`; returns the first edge not tested.
 #[inline(always)]
 fn push_blocks<const N: usize, const B: usize>(
     labels: &[u64],
     targets: &[StateId],
-    done: usize,
     seen: &[u64; N],
     next: &mut ActiveSet,
 ) -> usize {
-    let (Some(labels), Some(targets)) = (labels.get(done * N..), targets.get(done..)) else {
-        return done;
-    };
     let blocks = labels.chunks_exact(N * B).zip(targets.chunks_exact(B));
-    let mut tested = done;
+    let mut tested = 0;
     for (labels, targets) in blocks {
         if let Ok(targets) = <&[StateId; B]>::try_from(targets) {
             push_hits(block_hits::<N, B>(labels, seen), targets, next);
@@ -274,7 +274,10 @@ fn inside(label: &[u64], seen: &[u64]) -> bool {
 #[inline(always)]
 fn push_hits<const B: usize>(mut hits: u32, targets: &[StateId; B], next: &mut ActiveSet) {
     while hits != 0 {
-        next.push(targets[hits.trailing_zeros() as usize % B]);
+        let to = targets[hits.trailing_zeros() as usize % B];
+        if to != PADDING {
+            next.push(to);
+        }
         hits &= hits - 1;
     }
 }
@@ -346,6 +349,9 @@ impl MachineBuilder {
     /// start state, and the tracks must be numbered from 0 without gaps.
     pub fn finish(self) -> Result<Machine, String> {
         let n = self.states.len();
+        if n >= PADDING as usize {
+            return Err(format!("{n} states are more than a machine can number"));
+        }
         let tracks = self
             .states
             .iter()
@@ -593,7 +599,7 @@ impl Machine {
                 labels
                     .chunks_exact(N)
                     .zip(targets)
-                    .filter(|(l, _)| inside(l, seen))
+                    .filter(|&(l, &to)| to != PADDING && inside(l, seen))
             };
             if let Some(best) = matching().map(|(l, _)| size(l)).max() {
                 for (_, &to) in matching().filter(|(l, _)| size(l) == best) {

@@ -327,7 +327,11 @@ proptest! {
     fn a_step_follows_exactly_the_contained_labels(
         (observed, edges) in prop_oneof![Just(64u32), Just(128), Just(256), Just(448)]
             .prop_flat_map(|max| (
-                wide_set(max, 0..12),
+                // Now and then every proposition, which the filler edges' labels also hold.
+                prop_oneof![
+                    4 => wide_set(max, 0..12),
+                    1 => Just(BitSet::from_indices(0..max)),
+                ],
                 proptest::collection::vec(
                     (0u32..3, wide_set(max, 0..6), any::<Option<u16>>(), 0u32..64),
                     0..120,
