@@ -36,6 +36,37 @@ pub type StateId = u32;
 /// clone, so planners can keep it in their search nodes.
 pub type ActiveSet = SmallVec<[StateId; 8]>;
 
+/// Where a step puts the states it reaches.
+trait Successors {
+    fn put(&mut self, state: StateId);
+}
+
+impl Successors for ActiveSet {
+    #[inline(always)]
+    fn put(&mut self, state: StateId) {
+        self.push(state);
+    }
+}
+
+/// Slots reserved before a step for every state it can reach, filled from the front.
+///
+/// A push that may grow its buffer is a call inside the step's loops, and compiled to wasm, a
+/// call there makes Cranelift keep the loop's vector constants and counters on the stack. Here
+/// the only call is the panic of an index out of bounds, which never returns (so nothing needs
+/// saving across it), and which the reservation rules out.
+struct Room<'a> {
+    slots: &'a mut [StateId],
+    filled: usize,
+}
+
+impl Successors for Room<'_> {
+    #[inline(always)]
+    fn put(&mut self, state: StateId) {
+        self.slots[self.filled] = state;
+        self.filled += 1;
+    }
+}
+
 /// The role a state plays in its machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
 #[serde(rename_all = "lowercase")]
@@ -205,7 +236,7 @@ impl EdgeScan {
 
 /// The targets of the matching edges with the largest label ([`MatchMode::MostSpecific`]).
 #[inline(never)]
-fn push_most_specific(out: &[(BitSet, StateId)], observed: &BitSet, next: &mut ActiveSet) {
+fn push_most_specific(out: &[(BitSet, StateId)], observed: &BitSet, next: &mut impl Successors) {
     let best = out
         .iter()
         .filter(|(l, _)| l.is_subset(observed))
@@ -214,7 +245,7 @@ fn push_most_specific(out: &[(BitSet, StateId)], observed: &BitSet, next: &mut A
     if let Some(best) = best {
         for (label, to) in out {
             if label.len() == best && label.is_subset(observed) {
-                next.push(*to);
+                next.put(*to);
             }
         }
     }
@@ -234,7 +265,7 @@ fn push_fixed<const N: usize>(
     labels: &[u64],
     targets: &[StateId],
     seen: &[u64; N],
-    next: &mut ActiveSet,
+    next: &mut impl Successors,
 ) {
     let done = push_blocks::<N, 8>(labels, targets, seen, next);
     if let (Some(block), Some(Ok(to))) = (
@@ -251,7 +282,7 @@ fn push_blocks<const N: usize, const B: usize>(
     labels: &[u64],
     targets: &[StateId],
     seen: &[u64; N],
-    next: &mut ActiveSet,
+    next: &mut impl Successors,
 ) -> usize {
     let blocks = labels.chunks_exact(N * B).zip(targets.chunks_exact(B));
     let mut tested = 0;
@@ -272,11 +303,11 @@ fn inside(label: &[u64], seen: &[u64]) -> bool {
 
 /// Pushes `targets[j]` for every bit `j` of `hits` (`B` bits at most).
 #[inline(always)]
-fn push_hits<const B: usize>(mut hits: u32, targets: &[StateId; B], next: &mut ActiveSet) {
+fn push_hits<const B: usize>(mut hits: u32, targets: &[StateId; B], next: &mut impl Successors) {
     while hits != 0 {
         let to = targets[hits.trailing_zeros() as usize % B];
         if to != PADDING {
-            next.push(to);
+            next.put(to);
         }
         hits &= hits - 1;
     }
@@ -510,7 +541,7 @@ impl Machine {
         next
     }
 
-    /// Like [`step`](Self::step), writing into `next` (cleared first) so that a tracker can reuse
+    /// Like [`step`](Self::step), writing into `next` (cleared first) so that a caller can reuse
     /// one buffer instead of allocating per observation.
     pub fn step_into(
         &self,
@@ -520,6 +551,48 @@ impl Machine {
         next: &mut ActiveSet,
     ) {
         next.clear();
+        self.follow(active, observed, mode, next);
+        let kept = self.tidy(next);
+        next.truncate(kept);
+    }
+
+    /// Like [`step_into`](Self::step_into), into `room` (resized as needed, never shrunk):
+    /// returns how many of its slots the next active set fills. The tracker's path: the step
+    /// writes into room reserved in advance, so that no push can grow a buffer inside the loops.
+    fn step_into_room(
+        &self,
+        active: &[StateId],
+        observed: &BitSet,
+        mode: MatchMode,
+        room: &mut Vec<StateId>,
+    ) -> usize {
+        // Each active state stays at most once and follows each of its edges at most once.
+        let most: usize = active
+            .iter()
+            .map(|&s| 1 + self.edges.get(s as usize).map_or(0, Vec::len))
+            .sum();
+        if room.len() < most {
+            room.resize(most, 0);
+        }
+        let mut next = Room {
+            slots: room,
+            filled: 0,
+        };
+        self.follow(active, observed, mode, &mut next);
+        let filled = next.filled;
+        room.get_mut(..filled).map_or(0, |next| self.tidy(next))
+    }
+
+    /// Puts the targets of the edges `active` follows on `observed`, and the states that stay,
+    /// in any order and possibly repeated.
+    #[inline(always)]
+    fn follow(
+        &self,
+        active: &[StateId],
+        observed: &BitSet,
+        mode: MatchMode,
+        next: &mut impl Successors,
+    ) {
         // Dispatched once per step, not per state, so that each loop is compiled for one label
         // width.
         match (mode, self.scan.width) {
@@ -537,10 +610,23 @@ impl Machine {
             }
             _ => self.follow_any_width(active, observed, mode, next),
         }
+    }
+
+    /// Makes the states `follow` put an active set: sorted, without repeats, committed. Returns
+    /// how many lead `next`.
+    #[inline(always)]
+    fn tidy(&self, next: &mut [StateId]) -> usize {
         next.sort_unstable();
-        next.dedup();
-        if !self.commit_scope.is_empty() {
-            self.commit(next);
+        let mut kept = usize::from(!next.is_empty());
+        for i in 1..next.len() {
+            if next[i] != next[kept - 1] {
+                next[kept] = next[i];
+                kept += 1;
+            }
+        }
+        match next.get_mut(..kept) {
+            Some(next) if !self.commit_scope.is_empty() => self.commit(next),
+            _ => kept,
         }
     }
 
@@ -555,18 +641,18 @@ impl Machine {
     /// Follows the edges of every active state whose labels are `N` words wide: the states that
     /// stay, then what `follow` pushes for the state's edges.
     #[inline(always)]
-    fn follow_fixed<const N: usize>(
+    fn follow_fixed<const N: usize, S: Successors>(
         &self,
         active: &[StateId],
         observed: &[u64],
-        next: &mut ActiveSet,
-        follow: impl Fn(&[u64], &[StateId], &[u64; N], &mut ActiveSet),
+        next: &mut S,
+        follow: impl Fn(&[u64], &[StateId], &[u64; N], &mut S),
     ) {
         // Word by word: a slice copy would be a `memory.copy` call inside wasm.
         let seen: [u64; N] = std::array::from_fn(|i| observed.get(i).copied().unwrap_or(0));
         for &s in active {
             if self.stays(s) {
-                next.push(s);
+                next.put(s);
             }
             let (labels, targets) = self.scan.edges(s);
             follow(labels, targets, &seen, next);
@@ -579,9 +665,9 @@ impl Machine {
         &self,
         active: &[StateId],
         observed: &[u64],
-        next: &mut ActiveSet,
+        next: &mut impl Successors,
     ) {
-        self.follow_fixed::<N>(active, observed, next, push_fixed::<N>);
+        self.follow_fixed::<N, _>(active, observed, next, push_fixed::<N>);
     }
 
     /// [`MatchMode::MostSpecific`] for labels of `N` words: per state, the matching edges with
@@ -591,10 +677,10 @@ impl Machine {
         &self,
         active: &[StateId],
         observed: &[u64],
-        next: &mut ActiveSet,
+        next: &mut impl Successors,
     ) {
         let size = |label: &[u64]| label.iter().map(|w| w.count_ones()).sum::<u32>();
-        self.follow_fixed::<N>(active, observed, next, |labels, targets, seen, next| {
+        self.follow_fixed::<N, _>(active, observed, next, |labels, targets, seen, next| {
             let matching = || {
                 labels
                     .chunks_exact(N)
@@ -603,7 +689,7 @@ impl Machine {
             };
             if let Some(best) = matching().map(|(l, _)| size(l)).max() {
                 for (_, &to) in matching().filter(|(l, _)| size(l) == best) {
-                    next.push(to);
+                    next.put(to);
                 }
             }
         });
@@ -616,18 +702,18 @@ impl Machine {
         active: &[StateId],
         observed: &BitSet,
         mode: MatchMode,
-        next: &mut ActiveSet,
+        next: &mut impl Successors,
     ) {
         for &s in active {
             if self.stays(s) {
-                next.push(s);
+                next.put(s);
             }
             let out = &self.edges[s as usize];
             match mode {
                 MatchMode::AllMatching => {
                     for (label, to) in out {
                         if label.is_subset(observed) {
-                            next.push(*to);
+                            next.put(*to);
                         }
                     }
                 }
@@ -640,9 +726,11 @@ impl Machine {
     /// runs only for concatenations, and inlined it made `step_into` too large for Cranelift
     /// (the wasm compiler) to keep the common path in registers.
     #[inline(never)]
-    fn commit(&self, next: &mut ActiveSet) {
+    fn commit(&self, next: &mut [StateId]) -> usize {
+        let mut kept = next.len();
         for track in 0..self.starts.len() as u16 {
-            let latest = next
+            let live = &next[..kept];
+            let latest = live
                 .iter()
                 .filter(|&&s| {
                     let i = self.states[s as usize];
@@ -653,7 +741,7 @@ impl Machine {
             let Some(phase) = latest.filter(|&p| p > 0) else {
                 continue;
             };
-            let scopes: Vec<&BitSet> = next
+            let scopes: Vec<&BitSet> = live
                 .iter()
                 .filter(|&&s| {
                     let i = self.states[s as usize];
@@ -661,13 +749,24 @@ impl Machine {
                 })
                 .filter_map(|s| self.commit_scope.get(s))
                 .collect();
-            next.retain(|s| {
-                let i = self.states[*s as usize];
+            let stays = |s: StateId| {
+                let i = self.states[s as usize];
                 i.track != track
                     || i.kind == StateKind::Violation
-                    || scopes.iter().any(|scope| scope.contains(*s))
-            });
+                    || scopes.iter().any(|scope| scope.contains(s))
+            };
+            // In place, keeping the order (a `retain` on a slice).
+            let mut write = 0;
+            for read in 0..kept {
+                let s = next[read];
+                if stays(s) {
+                    next[write] = s;
+                    write += 1;
+                }
+            }
+            kept = write;
         }
+        kept
     }
 
     /// The outcome of an active set: violation if any violation state is active, else success if
@@ -942,8 +1041,11 @@ impl Machine {
 #[derive(Clone, Debug)]
 pub struct Tracker<'m> {
     machine: &'m Machine,
-    active: ActiveSet,
-    scratch: ActiveSet,
+    /// The active states are `active[..filled]`; both buffers keep their largest length, so
+    /// that a step writes into room already there.
+    active: Vec<StateId>,
+    filled: usize,
+    scratch: Vec<StateId>,
     mode: MatchMode,
     last: Option<BitSet>,
 }
@@ -951,10 +1053,12 @@ pub struct Tracker<'m> {
 impl<'m> Tracker<'m> {
     /// A tracker at the machine's initial active set.
     pub fn start(machine: &'m Machine, mode: MatchMode) -> Self {
+        let active = machine.initial().to_vec();
         Tracker {
             machine,
-            active: machine.initial(),
-            scratch: ActiveSet::new(),
+            filled: active.len(),
+            active,
+            scratch: Vec::new(),
             mode,
             last: None,
         }
@@ -975,8 +1079,10 @@ impl<'m> Tracker<'m> {
             .as_ref()
             .is_some_and(|last| last.same_as(observed))
         {
-            self.machine
-                .step_into(&self.active, observed, self.mode, &mut self.scratch);
+            let active = self.active.get(..self.filled).unwrap_or(&[]);
+            self.filled =
+                self.machine
+                    .step_into_room(active, observed, self.mode, &mut self.scratch);
             std::mem::swap(&mut self.active, &mut self.scratch);
             match &mut self.last {
                 Some(last) => last.assign(observed),
@@ -987,17 +1093,17 @@ impl<'m> Tracker<'m> {
 
     /// The outcome so far.
     pub fn outcome(&self) -> Outcome {
-        self.machine.outcome(&self.active)
+        self.machine.outcome(self.active())
     }
 
     /// The heuristic Φ of the current active set.
     pub fn heuristic(&self) -> Heuristic {
-        self.machine.heuristic(&self.active)
+        self.machine.heuristic(self.active())
     }
 
     /// The active states.
     pub fn active(&self) -> &[StateId] {
-        &self.active
+        self.active.get(..self.filled).unwrap_or(&[])
     }
 }
 

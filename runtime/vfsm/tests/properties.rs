@@ -269,6 +269,27 @@ proptest! {
         }
     }
 
+    /// The tracker (which steps into reserved room) and `Machine::step` (which pushes onto an
+    /// active set) reach the same active sets, on plain machines and on concatenations (which
+    /// commit).
+    #[test]
+    fn the_tracker_agrees_with_step(e1 in examples(), e2 in examples(), probes in proptest::collection::vec(trace(MARKER + 1, 1..10), 8)) {
+        let (m1, m2) = (machine_of(&learn(&e1)), machine_of(&learn(&e2)));
+        for m in [concatenate(&m1, &m2), m1] {
+            for mode in [MatchMode::AllMatching, MatchMode::MostSpecific] {
+                for p in &probes {
+                    let mut tracker = Tracker::start(&m, mode);
+                    let mut active = m.initial();
+                    for s in p.states() {
+                        tracker.observe(s);
+                        active = m.step(&active, s, mode);
+                        prop_assert_eq!(tracker.active(), active.as_slice(), "probe {:?}", p);
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn saving_and_loading_preserves_outcomes(ex in examples(), probes in proptest::collection::vec(trace(MARKER + 1, 1..8), 8)) {
         let sig = Signature::parse("v(A,B)").unwrap();
