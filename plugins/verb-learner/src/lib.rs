@@ -189,7 +189,7 @@ impl GuestVerb for VerbState {
             let declared = self.declared.borrow();
             let chunks = states.chunks(stride as usize);
             if self.word_for_word(stride as usize, &declared) {
-                chunks.for_each(|words| tracker.observe(&BitSet::from_words(words)));
+                chunks.for_each(|words| tracker.observe_words(words));
             } else {
                 chunks.for_each(|words| tracker.observe(&Self::renumbered(words, &declared)));
             }

@@ -7,8 +7,8 @@
 //! - `track/*`: tracking throughput on a machine of about 1,000 states, natively and inside the
 //!   verb-learner component (the whole observation stream in one `verb.run` call, and one
 //!   `verb.step` call per observation). The native side does what `verb.run` does inside the
-//!   component: it makes each observation a set from its words, then the tracker observes it.
-//!   At the end the ratios are printed (best of 30 runs each).
+//!   component: the tracker observes each observation's words. At the end the ratios are
+//!   printed (best of 60 interleaved rounds each).
 //!
 //! Run with `cargo bench -p enact-host --bench boundary`.
 
@@ -187,12 +187,12 @@ fn boundary(c: &mut Criterion) {
     );
 }
 
-/// What the component's `verb.run` does, natively: each observation arrives as its words and is
-/// made a set before the tracker advances (the component's identity translation).
+/// What the component's `verb.run` does, natively: each observation arrives as its words, which
+/// the tracker observes (the component's identity translation).
 fn track_native(machine: &Machine, packed: &[u64], stride: u32) -> enact_vfsm::Outcome {
     let mut t = Tracker::start(machine, MatchMode::AllMatching);
     for words in packed.chunks(stride as usize) {
-        t.observe(&BitSet::from_words(words));
+        t.observe_words(words);
     }
     t.outcome()
 }

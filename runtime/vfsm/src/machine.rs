@@ -161,6 +161,10 @@ struct EdgeScan {
     labels: Vec<u64>,
     /// The target of each edge; [`PADDING`] for the filler edges.
     targets: Vec<StateId>,
+    /// How many states one step can put at most, from one active state (it stays, and follows
+    /// each of its edges) and from all of them.
+    most_per_state: usize,
+    most_in_all: usize,
 }
 
 /// The target of the filler edges that round each state's edge list up to a whole number of
@@ -178,6 +182,8 @@ impl EdgeScan {
             .map(|(label, _)| label.words().len())
             .max()
             .unwrap_or(0);
+        let most_per_state = 1 + edges.iter().map(Vec::len).max().unwrap_or(0);
+        let most_in_all = edges.len() + edges.iter().map(Vec::len).sum::<usize>();
         let width = match widest {
             0 | 1 => 1,
             2 => 2,
@@ -188,6 +194,8 @@ impl EdgeScan {
             // Wider labels take the general path, which reads the machine's own edges.
             return EdgeScan {
                 width,
+                most_per_state,
+                most_in_all,
                 ..EdgeScan::default()
             };
         }
@@ -197,6 +205,8 @@ impl EdgeScan {
             width,
             labels: Vec::with_capacity(count * width),
             targets: Vec::with_capacity(count),
+            most_per_state,
+            most_in_all,
         };
         scan.start.push(0);
         for out in edges {
@@ -236,15 +246,15 @@ impl EdgeScan {
 
 /// The targets of the matching edges with the largest label ([`MatchMode::MostSpecific`]).
 #[inline(never)]
-fn push_most_specific(out: &[(BitSet, StateId)], observed: &BitSet, next: &mut impl Successors) {
+fn push_most_specific(out: &[(BitSet, StateId)], observed: &[u64], next: &mut impl Successors) {
     let best = out
         .iter()
-        .filter(|(l, _)| l.is_subset(observed))
+        .filter(|(l, _)| contained(l, observed))
         .map(|(l, _)| l.len())
         .max();
     if let Some(best) = best {
         for (label, to) in out {
-            if label.len() == best && label.is_subset(observed) {
+            if label.len() == best && contained(label, observed) {
                 next.put(*to);
             }
         }
@@ -293,6 +303,13 @@ fn push_blocks<const N: usize, const B: usize>(
         tested += B;
     }
     tested
+}
+
+/// Whether `label` lies inside the set of the words `observed` (trailing zero words allowed).
+#[inline(always)]
+fn contained(label: &BitSet, observed: &[u64]) -> bool {
+    // A label has no trailing zero words, so a longer label has a member beyond `observed`.
+    label.words().len() <= observed.len() && inside(label.words(), observed)
 }
 
 /// Whether `label` (its words) lies inside `seen`.
@@ -551,7 +568,7 @@ impl Machine {
         next: &mut ActiveSet,
     ) {
         next.clear();
-        self.follow(active, observed, mode, next);
+        self.follow(active, observed.words(), mode, next);
         let kept = self.tidy(next);
         next.truncate(kept);
     }
@@ -562,15 +579,14 @@ impl Machine {
     fn step_into_room(
         &self,
         active: &[StateId],
-        observed: &BitSet,
+        observed: &[u64],
         mode: MatchMode,
         room: &mut Vec<StateId>,
     ) -> usize {
-        // Each active state stays at most once and follows each of its edges at most once.
-        let most: usize = active
-            .iter()
-            .map(|&s| 1 + self.edges.get(s as usize).map_or(0, Vec::len))
-            .sum();
+        // Each active state stays at most once and follows each of its edges at most once, and
+        // an active set has no repeats. (Bounds known in advance: a sum over the active states
+        // would be one more loop per step.)
+        let most = (active.len() * self.scan.most_per_state).min(self.scan.most_in_all);
         if room.len() < most {
             room.resize(most, 0);
         }
@@ -589,25 +605,19 @@ impl Machine {
     fn follow(
         &self,
         active: &[StateId],
-        observed: &BitSet,
+        observed: &[u64],
         mode: MatchMode,
         next: &mut impl Successors,
     ) {
         // Dispatched once per step, not per state, so that each loop is compiled for one label
         // width.
         match (mode, self.scan.width) {
-            (MatchMode::AllMatching, 1) => self.follow_all::<1>(active, observed.words(), next),
-            (MatchMode::AllMatching, 2) => self.follow_all::<2>(active, observed.words(), next),
-            (MatchMode::AllMatching, 4) => self.follow_all::<4>(active, observed.words(), next),
-            (MatchMode::MostSpecific, 1) => {
-                self.follow_most_specific::<1>(active, observed.words(), next)
-            }
-            (MatchMode::MostSpecific, 2) => {
-                self.follow_most_specific::<2>(active, observed.words(), next)
-            }
-            (MatchMode::MostSpecific, 4) => {
-                self.follow_most_specific::<4>(active, observed.words(), next)
-            }
+            (MatchMode::AllMatching, 1) => self.follow_all::<1>(active, observed, next),
+            (MatchMode::AllMatching, 2) => self.follow_all::<2>(active, observed, next),
+            (MatchMode::AllMatching, 4) => self.follow_all::<4>(active, observed, next),
+            (MatchMode::MostSpecific, 1) => self.follow_most_specific::<1>(active, observed, next),
+            (MatchMode::MostSpecific, 2) => self.follow_most_specific::<2>(active, observed, next),
+            (MatchMode::MostSpecific, 4) => self.follow_most_specific::<4>(active, observed, next),
             _ => self.follow_any_width(active, observed, mode, next),
         }
     }
@@ -616,12 +626,25 @@ impl Machine {
     /// how many lead `next`.
     #[inline(always)]
     fn tidy(&self, next: &mut [StateId]) -> usize {
-        next.sort_unstable();
-        let mut kept = usize::from(!next.is_empty());
-        for i in 1..next.len() {
-            if next[i] != next[kept - 1] {
-                next[kept] = next[i];
-                kept += 1;
+        // Sorts and drops repeats in one pass, an insertion sort that appends in the common
+        // case: the states come mostly in order (the active set is sorted, and a trie's edges
+        // lead to later states). Inside wasm, each loop iteration pays a deadline check.
+        let mut kept = 0usize;
+        for i in 0..next.len() {
+            let s = next[i];
+            match kept.checked_sub(1).map(|last| next[last]) {
+                Some(last) if s == last => {}
+                Some(last) if s < last => {
+                    if let Err(at) = next[..kept].binary_search(&s) {
+                        next.copy_within(at..kept, at + 1);
+                        next[at] = s;
+                        kept += 1;
+                    }
+                }
+                _ => {
+                    next[kept] = s;
+                    kept += 1;
+                }
             }
         }
         match next.get_mut(..kept) {
@@ -700,7 +723,7 @@ impl Machine {
     fn follow_any_width(
         &self,
         active: &[StateId],
-        observed: &BitSet,
+        observed: &[u64],
         mode: MatchMode,
         next: &mut impl Successors,
     ) {
@@ -712,7 +735,7 @@ impl Machine {
             match mode {
                 MatchMode::AllMatching => {
                     for (label, to) in out {
-                        if label.is_subset(observed) {
+                        if contained(label, observed) {
                             next.put(*to);
                         }
                     }
@@ -1074,19 +1097,27 @@ impl<'m> Tracker<'m> {
     /// only the last one).
     #[inline(always)]
     pub fn observe(&mut self, observed: &BitSet) {
+        self.observe_words(observed.words());
+    }
+
+    /// Observes the relational state whose 64-bit words are `words` (trailing zero words
+    /// allowed): what [`observe`](Self::observe) does, without building the set first. For
+    /// callers that receive states packed as words, such as a plugin's tracking call.
+    #[inline(always)]
+    pub fn observe_words(&mut self, words: &[u64]) {
         if !self
             .last
             .as_ref()
-            .is_some_and(|last| last.same_as(observed))
+            .is_some_and(|last| last.same_as_words(words))
         {
             let active = self.active.get(..self.filled).unwrap_or(&[]);
-            self.filled =
-                self.machine
-                    .step_into_room(active, observed, self.mode, &mut self.scratch);
+            self.filled = self
+                .machine
+                .step_into_room(active, words, self.mode, &mut self.scratch);
             std::mem::swap(&mut self.active, &mut self.scratch);
             match &mut self.last {
-                Some(last) => last.assign(observed),
-                None => self.last = Some(observed.clone()),
+                Some(last) => last.assign_words(words),
+                None => self.last = Some(BitSet::from_words(words)),
             }
         }
     }
