@@ -27,7 +27,8 @@ use crate::bitset::BitSet;
 use serde::{Deserialize, Serialize};
 use smallvec::SmallVec;
 use std::collections::{HashMap, VecDeque};
-use wide::u64x2;
+use wide::bytemuck::cast;
+use wide::{i16x8, i8x16, u64x2};
 
 /// A state's index in its machine.
 pub type StateId = u32;
@@ -226,19 +227,17 @@ impl EdgeScan {
         scan
     }
 
-    /// The labels (`width` words each) and targets of the edges of `state`, with the filler
-    /// edges: a multiple of 4.
+    /// The labels (`N` words each, `N` being the scan's width) and targets of the edges of
+    /// `state`, with the filler edges: a multiple of 4.
     #[inline(always)]
-    fn edges(&self, state: StateId) -> (&[u64], &[StateId]) {
+    fn edges<const N: usize>(&self, state: StateId) -> (&[u64], &[StateId]) {
         let s = state as usize;
         let (lo, hi) = match self.start.get(s..s + 2) {
             Some(&[lo, hi]) => (lo as usize, hi as usize),
             _ => (0, 0),
         };
         (
-            self.labels
-                .get(lo * self.width..hi * self.width)
-                .unwrap_or(&[]),
+            self.labels.get(lo * N..hi * N).unwrap_or(&[]),
             self.targets.get(lo..hi).unwrap_or(&[]),
         )
     }
@@ -318,7 +317,7 @@ fn inside(label: &[u64], seen: &[u64]) -> bool {
     label.iter().zip(seen).all(|(l, s)| l & !s == 0)
 }
 
-/// Pushes `targets[j]` for every bit `j` of `hits` (`B` bits at most).
+/// Pushes `targets[j]` for every bit `j` of `hits` (`B` bits at most), except the filler.
 #[inline(always)]
 fn push_hits<const B: usize>(mut hits: u32, targets: &[StateId; B], next: &mut impl Successors) {
     while hits != 0 {
@@ -331,38 +330,63 @@ fn push_hits<const B: usize>(mut hits: u32, targets: &[StateId; B], next: &mut i
 }
 
 /// Bit `j` set iff label `j` of the block (`B` labels of `N` words each) lies inside `seen`.
+///
+/// Each label's words are masked with the words outside `seen`, then the vectors are narrowed
+/// with saturation (which keeps a pair of bytes zero or non-zero, as one byte) until each label
+/// is one byte, so that one comparison with zero and one bitmask give the hits of the block.
+/// For 8 one-word labels: 4 masks, 4 narrowings, one comparison and one bitmask, against 4
+/// comparisons and bitmasks and the scalar code to gather them.
 #[inline(always)]
 fn block_hits<const N: usize, const B: usize>(labels: &[u64], seen: &[u64; N]) -> u32 {
     let pair = |i: usize| u64x2::new([labels[i], labels[i + 1]]);
-    let zero = u64x2::ZERO;
-    let mut hits = 0u32;
+    let bytes = |v: u64x2| -> i8x16 { cast(v) };
+    let narrow = |a: i8x16, b: i8x16| {
+        let (a, b): (i16x8, i16x8) = (cast(a), cast(b));
+        i8x16::from_i16x16_saturate(cast([a, b]))
+    };
+    // One vector per two labels (one word each) or per label (wider), zero iff inside.
+    let mut vectors = [i8x16::ZERO; B];
+    let count = if N == 1 { B / 2 } else { B };
     match N {
         1 => {
-            // Two labels per vector.
             let outside = u64x2::splat(!seen[0]);
-            for k in 0..B / 2 {
-                let inside = (pair(2 * k) & outside).simd_eq(zero).to_bitmask();
-                hits |= inside << (2 * k);
+            for (k, v) in vectors.iter_mut().enumerate().take(count) {
+                *v = bytes(pair(2 * k) & outside);
             }
         }
         2 => {
             let outside = u64x2::new([!seen[0], !seen[1 % N]]);
-            for j in 0..B {
-                let inside = (pair(2 * j) & outside).simd_eq(zero).to_bitmask();
-                hits |= u32::from(inside == 0b11) << j;
+            for (j, v) in vectors.iter_mut().enumerate() {
+                *v = bytes(pair(2 * j) & outside);
             }
         }
         _ => {
             let low = u64x2::new([!seen[0], !seen[1 % N]]);
             let high = u64x2::new([!seen[2 % N], !seen[3 % N]]);
-            for j in 0..B {
-                let bits = (pair(4 * j) & low) | (pair(4 * j + 2) & high);
-                let inside = bits.simd_eq(zero).to_bitmask();
-                hits |= u32::from(inside == 0b11) << j;
+            for (j, v) in vectors.iter_mut().enumerate() {
+                *v = bytes((pair(4 * j) & low) | (pair(4 * j + 2) & high));
             }
         }
     }
-    hits
+    // Pairwise into one vector, then that one with itself, until a label is one byte.
+    let (mut count, mut per_label) = (count, if N == 1 { 8 } else { 16 });
+    while count > 1 {
+        for k in 0..count / 2 {
+            vectors[k] = narrow(vectors[2 * k], vectors[2 * k + 1]);
+        }
+        (count, per_label) = (count / 2, per_label / 2);
+    }
+    let mut last = vectors[0];
+    while per_label > 1 {
+        last = narrow(last, last);
+        per_label /= 2;
+    }
+    last.simd_eq(i8x16::ZERO).to_bitmask() & ((1 << B) - 1)
+}
+
+/// Whether a state stays active whatever is observed: entries and absorbing states.
+fn stays(info: &StateInfo) -> bool {
+    info.entry || matches!(info.kind, StateKind::Accepting | StateKind::Violation)
 }
 
 const UNREACHABLE: u32 = u32::MAX;
@@ -653,12 +677,10 @@ impl Machine {
         }
     }
 
-    /// Whether `state` stays active whatever is observed: entries and absorbing states.
+    /// Whether `state` stays active whatever is observed.
     #[inline(always)]
     fn stays(&self, state: StateId) -> bool {
-        self.states.get(state as usize).is_some_and(|info| {
-            info.entry || matches!(info.kind, StateKind::Accepting | StateKind::Violation)
-        })
+        self.states.get(state as usize).is_some_and(stays)
     }
 
     /// Follows the edges of every active state whose labels are `N` words wide: the states that
@@ -677,7 +699,7 @@ impl Machine {
             if self.stays(s) {
                 next.put(s);
             }
-            let (labels, targets) = self.scan.edges(s);
+            let (labels, targets) = self.scan.edges::<N>(s);
             follow(labels, targets, &seen, next);
         }
     }
