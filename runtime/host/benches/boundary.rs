@@ -20,7 +20,9 @@ use enact_vfsm::{BitSet, ExampleSets, Machine, MatchMode, Trace, Tracker};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-const PROPS: u32 = 64;
+/// Propositions of the tracking workloads: one word per state, as in `enact-vfsm`'s benchmark,
+/// and the 256-bit fluent set of the call benchmark (labels of up to 4 words).
+const PROPS: [u32; 2] = [64, 256];
 
 struct Rng(u64);
 impl Rng {
@@ -31,20 +33,21 @@ impl Rng {
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^ (z >> 31)
     }
-    fn state(&mut self, size: usize) -> BitSet {
+    fn state(&mut self, size: usize, props: u32) -> BitSet {
         (0..size)
-            .map(|_| (self.next() % u64::from(PROPS)) as u32)
+            .map(|_| (self.next() % u64::from(props)) as u32)
             .collect()
     }
 }
 
-/// The same data as `enact-vfsm`'s tracking benchmark: 110 core paths of length 10.
-fn workload() -> (Vec<Trace>, Vec<BitSet>) {
+/// 110 core paths of length 10 over `props` propositions, and observations that walk them with
+/// noise: for 64 propositions, the same data as `enact-vfsm`'s tracking benchmark.
+fn workload(props: u32) -> (Vec<Trace>, Vec<BitSet>) {
     let mut rng = Rng(7);
     let mut sets = ExampleSets::new();
     while sets.positive.len() < 110 {
         sets.update(
-            Trace::new((0..10).map(|_| rng.state(4))),
+            Trace::new((0..10).map(|_| rng.state(4, props))),
             enact_vfsm::Label::Success,
         );
     }
@@ -52,7 +55,7 @@ fn workload() -> (Vec<Trace>, Vec<BitSet>) {
         .positive
         .iter()
         .flat_map(|t| t.states().to_vec())
-        .map(|s| s.union(&rng.state(2)))
+        .map(|s| s.union(&rng.state(2, props)))
         .collect();
     (sets.positive, observations)
 }
@@ -85,12 +88,13 @@ fn extractor(runtime: &Runtime) -> (FluentExtractor, Vec<f64>) {
 fn learner_with_machine(
     runtime: &Runtime,
     paths: &[Trace],
+    props: u32,
 ) -> (VerbLearner, enact_host::VerbHandle) {
     let b = builtin("vfsm-learner").expect("built-in learner");
     let loaded = runtime.load_bytes(b.name, b.wasm).expect("load");
     let mut l = VerbLearner::new(&loaded, Sandbox::default(), vec![]).expect("instantiate");
     let v = l.create("bench(A,B)").expect("create");
-    let props: Vec<Proposition> = (0..PROPS)
+    let props: Vec<Proposition> = (0..props)
         .map(|i| Proposition {
             predicate: format!("P{i}"),
             roles: vec![0, 1],
@@ -104,87 +108,136 @@ fn learner_with_machine(
     (l, v)
 }
 
+/// One tracking workload, natively and in the component.
+struct Tracking {
+    props: u32,
+    native: Machine,
+    learner: VerbLearner,
+    verb: enact_host::VerbHandle,
+    /// Each observation's words, and all of them packed for one `verb.run` call.
+    words: Vec<Vec<u64>>,
+    packed: Vec<u64>,
+    stride: u32,
+}
+
+impl Tracking {
+    fn new(runtime: &Runtime, props: u32) -> Tracking {
+        let (paths, observations) = workload(props);
+        let native = Machine::from_core_paths(paths.iter().map(Trace::states), []);
+        let (mut learner, verb) = learner_with_machine(runtime, &paths, props);
+        assert_eq!(
+            learner.summary(verb).expect("summary").states as usize,
+            native.state_count()
+        );
+        let words: Vec<Vec<u64>> = observations.iter().map(|o| o.words().to_vec()).collect();
+        let (packed, stride) = enact_host::learner::pack(&words);
+        Tracking {
+            props,
+            native,
+            learner,
+            verb,
+            words,
+            packed,
+            stride,
+        }
+    }
+
+    fn native(&self) -> enact_vfsm::Outcome {
+        track_native(&self.native, &self.packed, self.stride)
+    }
+
+    fn one_call(&mut self) -> enact_host::learner::Outcome {
+        self.learner
+            .run(self.verb, &self.packed, self.stride)
+            .expect("run")
+    }
+
+    fn call_per_step(&mut self) -> usize {
+        track_per_step(&mut self.learner, self.verb, &self.words)
+    }
+
+    /// Ratios from a direct measurement (criterion reports each figure, not their ratio). The
+    /// three are interleaved, round after round, so that a slow spell of a shared machine hits
+    /// them alike; each keeps its best round.
+    fn print_ratios(&mut self) {
+        let time = |f: &mut dyn FnMut()| {
+            let t = Instant::now();
+            f();
+            t.elapsed()
+        };
+        let (mut t_native, mut t_one, mut t_each) = (Duration::MAX, Duration::MAX, Duration::MAX);
+        for _ in 0..60 {
+            t_native = t_native.min(time(&mut || {
+                black_box(self.native());
+            }));
+            t_one = t_one.min(time(&mut || {
+                black_box(self.one_call());
+            }));
+            t_each = t_each.min(time(&mut || {
+                black_box(self.call_per_step());
+            }));
+        }
+        let (t_native, t_one, t_each) = (
+            t_native.as_secs_f64(),
+            t_one.as_secs_f64(),
+            t_each.as_secs_f64(),
+        );
+        let n = self.words.len() as f64;
+        println!(
+            "tracking a {}-state machine over {} propositions, {} observations: native {:.0} ns/advance; wasm one call {:.0} ns/advance ({:.2}x native); wasm one call per step {:.0} ns/advance ({:.1}x native)",
+            self.native.state_count(),
+            self.props,
+            self.words.len(),
+            t_native / n * 1e9,
+            t_one / n * 1e9,
+            t_one / t_native,
+            t_each / n * 1e9,
+            t_each / t_native
+        );
+    }
+}
+
 fn boundary(c: &mut Criterion) {
     let runtime = Runtime::new().expect("runtime");
-    let (paths, observations) = workload();
-    let native = Machine::from_core_paths(paths.iter().map(Trace::states), []);
-    let (mut learner, verb) = learner_with_machine(&runtime, &paths);
-    assert_eq!(
-        learner.summary(verb).expect("summary").states as usize,
-        native.state_count()
-    );
-    let words: Vec<Vec<u64>> = observations.iter().map(|o| o.words().to_vec()).collect();
-    let (packed, stride) = enact_host::learner::pack(&words);
+    let mut workloads: Vec<Tracking> = PROPS.map(|p| Tracking::new(&runtime, p)).into();
     let (mut x, state) = extractor(&runtime);
 
     let mut calls = c.benchmark_group("call");
     calls.bench_function("extract_64_floats", |b| {
         b.iter(|| black_box(x.extract(None, black_box(&state)).expect("extract")))
     });
-    let active = learner.initial(verb).expect("initial");
+    let wide = workloads.iter_mut().find(|w| w.props == 256).expect("256");
+    let active = wide.learner.initial(wide.verb).expect("initial");
     let observed = vec![u64::MAX, 0, 0, 0];
     calls.bench_function("verb_step_256_bits", |b| {
         b.iter(|| {
             black_box(
-                learner
-                    .step(verb, &active, black_box(&observed))
+                wide.learner
+                    .step(wide.verb, &active, black_box(&observed))
                     .expect("step"),
             )
         })
     });
     calls.finish();
 
-    let mut track = c.benchmark_group("track");
-    track.throughput(Throughput::Elements(observations.len() as u64));
-    track.bench_function(BenchmarkId::new("native", native.state_count()), |b| {
-        b.iter(|| black_box(track_native(&native, &packed, stride)))
-    });
-    track.bench_function(
-        BenchmarkId::new("wasm_one_call", native.state_count()),
-        |b| b.iter(|| black_box(learner.run(verb, &packed, stride).expect("run"))),
-    );
-    track.bench_function(
-        BenchmarkId::new("wasm_call_per_step", native.state_count()),
-        |b| b.iter(|| black_box(track_per_step(&mut learner, verb, &words))),
-    );
-    track.finish();
-
-    // Ratios from a direct measurement (criterion reports each figure, not their ratio). The
-    // three are interleaved, round after round, so that a slow spell of a shared machine hits
-    // them alike; each keeps its best round.
-    let time = |f: &mut dyn FnMut()| {
-        let t = Instant::now();
-        f();
-        t.elapsed()
-    };
-    let (mut t_native, mut t_one, mut t_each) = (Duration::MAX, Duration::MAX, Duration::MAX);
-    for _ in 0..60 {
-        t_native = t_native.min(time(&mut || {
-            black_box(track_native(&native, &packed, stride));
-        }));
-        t_one = t_one.min(time(&mut || {
-            black_box(learner.run(verb, &packed, stride).expect("run"));
-        }));
-        t_each = t_each.min(time(&mut || {
-            black_box(track_per_step(&mut learner, verb, &words));
-        }));
+    for w in &mut workloads {
+        let mut track = c.benchmark_group(format!("track_{}_props", w.props));
+        track.throughput(Throughput::Elements(w.words.len() as u64));
+        let states = w.native.state_count();
+        track.bench_function(BenchmarkId::new("native", states), |b| {
+            b.iter(|| black_box(w.native()))
+        });
+        track.bench_function(BenchmarkId::new("wasm_one_call", states), |b| {
+            b.iter(|| black_box(w.one_call()))
+        });
+        track.bench_function(BenchmarkId::new("wasm_call_per_step", states), |b| {
+            b.iter(|| black_box(w.call_per_step()))
+        });
+        track.finish();
     }
-    let (t_native, t_one, t_each) = (
-        t_native.as_secs_f64(),
-        t_one.as_secs_f64(),
-        t_each.as_secs_f64(),
-    );
-    let n = observations.len() as f64;
-    println!(
-        "tracking a {}-state machine, {} observations: native {:.0} ns/advance; wasm one call {:.0} ns/advance ({:.2}x native); wasm one call per step {:.0} ns/advance ({:.1}x native)",
-        native.state_count(),
-        observations.len(),
-        t_native / n * 1e9,
-        t_one / n * 1e9,
-        t_one / t_native,
-        t_each / n * 1e9,
-        t_each / t_native
-    );
+    for w in &mut workloads {
+        w.print_ratios();
+    }
 }
 
 /// What the component's `verb.run` does, natively: each observation arrives as its words, which
