@@ -46,61 +46,6 @@ impl BitSet {
         }
     }
 
-    /// Makes `self` equal to `other`, reusing its storage. Called once per observation by the
-    /// tracker.
-    #[inline]
-    pub fn assign(&mut self, other: &BitSet) {
-        if other.words.len() <= 2 {
-            self.words = inline_or_copied(&other.words);
-        } else {
-            self.words.clone_from(&other.words);
-        }
-    }
-
-    /// Makes `self` the set of `words` (trailing zero words allowed), reusing its storage.
-    /// Inlined, with the copy of more than 2 words out of line: the tracker calls it once per
-    /// observation, and inside wasm a call costs more than the copy of a word or two.
-    #[inline(always)]
-    pub fn assign_words(&mut self, words: &[u64]) {
-        let len = words
-            .iter()
-            .rposition(|&w| w != 0)
-            .map_or(0, |last| last + 1);
-        let words = &words[..len];
-        if len <= 2 {
-            self.words = inline_or_copied(words);
-        } else {
-            self.copy_words(words);
-        }
-    }
-
-    #[inline(never)]
-    fn copy_words(&mut self, words: &[u64]) {
-        self.words.clear();
-        self.words.extend_from_slice(words);
-    }
-
-    /// Whether `self` is the set of `words` (trailing zero words allowed), word by word.
-    #[inline]
-    pub fn same_as_words(&self, words: &[u64]) -> bool {
-        let own = self.words.len();
-        words.len() >= own
-            && self.words.iter().zip(words).all(|(a, b)| a == b)
-            && words[own..].iter().all(|&w| w == 0)
-    }
-
-    /// Whether two sets are equal, word by word (the derived `==` calls `memcmp`, a function
-    /// call that costs more than the comparison inside wasm).
-    #[inline]
-    pub fn same_as(&self, other: &BitSet) -> bool {
-        self.words.len() == other.words.len()
-            && self
-                .words
-                .iter()
-                .zip(other.words.iter())
-                .all(|(a, b)| a == b)
-    }
-
     /// The 64-bit words, without trailing zero words.
     pub fn words(&self) -> &[u64] {
         &self.words

@@ -1092,7 +1092,60 @@ pub struct Tracker<'m> {
     filled: usize,
     scratch: Vec<StateId>,
     mode: MatchMode,
-    last: Option<BitSet>,
+    last: Previous,
+}
+
+/// The previous observation's words, to ignore a repeat: up to 4 words kept inline and copied
+/// and compared without a loop (inside wasm a copy of unknown length is a call to the engine's
+/// `memory.copy`, and each loop iteration pays a deadline check), longer ones on the heap.
+#[derive(Clone, Debug, Default)]
+enum Previous {
+    #[default]
+    None,
+    Short([u64; 4]),
+    Long(Vec<u64>),
+}
+
+impl Previous {
+    /// Whether `words` (trailing zero words allowed) are the previous observation's.
+    #[inline(always)]
+    fn is(&self, words: &[u64]) -> bool {
+        match self {
+            Previous::None => false,
+            Previous::Short(own) if words.len() <= 4 => {
+                (0..4).all(|i| own[i] == words.get(i).copied().unwrap_or(0))
+            }
+            Previous::Short(own) => same_words(own, words),
+            Previous::Long(own) => same_words(own, words),
+        }
+    }
+
+    /// Remembers `words` as the previous observation.
+    #[inline(always)]
+    fn set(&mut self, words: &[u64]) {
+        if words.len() <= 4 {
+            *self = Previous::Short(std::array::from_fn(|i| words.get(i).copied().unwrap_or(0)));
+        } else {
+            self.set_long(words);
+        }
+    }
+
+    #[inline(never)]
+    fn set_long(&mut self, words: &[u64]) {
+        match self {
+            Previous::Long(own) => {
+                own.clear();
+                own.extend_from_slice(words);
+            }
+            _ => *self = Previous::Long(words.to_vec()),
+        }
+    }
+}
+
+/// Whether two lists of words are the same set (trailing zero words allowed in either).
+fn same_words(a: &[u64], b: &[u64]) -> bool {
+    let (short, long) = if a.len() <= b.len() { (a, b) } else { (b, a) };
+    short.iter().zip(long).all(|(x, y)| x == y) && long[short.len()..].iter().all(|&w| w == 0)
 }
 
 impl<'m> Tracker<'m> {
@@ -1105,7 +1158,7 @@ impl<'m> Tracker<'m> {
             active,
             scratch: Vec::new(),
             mode,
-            last: None,
+            last: Previous::None,
         }
     }
 
@@ -1127,20 +1180,13 @@ impl<'m> Tracker<'m> {
     /// callers that receive states packed as words, such as a plugin's tracking call.
     #[inline(always)]
     pub fn observe_words(&mut self, words: &[u64]) {
-        if !self
-            .last
-            .as_ref()
-            .is_some_and(|last| last.same_as_words(words))
-        {
+        if !self.last.is(words) {
             let active = self.active.get(..self.filled).unwrap_or(&[]);
             self.filled = self
                 .machine
                 .step_into_room(active, words, self.mode, &mut self.scratch);
             std::mem::swap(&mut self.active, &mut self.scratch);
-            match &mut self.last {
-                Some(last) => last.assign_words(words),
-                None => self.last = Some(BitSet::from_words(words)),
-            }
+            self.last.set(words);
         }
     }
 

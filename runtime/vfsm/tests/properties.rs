@@ -269,9 +269,9 @@ proptest! {
         }
     }
 
-    /// The tracker (which steps into reserved room) and `Machine::step` (which pushes onto an
-    /// active set) reach the same active sets, on plain machines and on concatenations (which
-    /// commit).
+    /// The tracker (which steps into reserved room and ignores a repeated observation) and
+    /// `Machine::step` (which pushes onto an active set) reach the same active sets, on plain
+    /// machines and on concatenations (which commit).
     #[test]
     fn the_tracker_agrees_with_step(e1 in examples(), e2 in examples(), probes in proptest::collection::vec(trace(MARKER + 1, 1..10), 8)) {
         let (m1, m2) = (machine_of(&learn(&e1)), machine_of(&learn(&e2)));
@@ -280,8 +280,12 @@ proptest! {
                 for p in &probes {
                     let mut tracker = Tracker::start(&m, mode);
                     let mut active = m.initial();
-                    for s in p.states() {
+                    for (k, s) in p.states().iter().enumerate() {
+                        // As a set, then again as words with trailing zero words (up to 6
+                        // words, past the 4 the tracker keeps inline): a repeat, ignored.
                         tracker.observe(s);
+                        let padded = [s.words(), &vec![0; k % 6]].concat();
+                        tracker.observe_words(&padded);
                         active = m.step(&active, s, mode);
                         prop_assert_eq!(tracker.active(), active.as_slice(), "probe {:?}", p);
                     }
