@@ -276,7 +276,16 @@ fn push_fixed<const N: usize>(
     seen: &[u64; N],
     next: &mut impl Successors,
 ) {
-    let done = push_blocks::<N, 8>(labels, targets, seen, next);
+    // Most states have a few edges (a trie's inner states one or two, accepting states none):
+    // the blocks of 8 are set up only when there are some.
+    let done = if targets.len() >= 8 {
+        push_blocks::<N, 8>(labels, targets, seen, next)
+    } else {
+        0
+    };
+    if targets.len() < done + 4 {
+        return;
+    }
     if let (Some(block), Some(Ok(to))) = (
         labels.get(done * N..(done + 4) * N),
         targets.get(done..done + 4).map(<&[StateId; 4]>::try_from),
