@@ -231,15 +231,11 @@ impl EdgeScan {
     /// `state`, with the filler edges: a multiple of 4.
     #[inline(always)]
     fn edges<const N: usize>(&self, state: StateId) -> (&[u64], &[StateId]) {
+        // Indexed, not `get`: the active states and the ranges are the machine's own, and the
+        // checks compile to one comparison each, where `get` adds selects.
         let s = state as usize;
-        let (lo, hi) = match self.start.get(s..s + 2) {
-            Some(&[lo, hi]) => (lo as usize, hi as usize),
-            _ => (0, 0),
-        };
-        (
-            self.labels.get(lo * N..hi * N).unwrap_or(&[]),
-            self.targets.get(lo..hi).unwrap_or(&[]),
-        )
+        let (lo, hi) = (self.start[s] as usize, self.start[s + 1] as usize);
+        (&self.labels[lo * N..hi * N], &self.targets[lo..hi])
     }
 }
 
