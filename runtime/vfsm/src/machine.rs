@@ -262,9 +262,8 @@ fn push_most_specific(out: &[(BitSet, StateId)], observed: &[u64], next: &mut im
 /// Edges are tested a block at a time without a branch, two words per 128-bit operation (SSE2
 /// natively, simd128 in wasm), giving a bitmask of matches; only the (rare) matches branch. The
 /// per-iteration overhead a wasm engine adds to each loop (the deadline check, the address
-/// arithmetic) is then paid per block, not per edge. Blocks of 8 cover long edge lists (a
-/// start state may have hundreds), then one block of 4 the rest. (Blocks of 16 or 32 made the
-/// wasm build a little faster and the native one slower.)
+/// arithmetic) is then paid per block, not per edge. Blocks of 16 or 8 cover long edge lists
+/// (a start state may have hundreds), then one block of 8 and one of 4 the rest.
 #[inline]
 fn push_fixed<const N: usize>(
     labels: &[u64],
@@ -273,20 +272,37 @@ fn push_fixed<const N: usize>(
     next: &mut impl Successors,
 ) {
     // Most states have a few edges (a trie's inner states one or two, accepting states none):
-    // the blocks of 8 are set up only when there are some.
-    let done = if targets.len() >= 8 {
-        push_blocks::<N, 8>(labels, targets, seen, next)
-    } else {
-        0
-    };
-    if targets.len() < done + 4 {
-        return;
+    // the loop over blocks is set up only when there are some. One-word labels go 16 at a
+    // time (8 vectors, which fit the registers with room to spare), wider ones 8.
+    let mut done = 0;
+    if N == 1 && targets.len() >= 16 {
+        done = push_blocks::<N, 16>(labels, targets, seen, next);
+    } else if N > 1 && targets.len() >= 8 {
+        done = push_blocks::<N, 8>(labels, targets, seen, next);
     }
+    if N == 1 && targets.len() >= done + 8 {
+        push_block::<N, 8>(labels, targets, done, seen, next);
+        done += 8;
+    }
+    if targets.len() >= done + 4 {
+        push_block::<N, 4>(labels, targets, done, seen, next);
+    }
+}
+
+/// Tests the block of `B` edges from edge `from`.
+#[inline(always)]
+fn push_block<const N: usize, const B: usize>(
+    labels: &[u64],
+    targets: &[StateId],
+    from: usize,
+    seen: &[u64; N],
+    next: &mut impl Successors,
+) {
     if let (Some(block), Some(Ok(to))) = (
-        labels.get(done * N..(done + 4) * N),
-        targets.get(done..done + 4).map(<&[StateId; 4]>::try_from),
+        labels.get(from * N..(from + B) * N),
+        targets.get(from..from + B).map(<&[StateId; B]>::try_from),
     ) {
-        push_hits(block_hits::<N, 4>(block, seen), to, next);
+        push_hits(block_hits::<N, B>(block, seen), to, next);
     }
 }
 
