@@ -256,73 +256,91 @@ fn push_most_specific(out: &[(BitSet, StateId)], observed: &[u64], next: &mut im
     }
 }
 
-/// Pushes the targets of the edges whose label (exactly `N` words: 1, 2 or 4) lies inside
-/// `seen`; the edges come in whole blocks of 4 (with filler, see [`PADDING`]).
+/// Calls `hit(j, target)` for every edge `j` whose label (exactly `N` words: 1, 2 or 4) lies
+/// inside `seen`, in order; the edges come in whole blocks of 4 (with filler, see [`PADDING`]).
 ///
 /// Edges are tested a block at a time without a branch, two words per 128-bit operation (SSE2
 /// natively, simd128 in wasm), giving a bitmask of matches; only the (rare) matches branch. The
 /// per-iteration overhead a wasm engine adds to each loop (the deadline check, the address
 /// arithmetic) is then paid per block, not per edge. Blocks of 16 or 8 cover long edge lists
 /// (a start state may have hundreds), then one block of 8 and one of 4 the rest.
-#[inline]
-fn push_fixed<const N: usize>(
+#[inline(always)]
+fn for_each_hit<const N: usize>(
     labels: &[u64],
     targets: &[StateId],
     seen: &[u64; N],
-    next: &mut impl Successors,
+    mut hit: impl FnMut(usize, StateId),
 ) {
     // Most states have a few edges (a trie's inner states one or two, accepting states none):
     // the loop over blocks is set up only when there are some. One-word labels go 16 at a
     // time (8 vectors, which fit the registers with room to spare), wider ones 8.
     let mut done = 0;
     if N == 1 && targets.len() >= 16 {
-        done = push_blocks::<N, 16>(labels, targets, seen, next);
+        done = scan_blocks::<N, 16>(labels, targets, seen, &mut hit);
     } else if N > 1 && targets.len() >= 8 {
-        done = push_blocks::<N, 8>(labels, targets, seen, next);
+        done = scan_blocks::<N, 8>(labels, targets, seen, &mut hit);
     }
     if N == 1 && targets.len() >= done + 8 {
-        push_block::<N, 8>(labels, targets, done, seen, next);
+        scan_block::<N, 8>(labels, targets, done, seen, &mut hit);
         done += 8;
     }
     if targets.len() >= done + 4 {
-        push_block::<N, 4>(labels, targets, done, seen, next);
+        scan_block::<N, 4>(labels, targets, done, seen, &mut hit);
     }
 }
 
 /// Tests the block of `B` edges from edge `from`.
 #[inline(always)]
-fn push_block<const N: usize, const B: usize>(
+fn scan_block<const N: usize, const B: usize>(
     labels: &[u64],
     targets: &[StateId],
     from: usize,
     seen: &[u64; N],
-    next: &mut impl Successors,
+    hit: &mut impl FnMut(usize, StateId),
 ) {
     if let (Some(block), Some(Ok(to))) = (
         labels.get(from * N..(from + B) * N),
         targets.get(from..from + B).map(<&[StateId; B]>::try_from),
     ) {
-        push_hits(block_hits::<N, B>(block, seen), to, next);
+        report_hits(block_hits::<N, B>(block, seen), from, to, hit);
     }
 }
 
 /// Tests the edges in whole blocks of `B`; returns the first edge not tested.
 #[inline(always)]
-fn push_blocks<const N: usize, const B: usize>(
+fn scan_blocks<const N: usize, const B: usize>(
     labels: &[u64],
     targets: &[StateId],
     seen: &[u64; N],
-    next: &mut impl Successors,
+    hit: &mut impl FnMut(usize, StateId),
 ) -> usize {
     let blocks = labels.chunks_exact(N * B).zip(targets.chunks_exact(B));
     let mut tested = 0;
     for (labels, targets) in blocks {
         if let Ok(targets) = <&[StateId; B]>::try_from(targets) {
-            push_hits(block_hits::<N, B>(labels, seen), targets, next);
+            report_hits(block_hits::<N, B>(labels, seen), tested, targets, hit);
         }
         tested += B;
     }
     tested
+}
+
+/// Calls `hit(from + j, targets[j])` for every bit `j` of `hits` (`B` bits at most), except
+/// for the filler.
+#[inline(always)]
+fn report_hits<const B: usize>(
+    mut hits: u32,
+    from: usize,
+    targets: &[StateId; B],
+    hit: &mut impl FnMut(usize, StateId),
+) {
+    while hits != 0 {
+        let j = hits.trailing_zeros() as usize % B;
+        if targets[j] != PADDING {
+            hit(from + j, targets[j]);
+        }
+        hits &= hits - 1;
+    }
 }
 
 /// Whether `label` lies inside the set of the words `observed` (trailing zero words allowed).
@@ -336,18 +354,6 @@ fn contained(label: &BitSet, observed: &[u64]) -> bool {
 #[inline(always)]
 fn inside(label: &[u64], seen: &[u64]) -> bool {
     label.iter().zip(seen).all(|(l, s)| l & !s == 0)
-}
-
-/// Pushes `targets[j]` for every bit `j` of `hits` (`B` bits at most), except the filler.
-#[inline(always)]
-fn push_hits<const B: usize>(mut hits: u32, targets: &[StateId; B], next: &mut impl Successors) {
-    while hits != 0 {
-        let to = targets[hits.trailing_zeros() as usize % B];
-        if to != PADDING {
-            next.put(to);
-        }
-        hits &= hits - 1;
-    }
 }
 
 /// Bit `j` set iff label `j` of the block (`B` labels of `N` words each) lies inside `seen`.
@@ -733,7 +739,9 @@ impl Machine {
         observed: &[u64],
         next: &mut impl Successors,
     ) {
-        self.follow_fixed::<N, _>(active, observed, next, push_fixed::<N>);
+        self.follow_fixed::<N, _>(active, observed, next, |labels, targets, seen, next| {
+            for_each_hit::<N>(labels, targets, seen, |_, to| next.put(to));
+        });
     }
 
     /// [`MatchMode::MostSpecific`] for labels of `N` words: per state, the matching edges with
@@ -745,18 +753,20 @@ impl Machine {
         observed: &[u64],
         next: &mut impl Successors,
     ) {
-        let size = |label: &[u64]| label.iter().map(|w| w.count_ones()).sum::<u32>();
         self.follow_fixed::<N, _>(active, observed, next, |labels, targets, seen, next| {
-            let matching = || {
+            let size = |j: usize| {
                 labels
-                    .chunks_exact(N)
-                    .zip(targets)
-                    .filter(|&(l, &to)| to != PADDING && inside(l, seen))
+                    .get(j * N..(j + 1) * N)
+                    .map_or(0, |l| l.iter().map(|w| w.count_ones()).sum::<u32>())
             };
-            if let Some(best) = matching().map(|(l, _)| size(l)).max() {
-                for (_, &to) in matching().filter(|(l, _)| size(l) == best) {
-                    next.put(to);
-                }
+            let mut best = None;
+            for_each_hit::<N>(labels, targets, seen, |j, _| best = best.max(Some(size(j))));
+            if let Some(best) = best {
+                for_each_hit::<N>(labels, targets, seen, |j, to| {
+                    if size(j) == best {
+                        next.put(to);
+                    }
+                });
             }
         });
     }
