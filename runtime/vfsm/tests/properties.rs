@@ -374,7 +374,7 @@ proptest! {
                         observed
                             .iter()
                             .enumerate()
-                            .filter(|(k, _)| mask >> k & 1 == 1)
+                            .filter(|&(k, _)| mask.checked_shr(k as u32).is_some_and(|m| m & 1 == 1))
                             .map(|(_, i)| i),
                     ),
                     None => label.clone(),
