@@ -4,11 +4,12 @@
 //!   realistic per-step payload: a 64-float state in (16 objects × x, y, heading, radius) and a
 //!   240-bit fluent set out (`Near` over the 240 ordered pairs).
 //! - `call/verb_step_256_bits`: one `verb.step` call with a 256-bit observed set.
-//! - `track/*`: tracking throughput on a machine of about 1,000 states, natively and inside the
-//!   verb-learner component (the whole observation stream in one `verb.run` call, and one
-//!   `verb.step` call per observation). The native side does what `verb.run` does inside the
-//!   component: the tracker observes each observation's words. At the end the ratios are
-//!   printed (best of 60 interleaved rounds each).
+//! - `track_64_props/*`, `track_256_props/*`: tracking throughput on a machine of about 1,000
+//!   states over 64 or 256 propositions (labels of one word, or of up to four), natively and
+//!   inside the verb-learner component (the whole observation stream in one `verb.run` call,
+//!   and one `verb.step` call per observation). The native side does what `verb.run` does
+//!   inside the component: the tracker observes each observation's words. At the end the
+//!   ratios are printed, one line per workload (best of 60 interleaved rounds each).
 //!
 //! Run with `cargo bench -p enact-host --bench boundary`.
 
