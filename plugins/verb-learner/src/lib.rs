@@ -41,16 +41,22 @@ impl VerbState {
 
     fn translate(&self, words: &[u64]) -> BitSet {
         let declared = self.declared.borrow();
-        if self.word_for_word(words.len(), &declared) {
-            return BitSet::from_words(words);
+        if self.identity.get() {
+            let mut words = words.to_vec();
+            Self::clip(&mut words, declared.len());
+            return BitSet::from_words(&words);
         }
         Self::renumbered(words, &declared)
     }
 
-    /// Whether sets of `len` words can be taken word for word: the host's numbering is the
-    /// model's and no bit can lie beyond the declared propositions.
-    fn word_for_word(&self, len: usize, declared: &[u32]) -> bool {
-        self.identity.get() && len <= declared.len() / 64
+    /// Clears the bits of `words` from index `declared` on: the undeclared propositions, which
+    /// are dropped. With the host's numbering the model's (`identity`), what is left can be
+    /// taken word for word.
+    fn clip(words: &mut [u64], declared: usize) {
+        let (full, rest) = (declared / 64, declared % 64);
+        for (i, w) in words.iter_mut().enumerate().skip(full) {
+            *w &= if i == full { (1u64 << rest) - 1 } else { 0 };
+        }
     }
 
     /// The model's set for a set in the host's numbering; undeclared indices are dropped.
@@ -183,18 +189,22 @@ impl GuestVerb for VerbState {
 
     fn run(&self, states: Vec<u64>, stride: u32) -> Outcome {
         let model = self.model.borrow();
-        let mut tracker = model.tracker();
-        if stride > 0 {
-            // Decided once for the whole trace: this loop is the hot path of tracking.
-            let declared = self.declared.borrow();
-            let chunks = states.chunks(stride as usize);
-            if self.word_for_word(stride as usize, &declared) {
-                chunks.for_each(|words| tracker.observe_words(words));
-            } else {
+        let declared = self.declared.borrow();
+        let stride = stride as usize;
+        // Decided once for the whole trace: this is the hot path of tracking.
+        if self.identity.get() {
+            // Word for word, the undeclared propositions dropped.
+            let mut tracker = model.tracker().ignoring_from(declared.len());
+            tracker.observe_stream(&states, stride);
+            outcome(tracker.outcome())
+        } else {
+            let mut tracker = model.tracker();
+            if stride > 0 {
+                let chunks = states.chunks(stride);
                 chunks.for_each(|words| tracker.observe(&Self::renumbered(words, &declared)));
             }
+            outcome(tracker.outcome())
         }
-        outcome(tracker.outcome())
     }
 
     fn dot(&self) -> String {

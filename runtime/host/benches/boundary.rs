@@ -4,12 +4,13 @@
 //!   realistic per-step payload: a 64-float state in (16 objects × x, y, heading, radius) and a
 //!   240-bit fluent set out (`Near` over the 240 ordered pairs).
 //! - `call/verb_step_256_bits`: one `verb.step` call with a 256-bit observed set.
-//! - `track_64_props/*`, `track_256_props/*`: tracking throughput on a machine of about 1,000
-//!   states over 64 or 256 propositions (labels of one word, or of up to four), natively and
-//!   inside the verb-learner component (the whole observation stream in one `verb.run` call,
-//!   and one `verb.step` call per observation). The native side does what `verb.run` does
-//!   inside the component: the tracker observes each observation's words. At the end the
-//!   ratios are printed, one line per workload (best of 60 interleaved rounds each).
+//! - `track_64_props/*`, `track_256_props/*`, `track_go/*`: tracking throughput on a machine of
+//!   about 1,000 states over 64 or 256 propositions (labels of one word, or of up to four), and
+//!   on the demo's `go` learned from its recorded traces (6 states), natively and inside the
+//!   verb-learner component (the whole observation stream in one `verb.run` call, and one
+//!   `verb.step` call per observation). The native side does what `verb.run` does inside the
+//!   component: the tracker observes the packed words. At the end the ratios are printed, one
+//!   line per workload (best of 60 interleaved rounds each).
 //!
 //! Run with `cargo bench -p enact-host --bench boundary`.
 
@@ -17,7 +18,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use enact_builtin_plugins::{builtin, component_path};
 use enact_host::learner::{Label, Proposition};
 use enact_host::{FluentExtractor, ObjectDecl, Runtime, Sandbox, VerbLearner, WorldVocabulary};
-use enact_vfsm::{BitSet, ExampleSets, Machine, MatchMode, Trace, Tracker};
+use enact_vfsm::{BitSet, ExampleSets, Machine, MatchMode, Signature, Trace, Tracker, VerbModel};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -41,9 +42,19 @@ impl Rng {
     }
 }
 
+/// What one tracking workload tracks: a verb's example sets (its machine) and the observations.
+struct Workload {
+    name: String,
+    signature: &'static str,
+    propositions: Vec<Proposition>,
+    positive: Vec<Trace>,
+    negative: Vec<Trace>,
+    observations: Vec<BitSet>,
+}
+
 /// 110 core paths of length 10 over `props` propositions, and observations that walk them with
 /// noise: for 64 propositions, the same data as `enact-vfsm`'s tracking benchmark.
-fn workload(props: u32) -> (Vec<Trace>, Vec<BitSet>) {
+fn synthetic(props: u32) -> Workload {
     let mut rng = Rng(7);
     let mut sets = ExampleSets::new();
     while sets.positive.len() < 110 {
@@ -58,7 +69,61 @@ fn workload(props: u32) -> (Vec<Trace>, Vec<BitSet>) {
         .flat_map(|t| t.states().to_vec())
         .map(|s| s.union(&rng.state(2, props)))
         .collect();
-    (sets.positive, observations)
+    Workload {
+        name: format!("{props}_props"),
+        signature: "bench(A,B)",
+        propositions: (0..props)
+            .map(|i| Proposition {
+                predicate: format!("P{i}"),
+                roles: vec![0, 1],
+            })
+            .collect(),
+        positive: sets.positive,
+        negative: vec![],
+        observations,
+    }
+}
+
+/// The demo's verb: `go` learned from its recorded traces (`worlds/traces/go.jsonl`), a machine
+/// of the size the experiments learn, over a handful of propositions. The observations are its
+/// traces one after another, over and over: 11,000 of them, as a step takes a few nanoseconds
+/// and a round must be long enough to time.
+fn learned_go() -> Workload {
+    let records =
+        enact_vfsm::parse_jsonl(include_str!("../../../worlds/traces/go.jsonl")).expect("go.jsonl");
+    let signature = Signature::parse("go(Robot,Target)").expect("signature");
+    let mut model = VerbModel::new(signature);
+    for (_, r) in &records {
+        model
+            .learn(&r.states, r.label.expect("labelled"))
+            .expect("learn");
+    }
+    let traces: Vec<Trace> = records
+        .iter()
+        .map(|(_, r)| model.observe_trace(&r.states).expect("trace"))
+        .collect();
+    let observations = traces
+        .iter()
+        .flat_map(|t| t.states().to_vec())
+        .cycle()
+        .take(11_000)
+        .collect();
+    Workload {
+        name: "go".into(),
+        signature: "go(Robot,Target)",
+        propositions: model
+            .table()
+            .propositions()
+            .iter()
+            .map(|p| Proposition {
+                predicate: p.predicate.clone(),
+                roles: p.roles.clone(),
+            })
+            .collect(),
+        positive: model.examples().positive.clone(),
+        negative: model.examples().negative.clone(),
+        observations,
+    }
 }
 
 fn extractor(runtime: &Runtime) -> (FluentExtractor, Vec<f64>) {
@@ -86,32 +151,26 @@ fn extractor(runtime: &Runtime) -> (FluentExtractor, Vec<f64>) {
     (x, state)
 }
 
-fn learner_with_machine(
-    runtime: &Runtime,
-    paths: &[Trace],
-    props: u32,
-) -> (VerbLearner, enact_host::VerbHandle) {
+/// The verb-learner component with `w`'s verb, taught the same example sets.
+fn learner_for(runtime: &Runtime, w: &Workload) -> (VerbLearner, enact_host::VerbHandle) {
     let b = builtin("vfsm-learner").expect("built-in learner");
     let loaded = runtime.load_bytes(b.name, b.wasm).expect("load");
     let mut l = VerbLearner::new(&loaded, Sandbox::default(), vec![]).expect("instantiate");
-    let v = l.create("bench(A,B)").expect("create");
-    let props: Vec<Proposition> = (0..props)
-        .map(|i| Proposition {
-            predicate: format!("P{i}"),
-            roles: vec![0, 1],
-        })
-        .collect();
-    l.declare(v, &props).expect("declare");
-    for p in paths {
-        let words: Vec<Vec<u64>> = p.states().iter().map(|s| s.words().to_vec()).collect();
-        l.update(v, &words, Label::Success).expect("update");
+    let v = l.create(w.signature).expect("create");
+    l.declare(v, &w.propositions).expect("declare");
+    let examples = (w.positive.iter().map(|p| (p, Label::Success)))
+        .chain(w.negative.iter().map(|n| (n, Label::Violation)));
+    for (trace, label) in examples {
+        let words: Vec<Vec<u64>> = trace.states().iter().map(|s| s.words().to_vec()).collect();
+        l.update(v, &words, label).expect("update");
     }
     (l, v)
 }
 
 /// One tracking workload, natively and in the component.
 struct Tracking {
-    props: u32,
+    name: String,
+    propositions: usize,
     native: Machine,
     learner: VerbLearner,
     verb: enact_host::VerbHandle,
@@ -122,18 +181,21 @@ struct Tracking {
 }
 
 impl Tracking {
-    fn new(runtime: &Runtime, props: u32) -> Tracking {
-        let (paths, observations) = workload(props);
-        let native = Machine::from_core_paths(paths.iter().map(Trace::states), []);
-        let (mut learner, verb) = learner_with_machine(runtime, &paths, props);
+    fn new(runtime: &Runtime, w: Workload) -> Tracking {
+        let native = Machine::from_core_paths(
+            w.positive.iter().map(Trace::states),
+            w.negative.iter().map(Trace::states),
+        );
+        let (mut learner, verb) = learner_for(runtime, &w);
         assert_eq!(
             learner.summary(verb).expect("summary").states as usize,
             native.state_count()
         );
-        let words: Vec<Vec<u64>> = observations.iter().map(|o| o.words().to_vec()).collect();
+        let words: Vec<Vec<u64>> = w.observations.iter().map(|o| o.words().to_vec()).collect();
         let (packed, stride) = enact_host::learner::pack(&words);
         Tracking {
-            props,
+            name: w.name,
+            propositions: w.propositions.len(),
             native,
             learner,
             verb,
@@ -144,7 +206,7 @@ impl Tracking {
     }
 
     fn native(&self) -> enact_vfsm::Outcome {
-        track_native(&self.native, &self.packed, self.stride)
+        track_native(&self.native, self.propositions, &self.packed, self.stride)
     }
 
     fn one_call(&mut self) -> enact_host::learner::Outcome {
@@ -185,9 +247,10 @@ impl Tracking {
         );
         let n = self.words.len() as f64;
         println!(
-            "tracking a {}-state machine over {} propositions, {} observations: native {:.0} ns/advance; wasm one call {:.0} ns/advance ({:.2}x native); wasm one call per step {:.0} ns/advance ({:.1}x native)",
+            "tracking {}, a {}-state machine over {} propositions, {} observations: native {:.1} ns/advance; wasm one call {:.1} ns/advance ({:.2}x native); wasm one call per step {:.0} ns/advance ({:.1}x native)",
+            self.name,
             self.native.state_count(),
-            self.props,
+            self.propositions,
             self.words.len(),
             t_native / n * 1e9,
             t_one / n * 1e9,
@@ -200,14 +263,22 @@ impl Tracking {
 
 fn boundary(c: &mut Criterion) {
     let runtime = Runtime::new().expect("runtime");
-    let mut workloads: Vec<Tracking> = PROPS.map(|p| Tracking::new(&runtime, p)).into();
+    let mut workloads: Vec<Tracking> = PROPS
+        .map(synthetic)
+        .into_iter()
+        .chain([learned_go()])
+        .map(|w| Tracking::new(&runtime, w))
+        .collect();
     let (mut x, state) = extractor(&runtime);
 
     let mut calls = c.benchmark_group("call");
     calls.bench_function("extract_64_floats", |b| {
         b.iter(|| black_box(x.extract(None, black_box(&state)).expect("extract")))
     });
-    let wide = workloads.iter_mut().find(|w| w.props == 256).expect("256");
+    let wide = workloads
+        .iter_mut()
+        .find(|w| w.propositions == 256)
+        .expect("256");
     let active = wide.learner.initial(wide.verb).expect("initial");
     let observed = vec![u64::MAX, 0, 0, 0];
     calls.bench_function("verb_step_256_bits", |b| {
@@ -222,7 +293,7 @@ fn boundary(c: &mut Criterion) {
     calls.finish();
 
     for w in &mut workloads {
-        let mut track = c.benchmark_group(format!("track_{}_props", w.props));
+        let mut track = c.benchmark_group(format!("track_{}", w.name));
         track.throughput(Throughput::Elements(w.words.len() as u64));
         let states = w.native.state_count();
         track.bench_function(BenchmarkId::new("native", states), |b| {
@@ -241,13 +312,17 @@ fn boundary(c: &mut Criterion) {
     }
 }
 
-/// What the component's `verb.run` does, natively: each observation arrives as its words, which
-/// the tracker observes (the component's identity translation).
-fn track_native(machine: &Machine, packed: &[u64], stride: u32) -> enact_vfsm::Outcome {
-    let mut t = Tracker::start(machine, MatchMode::AllMatching);
-    for words in packed.chunks(stride as usize) {
-        t.observe_words(words);
-    }
+/// What the component's `verb.run` does, natively: the observations arrive packed as words,
+/// which the tracker observes, the undeclared propositions dropped (the component's identity
+/// translation).
+fn track_native(
+    machine: &Machine,
+    propositions: usize,
+    packed: &[u64],
+    stride: u32,
+) -> enact_vfsm::Outcome {
+    let mut t = Tracker::start(machine, MatchMode::AllMatching).ignoring_from(propositions);
+    t.observe_stream(packed, stride as usize);
     t.outcome()
 }
 

@@ -143,6 +143,161 @@ pub struct Machine {
     commit_scope: HashMap<StateId, BitSet>,
     /// The same edges laid out for tracking.
     scan: EdgeScan,
+    /// The small machines' layout, when it applies.
+    compact: Option<Compact>,
+}
+
+/// A small machine laid out for tracking with its active set as a bitmask: at most 64 states
+/// and 64 edges, labels of one word, no concatenation (whose commit needs the general path).
+/// The verbs the experiments learn are this size (the demo's `go`: 6 states, 12 edges, 8
+/// propositions).
+///
+/// A step is then a few word operations: the edges leaving active states are one mask, the
+/// edges whose label the observation holds are another (one vector test per 16 edges), and the
+/// next active set is the states that stay plus the targets of the edges in both. The active set
+/// comes out sorted and without repeats, so there is nothing to sort.
+#[derive(Clone, Debug)]
+struct Compact {
+    /// Bit `s`: state `s` stays active whatever is observed.
+    stays: u64,
+    /// For each group of 8 states (`8g..8g + 8`) and each subset of them (a byte, bit `i` for
+    /// state `8g + i`), bit `e`: edge `e` leaves a state of the subset. A step looks the edges
+    /// leaving the active states up a byte at a time, not state by state.
+    leaving: Vec<[u64; 256]>,
+    /// One word per edge, padded to a multiple of 16 with filler edges, which leave no state.
+    labels: Vec<u64>,
+    /// The target of each edge (0 for the filler).
+    targets: Vec<u8>,
+}
+
+/// Edges per block of the compact layout's test.
+const COMPACT_BLOCK: usize = 16;
+
+impl Compact {
+    fn new(machine: &Machine) -> Option<Compact> {
+        let edges = machine.edges.iter().map(Vec::len).sum::<usize>();
+        if machine.states.len() > 64
+            || edges > 64
+            || machine.scan.width != 1
+            || !machine.commit_scope.is_empty()
+        {
+            return None;
+        }
+        let mut leaving = vec![0u64; machine.states.len()];
+        let mut compact = Compact {
+            stays: 0,
+            leaving: Vec::new(),
+            labels: Vec::with_capacity(edges.next_multiple_of(COMPACT_BLOCK)),
+            targets: Vec::with_capacity(edges.next_multiple_of(COMPACT_BLOCK)),
+        };
+        for (s, out) in machine.edges.iter().enumerate() {
+            if stays(&machine.states[s]) {
+                compact.stays |= 1 << s;
+            }
+            for (label, to) in out {
+                leaving[s] |= 1 << compact.targets.len();
+                compact
+                    .labels
+                    .push(label.words().first().copied().unwrap_or(0));
+                compact.targets.push(*to as u8);
+            }
+        }
+        compact.leaving = subset_unions(&leaving);
+        // At least one block: the step tests the first without a check.
+        let padded = edges.max(1).next_multiple_of(COMPACT_BLOCK);
+        compact.labels.resize(padded, u64::MAX);
+        compact.targets.resize(padded, 0);
+        Some(compact)
+    }
+
+    /// The active set after observing `seen` (the observation's first word: labels have one).
+    #[inline(always)]
+    fn step(&self, active: u64, seen: u64) -> u64 {
+        // The first group straight (a machine has at least one state, and most verbs at most
+        // 8): no loop, so no deadline check inside wasm.
+        let (first, rest) = self
+            .leaving
+            .split_first()
+            .map_or((&[0; 256], &[][..]), |x| x);
+        let mut live = first[usize::from(active as u8)];
+        for (g, subsets) in rest.iter().enumerate() {
+            live |= subsets[usize::from((active >> (8 * (g + 1))) as u8)];
+        }
+        // The first block straight, the others (most machines have none) out of line: inside
+        // wasm a loop's deadline check makes the code around it keep the mask and the zero
+        // vector on the stack.
+        let (first, rest) = self.labels.split_at(COMPACT_BLOCK);
+        let mut matching = u64::from(block_hits::<1, COMPACT_BLOCK>(first, &[seen]));
+        if !rest.is_empty() {
+            matching |= Self::later_blocks(rest, live, seen);
+        }
+        // Edge by edge: few fire. (Looked up 8 edges at a time, as for the leaving edges, the
+        // step was slower natively: the lookup waits for the test, where a branch predicts.)
+        let mut fired = live & matching;
+        let mut next = active & self.stays;
+        let target = |fired: u64| self.targets.get(fired.trailing_zeros() as usize).copied();
+        // The first before the loop: often only one fires, and then there is no loop (nor
+        // its deadline check inside wasm).
+        if fired != 0 {
+            next |= 1 << target(fired).unwrap_or(0);
+            fired &= fired - 1;
+            while fired != 0 {
+                next |= 1 << target(fired).unwrap_or(0);
+                fired &= fired - 1;
+            }
+        }
+        next
+    }
+}
+
+/// For each group of 8 masks and each subset of the group (a byte, bit `i` for mask `8g + i`),
+/// the union of the subset's masks: a union over a set of up to 64 members is then one lookup
+/// per group.
+fn subset_unions(masks: &[u64]) -> Vec<[u64; 256]> {
+    masks
+        .chunks(8)
+        .map(|group| {
+            std::array::from_fn(|subset| {
+                let members = group
+                    .iter()
+                    .enumerate()
+                    .filter(|&(i, _)| subset >> i & 1 == 1);
+                members.fold(0, |union, (_, mask)| union | mask)
+            })
+        })
+        .collect()
+}
+
+impl Compact {
+    /// The matching edges among the blocks after the first (`labels`), the blocks with no
+    /// live edge skipped.
+    #[inline(never)]
+    fn later_blocks(labels: &[u64], live: u64, seen: u64) -> u64 {
+        let mut matching = 0;
+        for (k, block) in labels.chunks_exact(COMPACT_BLOCK).enumerate() {
+            let shift = (k + 1) * COMPACT_BLOCK;
+            if (live >> shift) as u16 != 0 {
+                matching |= u64::from(block_hits::<1, COMPACT_BLOCK>(block, &[seen])) << shift;
+            }
+        }
+        matching
+    }
+}
+
+/// The states of `active` below 64 as a bitmask (a compact machine has no others).
+fn to_bits(active: &[StateId]) -> u64 {
+    active
+        .iter()
+        .filter(|&&s| s < 64)
+        .fold(0, |bits, &s| bits | 1 << s)
+}
+
+/// The states of a bitmask, in order.
+fn from_bits(mut bits: u64, into: &mut ActiveSet) {
+    while bits != 0 {
+        into.push(bits.trailing_zeros());
+        bits &= bits - 1;
+    }
 }
 
 /// The edges laid out for the tracking loop: one flat array of fixed-width labels per machine.
@@ -504,9 +659,11 @@ impl MachineBuilder {
             distance: Vec::new(),
             commit_scope: HashMap::new(),
             scan,
+            compact: None,
         };
         machine.distance = machine.compute_distances();
         machine.commit_scope = machine.compute_commit_scopes();
+        machine.compact = Compact::new(&machine);
         Ok(machine)
     }
 }
@@ -619,6 +776,11 @@ impl Machine {
         next: &mut ActiveSet,
     ) {
         next.clear();
+        if let (Some(compact), MatchMode::AllMatching) = (&self.compact, mode) {
+            let seen = observed.words().first().copied().unwrap_or(0);
+            from_bits(compact.step(to_bits(active), seen), next);
+            return;
+        }
         self.follow(active, observed.words(), mode, next);
         let kept = self.tidy(next);
         next.truncate(kept);
@@ -1117,6 +1279,10 @@ impl Machine {
 #[derive(Clone, Debug)]
 pub struct Tracker<'m> {
     machine: &'m Machine,
+    /// A compact machine's layout (in the all-matching mode): the active states are then the
+    /// bits of `bits`, and the buffers below stay empty.
+    compact: Option<&'m Compact>,
+    bits: u64,
     /// The active states are `active[..filled]`; both buffers keep their largest length, so
     /// that a step writes into room already there.
     active: Vec<StateId>,
@@ -1124,6 +1290,10 @@ pub struct Tracker<'m> {
     scratch: Vec<StateId>,
     mode: MatchMode,
     last: Previous,
+    /// Propositions from this index on are cleared from every observation.
+    keep: usize,
+    /// An observation's words once cleared, when that changes them.
+    kept: Vec<u64>,
 }
 
 /// The previous observation's words, to ignore a repeat: up to 4 words kept inline and copied
@@ -1173,6 +1343,16 @@ impl Previous {
     }
 }
 
+/// The bits of word `i` below proposition `keep`.
+#[inline(always)]
+fn kept_bits(keep: usize, i: usize) -> u64 {
+    match keep.saturating_sub(i * 64) {
+        0 => 0,
+        k if k >= 64 => u64::MAX,
+        k => (1 << k) - 1,
+    }
+}
+
 /// Whether two lists of words are the same set (trailing zero words allowed in either).
 fn same_words(a: &[u64], b: &[u64]) -> bool {
     let (short, long) = if a.len() <= b.len() { (a, b) } else { (b, a) };
@@ -1182,14 +1362,27 @@ fn same_words(a: &[u64], b: &[u64]) -> bool {
 impl<'m> Tracker<'m> {
     /// A tracker at the machine's initial active set.
     pub fn start(machine: &'m Machine, mode: MatchMode) -> Self {
-        let active = machine.initial().to_vec();
+        let initial = machine.initial();
+        let compact = machine
+            .compact
+            .as_ref()
+            .filter(|_| mode == MatchMode::AllMatching);
+        let active = if compact.is_some() {
+            Vec::new()
+        } else {
+            initial.to_vec()
+        };
         Tracker {
             machine,
+            compact,
+            bits: to_bits(&initial),
             filled: active.len(),
             active,
             scratch: Vec::new(),
             mode,
             last: Previous::None,
+            keep: usize::MAX,
+            kept: Vec::new(),
         }
     }
 
@@ -1211,29 +1404,122 @@ impl<'m> Tracker<'m> {
     /// callers that receive states packed as words, such as a plugin's tracking call.
     #[inline(always)]
     pub fn observe_words(&mut self, words: &[u64]) {
+        if self.keep < words.len().saturating_mul(64) {
+            let mut kept = std::mem::take(&mut self.kept);
+            kept.clear();
+            kept.extend((0..words.len()).map(|i| words[i] & kept_bits(self.keep, i)));
+            self.observe_kept(&kept);
+            self.kept = kept;
+        } else {
+            self.observe_kept(words);
+        }
+    }
+
+    /// Drops the propositions from index `propositions` on from every observation: for callers
+    /// whose numbering has propositions the verb never declared (a plugin's host), which a
+    /// step must not tell apart from the observation without them.
+    pub fn ignoring_from(mut self, propositions: usize) -> Self {
+        self.keep = propositions;
+        self
+    }
+
+    /// Observes each `stride`-word chunk of `packed` in turn (the last may be shorter), as
+    /// [`observe_words`](Self::observe_words) does: for callers that receive a whole trace
+    /// packed as words, such as a plugin's tracking call.
+    pub fn observe_stream(&mut self, packed: &[u64], stride: usize) {
+        match self.compact {
+            // One word per observation is the usual case: with no other words to compare and
+            // mask, the loop keeps everything in registers.
+            Some(compact) if stride == 1 => {
+                self.observe_stream_compact::<1>(compact, packed.iter().map(std::slice::from_ref))
+            }
+            Some(compact) if stride <= 4 => {
+                self.observe_stream_compact::<4>(compact, packed.chunks(stride))
+            }
+            _ if stride > 0 => packed
+                .chunks(stride)
+                .for_each(|words| self.observe_words(words)),
+            _ => {}
+        }
+    }
+
+    /// [`observe_stream`](Self::observe_stream) on a compact machine, observations of up to `W`
+    /// words: the active set, the previous observation and the mask stay in locals (inside
+    /// wasm the tracker is in linear memory, so each field would be a load and a store).
+    #[inline(never)]
+    fn observe_stream_compact<'a, const W: usize>(
+        &mut self,
+        compact: &Compact,
+        observations: impl IntoIterator<Item = &'a [u64]>,
+    ) {
+        let keep: [u64; W] = std::array::from_fn(|i| kept_bits(self.keep, i));
+        let (mut seen_before, mut previous) = match &self.last {
+            Previous::None => (false, [0; W]),
+            // Up to `W` words, or else unlike every observation of this stream.
+            Previous::Short(words) if words[W..].iter().any(|&w| w != 0) => (false, [0; W]),
+            Previous::Short(words) => (true, std::array::from_fn(|i| words[i])),
+            Previous::Long(words) if words.iter().skip(W).any(|&w| w != 0) => (false, [0; W]),
+            Previous::Long(words) => (
+                true,
+                std::array::from_fn(|i| words.get(i).copied().unwrap_or(0)),
+            ),
+        };
+        let mut bits = self.bits;
+        for words in observations {
+            let now: [u64; W] =
+                std::array::from_fn(|i| words.get(i).copied().unwrap_or(0) & keep[i]);
+            // Word by word, not `now == previous`: that compares the arrays in memory, and
+            // natively the vector loads then wait on the four stores just made.
+            let change = (0..W).fold(0, |change, i| change | (now[i] ^ previous[i]));
+            if !seen_before || change != 0 {
+                bits = compact.step(bits, now[0]);
+            }
+            (seen_before, previous) = (true, now);
+        }
+        self.bits = bits;
+        if seen_before {
+            self.last = Previous::Short(std::array::from_fn(|i| {
+                previous.get(i).copied().unwrap_or(0)
+            }));
+        }
+    }
+
+    /// Observes words already cleared of the ignored propositions.
+    #[inline(always)]
+    fn observe_kept(&mut self, words: &[u64]) {
         if !self.last.is(words) {
-            let active = self.active.get(..self.filled).unwrap_or(&[]);
-            self.filled = self
-                .machine
-                .step_into_room(active, words, self.mode, &mut self.scratch);
-            std::mem::swap(&mut self.active, &mut self.scratch);
+            if let Some(compact) = self.compact {
+                self.bits = compact.step(self.bits, words.first().copied().unwrap_or(0));
+            } else {
+                let active = self.active.get(..self.filled).unwrap_or(&[]);
+                self.filled =
+                    self.machine
+                        .step_into_room(active, words, self.mode, &mut self.scratch);
+                std::mem::swap(&mut self.active, &mut self.scratch);
+            }
             self.last.set(words);
         }
     }
 
     /// The outcome so far.
     pub fn outcome(&self) -> Outcome {
-        self.machine.outcome(self.active())
+        self.machine.outcome(&self.active())
     }
 
     /// The heuristic Φ of the current active set.
     pub fn heuristic(&self) -> Heuristic {
-        self.machine.heuristic(self.active())
+        self.machine.heuristic(&self.active())
     }
 
-    /// The active states.
-    pub fn active(&self) -> &[StateId] {
-        self.active.get(..self.filled).unwrap_or(&[])
+    /// The active states, sorted.
+    pub fn active(&self) -> ActiveSet {
+        if self.compact.is_some() {
+            let mut active = ActiveSet::new();
+            from_bits(self.bits, &mut active);
+            active
+        } else {
+            self.active.get(..self.filled).unwrap_or(&[]).into()
+        }
     }
 }
 
@@ -1277,5 +1563,79 @@ mod tests {
         assert_eq!(t.heuristic(), Some(0));
         t.advance(&s(&[3]));
         assert_eq!(t.heuristic(), None);
+    }
+
+    /// A machine of `kinds.len()` states (state 0 the start) and the given one-word edges.
+    fn small_machine(kinds: &[(u8, bool)], edges: &[(u32, u64, u32)]) -> Machine {
+        let n = kinds.len() as u32;
+        let mut b = MachineBuilder::new();
+        for (s, &(kind, entry)) in kinds.iter().enumerate() {
+            let kind = match (s, kind % 4) {
+                (0, _) => StateKind::Start,
+                (_, 0) => StateKind::Accepting,
+                (_, 1) => StateKind::Violation,
+                _ => StateKind::Stage,
+            };
+            b.add_state(StateInfo {
+                kind,
+                track: 0,
+                phase: 0,
+                entry,
+            });
+        }
+        for &(from, label, to) in edges {
+            b.add_edge(from % n, BitSet::from_words(&[label]), to % n);
+        }
+        b.finish().expect("a well-formed machine")
+    }
+
+    proptest::proptest! {
+        /// The compact layout (active set as a bitmask) steps exactly as the general one, on
+        /// machines up to its limits (64 states, 64 edges), both by `step` and by the tracker's
+        /// stream, with propositions dropped from a point on.
+        #[test]
+        fn the_compact_layout_steps_as_the_general_one(
+            kinds in proptest::collection::vec((0u8..4, proptest::bool::ANY), 1..=64),
+            edges in proptest::collection::vec((0u32..64, 0u64..16, 0u32..64, 0u32..64), 0..=64),
+            trace in proptest::collection::vec((0u64..64, proptest::bool::ANY), 1..40),
+            keep in 0usize..80,
+        ) {
+            // Labels of a few of the low 8 propositions (`pick` selects them, `spread` moves
+            // some higher), so that many edges match; observations repeat now and then.
+            let edges: Vec<_> = edges
+                .iter()
+                .map(|&(from, pick, spread, to)| (from, pick << (spread % 8), to))
+                .collect();
+            let compact = small_machine(&kinds, &edges);
+            proptest::prop_assert!(compact.compact.is_some());
+            let mut general = compact.clone();
+            general.compact = None;
+            let observations: Vec<u64> = trace
+                .iter()
+                .scan(0, |last, &(bits, repeat)| {
+                    *last = if repeat { *last } else { bits | bits << 7 };
+                    Some(*last)
+                })
+                .collect();
+            let mut active = compact.initial();
+            let mut reference = general.initial();
+            for &o in &observations {
+                let observed = BitSet::from_words(&[o]);
+                active = compact.step(&active, &observed, MatchMode::AllMatching);
+                reference = general.step(&reference, &observed, MatchMode::AllMatching);
+                proptest::prop_assert_eq!(&active, &reference);
+            }
+            // The stream, split in two calls, against the general tracker on the kept bits.
+            let mut stream = Tracker::start(&compact, MatchMode::AllMatching).ignoring_from(keep);
+            let mut each = Tracker::start(&general, MatchMode::AllMatching);
+            let (head, tail) = observations.split_at(observations.len() / 2);
+            stream.observe_stream(head, 1);
+            stream.observe_stream(tail, 1);
+            for &o in &observations {
+                let kept = BitSet::from_indices((0..64).filter(|&i| o >> i & 1 == 1 && (i as usize) < keep));
+                each.observe(&kept);
+            }
+            proptest::prop_assert_eq!(stream.active(), each.active());
+        }
     }
 }

@@ -287,9 +287,47 @@ proptest! {
                         let padded = [s.words(), &vec![0; k % 6]].concat();
                         tracker.observe_words(&padded);
                         active = m.step(&active, s, mode);
-                        prop_assert_eq!(tracker.active(), active.as_slice(), "probe {:?}", p);
+                        prop_assert_eq!(tracker.active(), active.clone(), "probe {:?}", p);
                     }
                 }
+            }
+        }
+    }
+
+    /// A trace packed as words and observed in one call (`observe_stream`, split in two calls
+    /// here) reaches the active set of observing its states one by one, with the propositions
+    /// from `keep` on dropped (`ignoring_from`), whatever the stride (up to 4 words the compact
+    /// layout's loop, beyond it the general one).
+    #[test]
+    fn a_packed_stream_is_tracked_as_its_states(e1 in examples(), e2 in examples(), probe in proptest::collection::vec(proptest::collection::btree_set(0..MARKER + 1, 0..8), 1..12), noise in proptest::collection::vec(0u32..300, 0..12), keep in 0usize..400, stride in 1usize..7, cut in 0usize..18) {
+        let (m1, m2) = (machine_of(&learn(&e1)), machine_of(&learn(&e2)));
+        // Propositions beyond the verb's, some beyond the stride's words (dropped by packing).
+        // Large states (up to every proposition), so that a step followed twice goes further.
+        let states: Vec<BitSet> = probe
+            .iter()
+            .map(|s| BitSet::from_indices(s.iter().copied()))
+            .enumerate()
+            .map(|(k, s)| s.union(&BitSet::from_indices(noise.iter().copied().filter(|&n| n as usize % 12 == k))))
+            .map(|s| BitSet::from_indices(s.iter().filter(|&i| (i as usize) < stride * 64)))
+            // Every other state twice: a repeat, ignored (and so across the cut, sometimes).
+            .enumerate()
+            .flat_map(|(k, s)| std::iter::repeat_n(s, 1 + k % 2))
+            .collect();
+        let packed: Vec<u64> = states
+            .iter()
+            .flat_map(|s| (0..stride).map(|w| s.words().get(w).copied().unwrap_or(0)))
+            .collect();
+        for m in [concatenate(&m1, &m2), m1] {
+            for mode in [MatchMode::AllMatching, MatchMode::MostSpecific] {
+                let mut stream = Tracker::start(&m, mode).ignoring_from(keep);
+                let (head, tail) = packed.split_at(cut.min(states.len()) * stride);
+                stream.observe_stream(head, stride);
+                stream.observe_stream(tail, stride);
+                let mut each = Tracker::start(&m, mode);
+                for s in &states {
+                    each.observe(&BitSet::from_indices(s.iter().filter(|&i| (i as usize) < keep)));
+                }
+                prop_assert_eq!(stream.active(), each.active(), "stride {} keep {}", stride, keep);
             }
         }
     }
