@@ -36,7 +36,10 @@ fn a_packed_run_ignores_undeclared_propositions() {
     assert_eq!(run(&mut l, &[vec![0b011]]), Outcome::Incomplete);
     // P5, and a proposition in a second word, are not declared: the second state repeats the
     // first, and is ignored.
-    assert_eq!(run(&mut l, &[vec![0b011], vec![0b10_0011]]), Outcome::Incomplete);
+    assert_eq!(
+        run(&mut l, &[vec![0b011], vec![0b10_0011]]),
+        Outcome::Incomplete
+    );
     let undeclared = [vec![0b011], vec![0b10_0011, 1 << 9]];
     assert_eq!(run(&mut l, &undeclared), Outcome::Incomplete);
     // Declared ones differ, so the second is a step.

@@ -213,6 +213,24 @@ impl Compact {
     /// The active set after observing `seen` (the observation's first word: labels have one).
     #[inline(always)]
     fn step(&self, active: u64, seen: u64) -> u64 {
+        if self.tiny() {
+            self.step_sized::<true>(active, seen)
+        } else {
+            self.step_sized::<false>(active, seen)
+        }
+    }
+
+    /// Whether the machine has at most 8 states and 16 edges (most learned verbs): one group
+    /// of states, one block of edges.
+    fn tiny(&self) -> bool {
+        self.leaving.len() == 1 && self.labels.len() == COMPACT_BLOCK
+    }
+
+    /// [`step`](Self::step), for a machine that is [`tiny`](Self::tiny) or not: compiled for
+    /// a tiny one, the step has no loop and no lengths to keep (inside wasm, a loop's deadline
+    /// check makes the code around it keep its values on the stack).
+    #[inline(always)]
+    fn step_sized<const TINY: bool>(&self, active: u64, seen: u64) -> u64 {
         // The first group straight (a machine has at least one state, and most verbs at most
         // 8): no loop, so no deadline check inside wasm.
         let (first, rest) = self
@@ -220,30 +238,44 @@ impl Compact {
             .split_first()
             .map_or((&[0; 256], &[][..]), |x| x);
         let mut live = first[usize::from(active as u8)];
-        for (g, subsets) in rest.iter().enumerate() {
-            live |= subsets[usize::from((active >> (8 * (g + 1))) as u8)];
+        if !TINY {
+            for (g, subsets) in rest.iter().enumerate() {
+                live |= subsets[usize::from((active >> (8 * (g + 1))) as u8)];
+            }
         }
-        // The first block straight, the others (most machines have none) out of line: inside
-        // wasm a loop's deadline check makes the code around it keep the mask and the zero
-        // vector on the stack.
+        // The first block straight, the others (most machines have none) out of line.
         let (first, rest) = self.labels.split_at(COMPACT_BLOCK);
         let mut matching = u64::from(block_hits::<1, COMPACT_BLOCK>(first, &[seen]));
-        if !rest.is_empty() {
+        if !TINY && !rest.is_empty() {
             matching |= Self::later_blocks(rest, live, seen);
         }
         // Edge by edge: few fire. (Looked up 8 edges at a time, as for the leaving edges, the
         // step was slower natively: the lookup waits for the test, where a branch predicts.)
         let mut fired = live & matching;
+        let block: &[u8; COMPACT_BLOCK] = self.targets.first_chunk().unwrap_or(&[0; COMPACT_BLOCK]);
+        let reach = |fired: u64| {
+            let edge = fired.trailing_zeros() as usize;
+            let to = if TINY {
+                Some(block[edge % COMPACT_BLOCK])
+            } else {
+                self.targets.get(edge).copied()
+            };
+            1 << to.unwrap_or(0)
+        };
+        // The first two before the loop: mostly at most two fire (the demo's `go`: none on a
+        // third of the steps, one on 42%, two on the rest), and then there is no loop, nor
+        // its deadline check inside wasm.
         let mut next = active & self.stays;
-        let target = |fired: u64| self.targets.get(fired.trailing_zeros() as usize).copied();
-        // The first before the loop: often only one fires, and then there is no loop (nor
-        // its deadline check inside wasm).
         if fired != 0 {
-            next |= 1 << target(fired).unwrap_or(0);
+            next |= reach(fired);
             fired &= fired - 1;
-            while fired != 0 {
-                next |= 1 << target(fired).unwrap_or(0);
+            if fired != 0 {
+                next |= reach(fired);
                 fired &= fired - 1;
+                while fired != 0 {
+                    next |= reach(fired);
+                    fired &= fired - 1;
+                }
             }
         }
         next
@@ -1431,10 +1463,18 @@ impl<'m> Tracker<'m> {
             // One word per observation is the usual case: with no other words to compare and
             // mask, the loop keeps everything in registers.
             Some(compact) if stride == 1 => {
-                self.observe_stream_compact::<1>(compact, packed.iter().map(std::slice::from_ref))
+                let words = packed.iter().map(std::slice::from_ref);
+                match compact.tiny() {
+                    true => self.observe_stream_compact::<1, true>(compact, words),
+                    false => self.observe_stream_compact::<1, false>(compact, words),
+                }
             }
             Some(compact) if stride <= 4 => {
-                self.observe_stream_compact::<4>(compact, packed.chunks(stride))
+                let words = packed.chunks(stride);
+                match compact.tiny() {
+                    true => self.observe_stream_compact::<4, true>(compact, words),
+                    false => self.observe_stream_compact::<4, false>(compact, words),
+                }
             }
             _ if stride > 0 => packed
                 .chunks(stride)
@@ -1447,7 +1487,7 @@ impl<'m> Tracker<'m> {
     /// words: the active set, the previous observation and the mask stay in locals (inside
     /// wasm the tracker is in linear memory, so each field would be a load and a store).
     #[inline(never)]
-    fn observe_stream_compact<'a, const W: usize>(
+    fn observe_stream_compact<'a, const W: usize, const TINY: bool>(
         &mut self,
         compact: &Compact,
         observations: impl IntoIterator<Item = &'a [u64]>,
@@ -1472,7 +1512,7 @@ impl<'m> Tracker<'m> {
             // natively the vector loads then wait on the four stores just made.
             let change = (0..W).fold(0, |change, i| change | (now[i] ^ previous[i]));
             if !seen_before || change != 0 {
-                bits = compact.step(bits, now[0]);
+                bits = compact.step_sized::<TINY>(bits, now[0]);
             }
             (seen_before, previous) = (true, now);
         }
@@ -1589,14 +1629,22 @@ mod tests {
         b.finish().expect("a well-formed machine")
     }
 
+    use proptest::strategy::Strategy;
+
     proptest::proptest! {
         /// The compact layout (active set as a bitmask) steps exactly as the general one, on
         /// machines up to its limits (64 states, 64 edges), both by `step` and by the tracker's
         /// stream, with propositions dropped from a point on.
         #[test]
         fn the_compact_layout_steps_as_the_general_one(
-            kinds in proptest::collection::vec((0u8..4, proptest::bool::ANY), 1..=64),
-            edges in proptest::collection::vec((0u32..64, 0u64..16, 0u32..64, 0u32..64), 0..=64),
+            // Tiny machines (up to 8 states and 16 edges, compiled apart) half the time.
+            (kinds, edges) in (1usize..=64, 0usize..=64, proptest::bool::ANY).prop_flat_map(|(n, e, tiny)| {
+                let (n, e) = if tiny { (n % 8 + 1, e % 17) } else { (n, e) };
+                (
+                    proptest::collection::vec((0u8..4, proptest::bool::ANY), n),
+                    proptest::collection::vec((0u32..64, 0u64..16, 0u32..64, 0u32..64), e),
+                )
+            }),
             trace in proptest::collection::vec((0u64..64, proptest::bool::ANY), 1..40),
             keep in 0usize..80,
         ) {
