@@ -42,21 +42,10 @@ impl VerbState {
     fn translate(&self, words: &[u64]) -> BitSet {
         let declared = self.declared.borrow();
         if self.identity.get() {
-            let mut words = words.to_vec();
-            Self::clip(&mut words, declared.len());
-            return BitSet::from_words(&words);
+            // Word for word, the undeclared propositions dropped.
+            return BitSet::from_words_below(words, declared.len());
         }
         Self::renumbered(words, &declared)
-    }
-
-    /// Clears the bits of `words` from index `declared` on: the undeclared propositions, which
-    /// are dropped. With the host's numbering the model's (`identity`), what is left can be
-    /// taken word for word.
-    fn clip(words: &mut [u64], declared: usize) {
-        let (full, rest) = (declared / 64, declared % 64);
-        for (i, w) in words.iter_mut().enumerate().skip(full) {
-            *w &= if i == full { (1u64 << rest) - 1 } else { 0 };
-        }
     }
 
     /// The model's set for a set in the host's numbering; undeclared indices are dropped.

@@ -46,6 +46,15 @@ impl BitSet {
         }
     }
 
+    /// The members of the set of `words` (as in [`from_words`](Self::from_words)) below `end`:
+    /// for callers whose numbering has indices the receiver never declared.
+    pub fn from_words_below(words: &[u64], end: usize) -> Self {
+        let kept: SmallVec<[u64; 4]> = (0..words.len())
+            .map(|i| words[i] & word_below(end, i))
+            .collect();
+        Self::from_words(&kept)
+    }
+
     /// The 64-bit words, without trailing zero words.
     pub fn words(&self) -> &[u64] {
         &self.words
@@ -171,6 +180,16 @@ impl FromIterator<u32> for BitSet {
     }
 }
 
+/// The bits of word `i` (indices `64 i..64 i + 64`) below index `end`.
+#[inline(always)]
+pub(crate) fn word_below(end: usize, i: usize) -> u64 {
+    match end.saturating_sub(i * 64) {
+        0 => 0,
+        k if k >= 64 => u64::MAX,
+        k => (1 << k) - 1,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -180,6 +199,23 @@ mod tests {
         let mut a = BitSet::from_indices([3, 200]);
         a.remove(200);
         assert_eq!(a, BitSet::from_indices([3]));
+    }
+
+    #[test]
+    fn only_the_members_below_the_end_are_kept() {
+        let words = [0b1011, 1 << 1 | 1 << 40, 1];
+        let below = |end| {
+            BitSet::from_words_below(&words, end)
+                .iter()
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(below(0), Vec::<u32>::new());
+        assert_eq!(below(2), vec![0, 1]);
+        assert_eq!(below(64), vec![0, 1, 3]);
+        assert_eq!(below(66), vec![0, 1, 3, 65]);
+        assert_eq!(below(129), vec![0, 1, 3, 65, 104, 128]);
+        assert_eq!(below(usize::MAX), below(129));
+        assert_eq!(BitSet::from_words_below(&words, 66).words().len(), 2);
     }
 
     #[test]

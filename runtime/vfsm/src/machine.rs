@@ -23,7 +23,7 @@
 //! matching edge, self-loops included. [`MatchMode::MostSpecific`] is the original
 //! implementation's: each state follows only its matching edges with the largest label.
 
-use crate::bitset::BitSet;
+use crate::bitset::{word_below, BitSet};
 use serde::{Deserialize, Serialize};
 use smallvec::SmallVec;
 use std::collections::{HashMap, VecDeque};
@@ -280,6 +280,20 @@ impl Compact {
         }
         next
     }
+
+    /// The matching edges among the blocks after the first (`labels`), the blocks with no
+    /// live edge skipped.
+    #[inline(never)]
+    fn later_blocks(labels: &[u64], live: u64, seen: u64) -> u64 {
+        let mut matching = 0;
+        for (k, block) in labels.chunks_exact(COMPACT_BLOCK).enumerate() {
+            let shift = (k + 1) * COMPACT_BLOCK;
+            if (live >> shift) as u16 != 0 {
+                matching |= u64::from(block_hits::<1, COMPACT_BLOCK>(block, &[seen])) << shift;
+            }
+        }
+        matching
+    }
 }
 
 /// For each group of 8 masks and each subset of the group (a byte, bit `i` for mask `8g + i`),
@@ -298,22 +312,6 @@ fn subset_unions(masks: &[u64]) -> Vec<[u64; 256]> {
             })
         })
         .collect()
-}
-
-impl Compact {
-    /// The matching edges among the blocks after the first (`labels`), the blocks with no
-    /// live edge skipped.
-    #[inline(never)]
-    fn later_blocks(labels: &[u64], live: u64, seen: u64) -> u64 {
-        let mut matching = 0;
-        for (k, block) in labels.chunks_exact(COMPACT_BLOCK).enumerate() {
-            let shift = (k + 1) * COMPACT_BLOCK;
-            if (live >> shift) as u16 != 0 {
-                matching |= u64::from(block_hits::<1, COMPACT_BLOCK>(block, &[seen])) << shift;
-            }
-        }
-        matching
-    }
 }
 
 /// The states of `active` below 64 as a bitmask (a compact machine has no others).
@@ -1375,16 +1373,6 @@ impl Previous {
     }
 }
 
-/// The bits of word `i` below proposition `keep`.
-#[inline(always)]
-fn kept_bits(keep: usize, i: usize) -> u64 {
-    match keep.saturating_sub(i * 64) {
-        0 => 0,
-        k if k >= 64 => u64::MAX,
-        k => (1 << k) - 1,
-    }
-}
-
 /// Whether two lists of words are the same set (trailing zero words allowed in either).
 fn same_words(a: &[u64], b: &[u64]) -> bool {
     let (short, long) = if a.len() <= b.len() { (a, b) } else { (b, a) };
@@ -1439,7 +1427,7 @@ impl<'m> Tracker<'m> {
         if self.keep < words.len().saturating_mul(64) {
             let mut kept = std::mem::take(&mut self.kept);
             kept.clear();
-            kept.extend((0..words.len()).map(|i| words[i] & kept_bits(self.keep, i)));
+            kept.extend((0..words.len()).map(|i| words[i] & word_below(self.keep, i)));
             self.observe_kept(&kept);
             self.kept = kept;
         } else {
@@ -1460,8 +1448,8 @@ impl<'m> Tracker<'m> {
     /// packed as words, such as a plugin's tracking call.
     pub fn observe_stream(&mut self, packed: &[u64], stride: usize) {
         match self.compact {
-            // One word per observation is the usual case: with no other words to compare and
-            // mask, the loop keeps everything in registers.
+            // One word per observation is the usual case, compiled apart: no other words to
+            // compare and mask.
             Some(compact) if stride == 1 => {
                 let words = packed.iter().map(std::slice::from_ref);
                 match compact.tiny() {
@@ -1492,7 +1480,7 @@ impl<'m> Tracker<'m> {
         compact: &Compact,
         observations: impl IntoIterator<Item = &'a [u64]>,
     ) {
-        let keep: [u64; W] = std::array::from_fn(|i| kept_bits(self.keep, i));
+        let keep: [u64; W] = std::array::from_fn(|i| word_below(self.keep, i));
         let (mut seen_before, mut previous) = match &self.last {
             Previous::None => (false, [0; W]),
             // Up to `W` words, or else unlike every observation of this stream.
