@@ -49,9 +49,7 @@ impl BitSet {
     /// The members of the set of `words` (as in [`from_words`](Self::from_words)) below `end`:
     /// for callers whose numbering has indices the receiver never declared.
     pub fn from_words_below(words: &[u64], end: usize) -> Self {
-        let kept: SmallVec<[u64; 4]> = (0..words.len())
-            .map(|i| words[i] & word_below(end, i))
-            .collect();
+        let kept: SmallVec<[u64; 4]> = words_below(words, end).collect();
         Self::from_words(&kept)
     }
 
@@ -188,6 +186,15 @@ pub(crate) fn word_below(end: usize, i: usize) -> u64 {
         k if k >= 64 => u64::MAX,
         k => (1 << k) - 1,
     }
+}
+
+/// The words of `words` with the bits from index `end` on cleared.
+#[inline(always)]
+pub(crate) fn words_below(words: &[u64], end: usize) -> impl Iterator<Item = u64> + '_ {
+    words
+        .iter()
+        .enumerate()
+        .map(move |(i, &w)| w & word_below(end, i))
 }
 
 #[cfg(test)]

@@ -23,7 +23,7 @@
 //! matching edge, self-loops included. [`MatchMode::MostSpecific`] is the original
 //! implementation's: each state follows only its matching edges with the largest label.
 
-use crate::bitset::{word_below, BitSet};
+use crate::bitset::{word_below, words_below, BitSet};
 use serde::{Deserialize, Serialize};
 use smallvec::SmallVec;
 use std::collections::{HashMap, VecDeque};
@@ -1427,7 +1427,7 @@ impl<'m> Tracker<'m> {
         if self.keep < words.len().saturating_mul(64) {
             let mut kept = std::mem::take(&mut self.kept);
             kept.clear();
-            kept.extend((0..words.len()).map(|i| words[i] & word_below(self.keep, i)));
+            kept.extend(words_below(words, self.keep));
             self.observe_kept(&kept);
             self.kept = kept;
         } else {
@@ -1451,18 +1451,10 @@ impl<'m> Tracker<'m> {
             // One word per observation is the usual case, compiled apart: no other words to
             // compare and mask.
             Some(compact) if stride == 1 => {
-                let words = packed.iter().map(std::slice::from_ref);
-                match compact.tiny() {
-                    true => self.observe_stream_compact::<1, true>(compact, words),
-                    false => self.observe_stream_compact::<1, false>(compact, words),
-                }
+                self.observe_stream_compact::<1>(compact, packed.iter().map(std::slice::from_ref))
             }
             Some(compact) if stride <= 4 => {
-                let words = packed.chunks(stride);
-                match compact.tiny() {
-                    true => self.observe_stream_compact::<4, true>(compact, words),
-                    false => self.observe_stream_compact::<4, false>(compact, words),
-                }
+                self.observe_stream_compact::<4>(compact, packed.chunks(stride))
             }
             _ if stride > 0 => packed
                 .chunks(stride)
@@ -1472,10 +1464,24 @@ impl<'m> Tracker<'m> {
     }
 
     /// [`observe_stream`](Self::observe_stream) on a compact machine, observations of up to `W`
-    /// words: the active set, the previous observation and the mask stay in locals (inside
-    /// wasm the tracker is in linear memory, so each field would be a load and a store).
+    /// words, compiled apart for a tiny machine.
+    fn observe_stream_compact<'a, const W: usize>(
+        &mut self,
+        compact: &Compact,
+        observations: impl IntoIterator<Item = &'a [u64]>,
+    ) {
+        if compact.tiny() {
+            self.observe_stream_sized::<W, true>(compact, observations)
+        } else {
+            self.observe_stream_sized::<W, false>(compact, observations)
+        }
+    }
+
+    /// [`observe_stream_compact`](Self::observe_stream_compact): the active set, the previous
+    /// observation and the mask stay in locals (inside wasm the tracker is in linear memory,
+    /// so each field would be a load and a store).
     #[inline(never)]
-    fn observe_stream_compact<'a, const W: usize, const TINY: bool>(
+    fn observe_stream_sized<'a, const W: usize, const TINY: bool>(
         &mut self,
         compact: &Compact,
         observations: impl IntoIterator<Item = &'a [u64]>,
