@@ -106,6 +106,38 @@ fn kill(pid: i32) {
         .unwrap();
 }
 
+/// Waits until something accepts TCP connections at a zenoh `tcp/HOST:PORT` endpoint, or fails
+/// naming it.
+fn wait_listening(endpoint: &str) {
+    let addr = endpoint.trim_start_matches("tcp/");
+    let start = Instant::now();
+    while std::net::TcpStream::connect(addr).is_err() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "nothing listened on {endpoint} within 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// Waits until no process's command line matches `pattern`, or fails naming what is left.
+fn wait_none_matching(pattern: &str, what: &str) {
+    let start = Instant::now();
+    loop {
+        let left = pids_matching(pattern);
+        if left.is_empty() {
+            return;
+        }
+        if start.elapsed() > Duration::from_secs(30) {
+            for &pid in &left {
+                kill(pid);
+            }
+            panic!("{what}: processes {left:?} still running 30 s later (now killed)");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 fn wait_with_limit(mut child: Child, limit: Duration) -> Output {
     let start = Instant::now();
     while child.try_wait().unwrap().is_none() {
@@ -183,10 +215,9 @@ fn killing_a_node_stops_the_run_with_an_error_naming_it() {
             "{transport}: {err}"
         );
         // Its other nodes went with it.
-        std::thread::sleep(Duration::from_millis(500));
-        assert!(
-            pids_matching(&graph.display().to_string()).is_empty(),
-            "{transport}: nodes left behind"
+        wait_none_matching(
+            &graph.display().to_string(),
+            &format!("{transport}: nodes left behind"),
         );
     }
 }
@@ -337,7 +368,7 @@ fn a_worker_with_wrong_credentials_is_refused() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_secs(2));
+    wait_listening(&endpoint);
     for credentials in [
         vec!["--user", "alice", "--password", "wrong"],
         vec![],
@@ -443,7 +474,7 @@ fn a_hand_started_node_that_dies_is_named() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_secs(1));
+    wait_listening(&endpoint);
     let mut node = enact()
         .args(["node", g, "--name", "planner", "--run", "handmade"])
         .args(["--transport", "zenoh", "--connect", &endpoint])

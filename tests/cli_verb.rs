@@ -384,6 +384,30 @@ fn malformed_input_names_file_and_line_and_exits_2() {
             "bad-atom.jsonl:1: cannot parse",
         ),
     ];
+    let mut cases: Vec<(&str, Vec<u8>, &str)> = cases
+        .into_iter()
+        .map(|(name, text, needle)| (name, text.into_bytes(), needle))
+        .collect();
+    // Not UTF-8 on line 2 (a Latin-1 `é` in a role name); no trace at all.
+    let mut latin1 =
+        format!("{good}\n{{\"label\": \"success\", \"states\": [[\"At(Robot,Caf").into_bytes();
+    latin1.extend([0xE9]);
+    latin1.extend(b")\"]]}\n");
+    cases.push((
+        "bad-utf8.jsonl",
+        latin1,
+        "bad-utf8.jsonl:2:47: not valid UTF-8 (byte 0xe9)",
+    ));
+    cases.push((
+        "empty.jsonl",
+        Vec::new(),
+        "empty.jsonl: no trace in the file",
+    ));
+    cases.push((
+        "comments.jsonl",
+        b"# recorded on the 3rd\n\n   \n# nothing else\n".to_vec(),
+        "comments.jsonl: no trace in the file",
+    ));
     for (name, text, needle) in cases {
         fs::write(d.join(name), text).unwrap();
         let o = enact(

@@ -394,7 +394,7 @@ fn bad_rerun_requests_and_viewers_are_refused_clearly() {
     }
     let o = Command::new(bin())
         .args(["view", s(&rrd)])
-        .env("ENACT_RERUN", &fake)
+        .env("RERUN_CLI_PATH", &fake)
         .output()
         .unwrap();
     assert!(!o.status.success());
@@ -405,7 +405,7 @@ fn bad_rerun_requests_and_viewers_are_refused_clearly() {
     );
     let o = Command::new(bin())
         .args(["view", s(&rrd)])
-        .env("ENACT_RERUN", dir.path().join("not-installed"))
+        .env("RERUN_CLI_PATH", dir.path().join("not-installed"))
         .output()
         .unwrap();
     assert!(!o.status.success());
@@ -420,41 +420,6 @@ fn free_port() -> u16 {
         .port()
 }
 
-fn wait_listening(port: u16) {
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "nothing listens on {port}"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(100));
-    }
-}
-
-/// Stops a headless `rerun --save` with Ctrl-C (it then finishes its file) and waits for it.
-fn interrupt(pid: u32) {
-    // Received data reaches the file shortly after the sender's flush.
-    std::thread::sleep(std::time::Duration::from_millis(500));
-    let status = Command::new("kill")
-        .args(["-INT", &pid.to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
-    while Path::new(&format!("/proc/{pid}")).exists() {
-        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
-        // A zombie has exited; its parent reaps it.
-        if stat.split_whitespace().nth(2) == Some("Z") {
-            break;
-        }
-        assert!(
-            std::time::Instant::now() < deadline,
-            "rerun {pid} did not stop"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(100));
-    }
-}
-
 /// Row counts per entity, without Rerun's own bookkeeping entities.
 fn row_counts(summary: &Value) -> Vec<(String, u64)> {
     summary["entities"]
@@ -466,9 +431,158 @@ fn row_counts(summary: &Value) -> Vec<(String, u64)> {
         .collect()
 }
 
+/// The row counts of a recording a viewer is still writing, or `None` while it cannot be read.
+fn row_counts_so_far(rrd: &Path) -> Option<Vec<(String, u64)>> {
+    let out = Command::new("python3")
+        .arg(root().join("viewer/tools/rrd_summary.py"))
+        .arg(rrd)
+        .output()
+        .ok()?;
+    if !out.status.success() {
+        return None;
+    }
+    Some(row_counts(&serde_json::from_slice(&out.stdout).ok()?))
+}
+
+/// Waits until the recording a viewer writes holds exactly the rows expected: the condition
+/// that it received everything, not a time. Fails naming what it last read.
+fn wait_for_rows(rrd: &Path, expected: &[(String, u64)]) {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(90);
+    let mut last = None;
+    while std::time::Instant::now() < deadline {
+        last = row_counts_so_far(rrd);
+        if last.as_deref() == Some(expected) {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
+    panic!(
+        "{} never held the expected rows within 90 s.\nexpected: {expected:?}\nlast read: {last:?}",
+        rrd.display()
+    );
+}
+
+/// The processes (other than zombies) whose command line mentions `marker`: a viewer left
+/// behind by a test is found by the temporary folder in its arguments.
+fn processes_mentioning(marker: &Path) -> Vec<(u32, String)> {
+    let marker = marker.to_string_lossy().into_owned();
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Some(pid) = entry
+            .file_name()
+            .to_str()
+            .and_then(|n| n.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+        let state = stat
+            .rfind(')')
+            .and_then(|i| stat[i + 1..].split_whitespace().next());
+        if state == Some("Z") {
+            continue;
+        }
+        let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+        let cmdline = String::from_utf8_lossy(&cmdline).replace('\0', " ");
+        if cmdline.contains(&marker) {
+            found.push((pid, cmdline));
+        }
+    }
+    found
+}
+
+/// Kills, when the test ends (passed or failed), every process group it names and anything
+/// still mentioning its folder, so that a failing test leaves no viewer running.
+struct Cleanup {
+    folder: PathBuf,
+    groups: Vec<u32>,
+}
+
+impl Drop for Cleanup {
+    fn drop(&mut self) {
+        for &group in &self.groups {
+            if enact_viewer::process_group_alive(group) {
+                let _ = Command::new("kill")
+                    .args(["-KILL", "--", &format!("-{group}")])
+                    .status();
+            }
+        }
+        for (pid, _) in processes_mentioning(&self.folder) {
+            let _ = Command::new("kill")
+                .args(["-KILL", &pid.to_string()])
+                .status();
+        }
+    }
+}
+
+/// Asserts that nothing of `group` and nothing mentioning the test's folder is left running.
+fn assert_nothing_left(group: u32, folder: &Path) {
+    assert!(
+        !enact_viewer::process_group_alive(group),
+        "the viewer's process group {group} is still alive"
+    );
+    let left = processes_mentioning(folder);
+    assert!(left.is_empty(), "processes left behind: {left:?}");
+}
+
+/// A viewer program that runs the real viewer headless, saving what it receives to `rrd` on
+/// `port` (when enact does not name one), under the arguments enact gives it; `exec` keeps the
+/// pid, the process group and the signal dispositions enact set up. It notes its pid, as a
+/// viewer outliving enact is found so.
+fn saving_viewer(dir: &Path, rrd: &Path, port: Option<u16>, pid_file: &Path) -> PathBuf {
+    let real = enact_viewer::viewer_program().expect("the Rerun viewer is installed (./setup)");
+    let wrapper = dir.join("rerun-saving");
+    std::fs::write(
+        &wrapper,
+        format!(
+            "#!/bin/sh\n[ \"$1\" = --version ] && exec '{real}' --version\necho $$ > '{pid}'\n\
+             exec '{real}' --save '{rrd}' {port} \"$@\"\n",
+            port = port.map(|p| format!("--port {p}")).unwrap_or_default(),
+            real = real.display(),
+            pid = pid_file.display(),
+            rrd = rrd.display(),
+        ),
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&wrapper, std::fs::Permissions::from_mode(0o755)).unwrap();
+    wrapper
+}
+
+/// Waits for a wrapper's pid file.
+fn read_pid(pid_file: &Path) -> u32 {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    loop {
+        if let Some(pid) = std::fs::read_to_string(pid_file)
+            .ok()
+            .and_then(|t| t.trim().parse().ok())
+        {
+            return pid;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the viewer never wrote {}",
+            pid_file.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+}
+
+/// `sh -c` that ignores SIGINT, then runs the command: as `nohup`, `cmd &` in a script and some
+/// CI runners start the test command. What it starts inherits the ignored signal.
+fn with_sigint_ignored(program: &str) -> Command {
+    let mut command = Command::new("sh");
+    command.args(["-c", "trap '' INT; exec \"$0\" \"$@\"", program]);
+    command
+}
+
 #[test]
 fn connect_and_spawn_stream_the_same_rows_as_a_saved_file() {
     let dir = tempfile::tempdir().unwrap();
+    let mut cleanup = Cleanup {
+        folder: dir.path().to_path_buf(),
+        groups: Vec::new(),
+    };
     let scenario = "worlds/scenarios/3d/deliver/01.toml";
     let saved = dir.path().join("saved.rrd");
     ok(enact(&[
@@ -482,17 +596,19 @@ fn connect_and_spawn_stream_the_same_rows_as_a_saved_file() {
     let expected = row_counts(&summary(&saved));
     assert!(expected.len() > 20, "{expected:?}");
 
-    // `connect`: a viewer already running (headless here: it saves what it receives).
+    // `connect`: a viewer already running (headless here: it saves what it receives), started
+    // and stopped as enact starts and stops its own.
     let port = free_port();
     let received = dir.path().join("received.rrd");
-    let mut viewer = Command::new("rerun")
-        .args(["--port", &port.to_string(), "--save", s(&received)])
-        .env("RERUN_ANALYTICS", "false")
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .expect("the rerun viewer is installed (./setup)");
-    wait_listening(port);
+    let mut viewer = enact_viewer::ViewerProcess::start(
+        ["--port", &port.to_string(), "--save", s(&received)],
+        enact_viewer::ViewerOutput::Discard,
+    )
+    .expect("the rerun viewer is installed (./setup)");
+    cleanup.groups.push(viewer.pid());
+    viewer
+        .wait_listening(port, std::time::Duration::from_secs(60))
+        .unwrap();
     ok(enact(&[
         "execute",
         "--scenario",
@@ -501,45 +617,118 @@ fn connect_and_spawn_stream_the_same_rows_as_a_saved_file() {
         "connect",
         &format!("127.0.0.1:{port}"),
     ]));
-    interrupt(viewer.id());
-    viewer.wait().unwrap();
-    assert_eq!(row_counts(&summary(&received)), expected);
+    wait_for_rows(&received, &expected);
+    let group = viewer.pid();
+    assert_eq!(
+        viewer.stop(enact_viewer::STOP_GRACE).unwrap(),
+        enact_viewer::Stopped::Interrupted,
+        "the viewer ends on SIGINT, whatever the test command inherited"
+    );
+    assert_nothing_left(group, dir.path());
 
-    // `spawn`: enact starts the viewer itself (a wrapper that saves, and notes its pid).
+    // `spawn`: enact starts the viewer itself, here with SIGINT ignored as a background script
+    // would have it; the viewer outlives enact and is stopped by its process group.
     let port = free_port();
     let spawned = dir.path().join("spawned.rrd");
     let pid_file = dir.path().join("viewer.pid");
-    let wrapper = dir.path().join("rerun-saving");
-    std::fs::write(
-        &wrapper,
-        format!(
-            // Its output goes elsewhere: a spawned viewer outlives enact, and would hold
-            // enact's stdout open.
-            "#!/bin/sh\n[ \"$1\" = --version ] && exec rerun --version\necho $$ > '{}'\nexec rerun --save '{}' \"$@\" >/dev/null 2>&1\n",
-            pid_file.display(),
-            spawned.display()
-        ),
-    )
-    .unwrap();
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&wrapper, std::fs::Permissions::from_mode(0o755)).unwrap();
-    }
-    let o = Command::new(bin())
+    let wrapper = saving_viewer(dir.path(), &spawned, None, &pid_file);
+    let o = with_sigint_ignored(bin())
         .args(["execute", "--scenario", scenario, "--rerun", "spawn"])
         .arg(port.to_string())
         .current_dir(root())
-        .env("ENACT_RERUN", &wrapper)
-        .env("RERUN_ANALYTICS", "false")
+        .env("RERUN_CLI_PATH", &wrapper)
         .output()
         .unwrap();
+    let pid = read_pid(&pid_file);
+    cleanup.groups.push(pid);
     ok(o);
-    let pid: u32 = std::fs::read_to_string(&pid_file)
-        .unwrap()
-        .trim()
-        .parse()
-        .unwrap();
-    interrupt(pid);
+    wait_for_rows(&spawned, &expected);
+    assert_eq!(
+        enact_viewer::stop_process_group(pid, enact_viewer::STOP_GRACE).unwrap(),
+        enact_viewer::Stopped::Interrupted
+    );
     assert_eq!(row_counts(&summary(&spawned)), expected);
+    assert_nothing_left(pid, dir.path());
+}
+
+#[test]
+fn enact_view_stops_its_viewer_on_ctrl_c_and_leaves_nothing_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut cleanup = Cleanup {
+        folder: dir.path().to_path_buf(),
+        groups: Vec::new(),
+    };
+    let recording = dir.path().join("go.rrd");
+    ok(enact(&[
+        "execute",
+        "--scenario",
+        "worlds/scenarios/3d/go/01.toml",
+        "--rerun",
+        "save",
+        s(&recording),
+    ]));
+    let expected = row_counts(&summary(&recording));
+
+    // The viewer `enact view` starts: headless, it copies the recording it opens to another
+    // file (which ends once the file is read), then stays up as a viewer window does, until it
+    // is stopped. SIGINT is ignored in enact, as a background script would have it.
+    let copy = dir.path().join("copy.rrd");
+    let pid_file = dir.path().join("viewer.pid");
+    let port = free_port();
+    let real = enact_viewer::viewer_program().expect("the Rerun viewer is installed (./setup)");
+    let wrapper = dir.path().join("rerun-viewing");
+    std::fs::write(
+        &wrapper,
+        format!(
+            "#!/bin/sh\n[ \"$1\" = --version ] && exec '{real}' --version\necho $$ > '{pid}'\n\
+             '{real}' --save '{copy}' --port {port} \"$@\" >/dev/null 2>&1\n\
+             exec '{real}' --save '{idle}' --port {port} >/dev/null 2>&1\n",
+            real = real.display(),
+            pid = pid_file.display(),
+            copy = copy.display(),
+            idle = dir.path().join("idle.rrd").display(),
+        ),
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&wrapper, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let mut view = with_sigint_ignored(bin())
+        .args(["view", s(&recording)])
+        .env("RERUN_CLI_PATH", &wrapper)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = read_pid(&pid_file);
+    cleanup.groups.push(pid);
+    wait_for_rows(&copy, &expected);
+    let start = std::time::Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(60),
+            "the viewer never stayed up on port {port}"
+        );
+        assert!(
+            view.try_wait().unwrap().is_none(),
+            "enact view ended while its viewer ran"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    assert!(
+        view.try_wait().unwrap().is_none(),
+        "enact view waits for its viewer"
+    );
+
+    // Ctrl-C, as the terminal sends it to enact alone (the viewer has a group of its own).
+    let status = Command::new("kill")
+        .args(["-INT", &view.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let output = view.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(err.contains("interrupted; the viewer was stopped"), "{err}");
+    assert_nothing_left(pid, dir.path());
+    assert_eq!(row_counts(&summary(&copy)), expected);
 }

@@ -36,7 +36,10 @@ pub use blueprint::Layout;
 pub use machine::MachineView;
 pub use scene::Scene;
 pub use sink::{Sink, VIEWER_VERSION};
-pub use view::{check_viewer, view, viewer_program};
+pub use view::{
+    check_viewer, process_group_alive, stop_process_group, view, viewer_program, Stopped,
+    ViewerOutput, ViewerProcess, STOP_GRACE, VIEWER_PATH_VARIABLE,
+};
 
 use enact_exec::{Execution, StepRecord};
 use enact_vfsm::dot::MachineDescription;
@@ -59,6 +62,9 @@ pub enum ViewerError {
     /// The viewer program is missing, the wrong version, or failed.
     #[error("{0}")]
     Viewer(String),
+    /// The command was interrupted while the viewer ran; the viewer was stopped.
+    #[error("interrupted; the viewer was stopped")]
+    Interrupted,
     /// The plan could not be simulated.
     #[error("simulating the plan: {0}")]
     World(#[from] enact_worlds::WorldError),

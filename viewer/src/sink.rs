@@ -1,8 +1,10 @@
 //! Where a recording goes: `--rerun save FILE.rrd`, `--rerun spawn`, `--rerun connect ADDR`.
 
+use crate::view::{ViewerOutput, ViewerProcess};
 use crate::ViewerError;
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use std::path::PathBuf;
+use std::time::Duration;
 
 /// The Rerun version this crate logs with; the viewer must be the same version.
 pub const VIEWER_VERSION: &str = "0.36.3";
@@ -12,8 +14,9 @@ pub const VIEWER_VERSION: &str = "0.36.3";
 pub enum Sink {
     /// Write an `.rrd` file (complete when the command ends).
     Save(PathBuf),
-    /// Start a local viewer (the `rerun` program on `PATH`, or `ENACT_RERUN`) listening on this
-    /// port, and stream to it.
+    /// Start a local viewer (the binary of the `rerun-sdk` wheel, or `RERUN_CLI_PATH`) listening
+    /// on this port, unless something listens there already, and stream to it. The viewer
+    /// outlives the command.
     Spawn(u16),
     /// Stream to a running viewer over gRPC: `HOST:PORT` or a `rerun+http://HOST:PORT/proxy`
     /// address.
@@ -81,16 +84,37 @@ impl Sink {
                 builder.save(path)?
             }
             Sink::Spawn(port) => {
-                crate::view::check_viewer()?;
-                builder.spawn_opts(&rerun::SpawnOptions {
-                    port: *port,
-                    executable_path: Some(crate::view::viewer_program()),
-                    ..Default::default()
-                })?
+                spawn_viewer(*port)?;
+                builder.connect_grpc_opts(Self::url(&format!("127.0.0.1:{port}")))?
             }
             Sink::Connect(addr) => builder.connect_grpc_opts(Self::url(addr))?,
         })
     }
+}
+
+/// How long a spawned viewer may take to listen.
+const SPAWN_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// Starts a viewer on `port` (in a process group of its own, its output discarded so that it
+/// does not hold this command's stdout open) and waits until it listens; a process already
+/// listening there is taken to be a viewer, as Rerun's own `spawn` does.
+fn spawn_viewer(port: u16) -> Result<(), ViewerError> {
+    if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
+        tracing::info!("a process already listens on port {port}; streaming to it as a viewer");
+        return Ok(());
+    }
+    let mut viewer = ViewerProcess::start(
+        [
+            format!("--port={port}"),
+            "--memory-limit=75%".to_string(),
+            "--expect-data-soon".to_string(),
+        ],
+        ViewerOutput::Discard,
+    )?;
+    viewer.wait_listening(port, SPAWN_TIMEOUT)?;
+    let pid = viewer.detach();
+    tracing::info!("started the Rerun viewer (pid {pid}, its own process group) on port {port}");
+    Ok(())
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! Reading and writing the user's files, with the file and line in every error.
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use enact_vfsm::{Atom, VerbModel};
 use std::io::Write;
 use std::path::Path;
@@ -15,13 +15,54 @@ pub struct Located<T> {
     pub value: T,
 }
 
+/// The largest file the command line reads whole (a trace of 10^6 steps is about 60 MB).
+const MAX_FILE_BYTES: u64 = 1 << 30;
+
+/// Reads a regular file of at most [`MAX_FILE_BYTES`] as UTF-8 text, naming the line and column
+/// of the first byte that is not.
 fn read(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+    use std::io::Read;
+    let shown = path.display();
+    let meta = std::fs::metadata(path).with_context(|| format!("cannot read {shown}"))?;
+    if !meta.is_file() {
+        bail!("{shown}: not a regular file (a device, a pipe or a folder is not read)");
+    }
+    let file = std::fs::File::open(path).with_context(|| format!("cannot read {shown}"))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .with_context(|| format!("cannot read {shown}"))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        bail!("{shown}: larger than the {MAX_FILE_BYTES} bytes (1 GiB) a file may have");
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let valid = e.utf8_error().valid_up_to();
+        let line = bytes[..valid].iter().filter(|&&b| b == b'\n').count() + 1;
+        let column = valid
+            - bytes[..valid]
+                .iter()
+                .rposition(|&b| b == b'\n')
+                .map_or(0, |i| i + 1)
+            + 1;
+        anyhow!(
+            "{shown}:{line}:{column}: not valid UTF-8 (byte 0x{:02x}); the file must be UTF-8 text",
+            bytes[valid]
+        )
+    })
 }
 
-/// Reads a JSON Lines file of traces; blank lines and lines starting with `#` are skipped.
+/// Reads a JSON Lines file of traces; blank lines and lines starting with `#` are skipped. A
+/// file with no trace at all is refused, so that learning from it never writes an empty model.
 pub fn read_traces_jsonl(path: &Path) -> Result<Vec<Located<TraceRecord>>> {
-    parse_traces_jsonl(&read(path)?, &path.display().to_string())
+    let records = parse_traces_jsonl(&read(path)?, &path.display().to_string())?;
+    if records.is_empty() {
+        bail!(
+            "{}: no trace in the file (every line is blank or a `#` comment); nothing was learned",
+            path.display()
+        );
+    }
+    Ok(records)
 }
 
 /// Parses JSON Lines text of traces; `name` is used in error messages.

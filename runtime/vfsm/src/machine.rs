@@ -27,6 +27,10 @@ use crate::bitset::{word_below, words_below, BitSet};
 use serde::{Deserialize, Serialize};
 use smallvec::SmallVec;
 use std::collections::{HashMap, VecDeque};
+
+/// A hash map for the minimisation's interned labels: one lookup per edge, so the hash's speed
+/// shows in learning a long trace.
+type FastMap<K, V> = HashMap<K, V, rustc_hash::FxBuildHasher>;
 use wide::bytemuck::cast;
 use wide::{i16x8, i8x16, u64x2};
 
@@ -83,7 +87,7 @@ pub enum StateKind {
 }
 
 /// Everything the tracker needs to know of one state.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct StateInfo {
     /// The state's role.
     pub kind: StateKind,
@@ -603,6 +607,20 @@ fn stays(info: &StateInfo) -> bool {
 
 const UNREACHABLE: u32 = u32::MAX;
 
+/// Edges as `(interned label, target)`, all states' in one vector.
+struct EdgeTable {
+    /// Where each state's edges begin in `edges`, and one past the last state's end.
+    starts: Vec<usize>,
+    edges: Vec<(u32, StateId)>,
+}
+
+impl std::ops::Index<usize> for EdgeTable {
+    type Output = [(u32, StateId)];
+    fn index(&self, state: usize) -> &[(u32, StateId)] {
+        &self.edges[self.starts[state]..self.starts[state + 1]]
+    }
+}
+
 /// Collects states and edges, then finishes them into a [`Machine`].
 #[derive(Clone, Debug, Default)]
 pub struct MachineBuilder {
@@ -629,9 +647,9 @@ impl MachineBuilder {
         self.edges.push((from, label, to));
     }
 
-    /// Checks the structure and computes the tracker's tables. Each track must have exactly one
-    /// start state, and the tracks must be numbered from 0 without gaps.
-    pub fn finish(self) -> Result<Machine, String> {
+    /// Checks the structure, without the tracker's tables: for a machine that is only minimised
+    /// (tracking it would find no edge).
+    fn finish_structure(self) -> Result<Machine, String> {
         let n = self.states.len();
         if n >= PADDING as usize {
             return Err(format!("{n} states are more than a machine can number"));
@@ -681,20 +699,21 @@ impl MachineBuilder {
         for &s in &starts {
             states[s as usize].entry = true;
         }
-        let scan = EdgeScan::new(&edges);
-        let mut machine = Machine {
+        Ok(Machine {
             states,
             edges,
             starts,
             distance: Vec::new(),
             commit_scope: HashMap::new(),
-            scan,
+            scan: EdgeScan::new(&[]),
             compact: None,
-        };
-        machine.distance = machine.compute_distances();
-        machine.commit_scope = machine.compute_commit_scopes();
-        machine.compact = Compact::new(&machine);
-        Ok(machine)
+        })
+    }
+
+    /// Checks the structure and computes the tracker's tables. Each track must have exactly one
+    /// start state, and the tracks must be numbered from 0 without gaps.
+    pub fn finish(self) -> Result<Machine, String> {
+        Ok(self.finish_structure()?.tabulated())
     }
 }
 
@@ -705,12 +724,34 @@ impl Machine {
         positive: impl IntoIterator<Item = &'a [BitSet]>,
         negative: impl IntoIterator<Item = &'a [BitSet]>,
     ) -> Machine {
-        Self::trie(positive, negative).minimised()
+        let trie = Self::trie_structure(positive, negative);
+        if trie.is_compressed_trie() {
+            trie.minimised_trie()
+        } else {
+            trie.minimised()
+        }
     }
 
     /// The unminimised trie machine (exposed so tests can check that minimisation preserves
     /// outcomes).
     pub fn trie<'a>(
+        positive: impl IntoIterator<Item = &'a [BitSet]>,
+        negative: impl IntoIterator<Item = &'a [BitSet]>,
+    ) -> Machine {
+        Self::trie_structure(positive, negative).tabulated()
+    }
+
+    /// The tracker's tables, computed once the structure is final.
+    fn tabulated(mut self) -> Machine {
+        self.scan = EdgeScan::new(&self.edges);
+        self.distance = self.compute_distances();
+        self.commit_scope = self.compute_commit_scopes();
+        self.compact = Compact::new(&self);
+        self
+    }
+
+    /// The trie's structure only: minimisation reads its states and edges, never its tables.
+    fn trie_structure<'a>(
         positive: impl IntoIterator<Item = &'a [BitSet]>,
         negative: impl IntoIterator<Item = &'a [BitSet]>,
     ) -> Machine {
@@ -724,30 +765,42 @@ impl Machine {
         let start = b.add_state(info(StateKind::Start));
         let accept = b.add_state(info(StateKind::Accepting));
         let violate = b.add_state(info(StateKind::Violation));
+        // The children of each trie node by label, indexed by node: a long path then costs no
+        // hashing, and its nodes sit next to each other in memory.
+        let mut children: Vec<SmallVec<[(&BitSet, StateId); 1]>> = vec![SmallVec::new(); 3];
         for (paths, leaf) in [
             (positive.into_iter().collect::<Vec<_>>(), accept),
             (negative.into_iter().collect::<Vec<_>>(), violate),
         ] {
-            // Children per trie node, for this label's trie only.
-            let mut children: HashMap<(StateId, BitSet), StateId> = HashMap::new();
+            // Each label has a trie of its own under the shared start.
+            children[start as usize].clear();
             for path in paths {
                 let Some((last, stages)) = path.split_last() else {
                     continue;
                 };
                 let mut node = start;
                 for label in stages {
-                    node = *children.entry((node, label.clone())).or_insert_with(|| {
-                        let stage = b.add_state(info(StateKind::Stage));
-                        b.add_edge(node, label.clone(), stage);
-                        b.add_edge(stage, label.clone(), stage);
-                        stage
-                    });
+                    let known = children[node as usize]
+                        .iter()
+                        .find(|(l, _)| *l == label)
+                        .map(|&(_, child)| child);
+                    node = match known {
+                        Some(child) => child,
+                        None => {
+                            let stage = b.add_state(info(StateKind::Stage));
+                            b.add_edge(node, label.clone(), stage);
+                            b.add_edge(stage, label.clone(), stage);
+                            children[node as usize].push((label, stage));
+                            children.push(SmallVec::new());
+                            stage
+                        }
+                    };
                 }
                 b.add_edge(node, last.clone(), leaf);
             }
         }
         // The builder's invariants hold by construction: one start, edges within track 0.
-        b.finish()
+        b.finish_structure()
             .unwrap_or_else(|e| unreachable!("trie construction: {e}"))
     }
 
@@ -1161,20 +1214,7 @@ impl Machine {
     pub fn minimised(&self) -> Machine {
         let keep = self.useful_states();
         let n = self.states.len();
-        // Intern labels so signatures compare numbers, not bitsets.
-        let mut label_ids: HashMap<&BitSet, u32> = HashMap::new();
-        let edges: Vec<Vec<(u32, StateId)>> = (0..n)
-            .map(|s| {
-                self.edges[s]
-                    .iter()
-                    .filter(|(_, to)| keep.contains(*to))
-                    .map(|(l, to)| {
-                        let next_id = label_ids.len() as u32;
-                        (*label_ids.entry(l).or_insert(next_id), *to)
-                    })
-                    .collect()
-            })
-            .collect();
+        let edges = self.interned_edges(&keep);
         let live: Vec<usize> = (0..n).filter(|&s| keep.contains(s as StateId)).collect();
 
         let mut class = vec![u32::MAX; n];
@@ -1210,19 +1250,185 @@ impl Machine {
             classes = refined;
         }
 
-        // Number classes in breadth-first order from the starts, for readable output.
-        let mut order: HashMap<u32, StateId> = HashMap::new();
+        self.quotient(&keep, &edges, &class)
+    }
+
+    /// Whether this is a trie of compressed core paths ([`Machine::trie`] of traces in which no
+    /// two consecutive states are equal): every edge other than a self-loop leaves a stage or
+    /// the start for a state created after it, a stage's label differs from its parent's, and
+    /// the leaves have no edges. [`Machine::minimised_trie`] relies on exactly this.
+    fn is_compressed_trie(&self) -> bool {
+        let self_label: Vec<Option<&BitSet>> = self
+            .edges
+            .iter()
+            .enumerate()
+            .map(|(s, out)| out.iter().find(|(_, to)| *to as usize == s).map(|(l, _)| l))
+            .collect();
+        let is_leaf = |s: usize| {
+            matches!(
+                self.states[s].kind,
+                StateKind::Accepting | StateKind::Violation
+            )
+        };
+        self.starts.len() == 1
+            && self.edges.iter().enumerate().all(|(from, out)| {
+                if is_leaf(from) {
+                    return out.is_empty();
+                }
+                out.iter().all(|(label, to)| {
+                    let to = *to as usize;
+                    if to == from {
+                        return self.states[from].kind == StateKind::Stage;
+                    }
+                    let leaf = is_leaf(to);
+                    (leaf || (to > from && self_label[to] == Some(label)))
+                        && self.states[to].kind != StateKind::Start
+                        && self_label[from] != Some(label)
+                })
+            })
+    }
+
+    /// [`Machine::minimised`] for a compressed trie, in one bottom-up pass instead of one
+    /// refinement round per stage (which made learning a single trace quadratic in its length).
+    ///
+    /// Why it gives the same partition: in such a trie, bisimilar stages have the same height
+    /// (the longest path of non-self-loop edges to a leaf). A parent and child cannot be
+    /// bisimilar, since the child's label differs from the parent's self-loop label and matching
+    /// that loop forces an ever-deeper chain; by induction on height, no pair of unequal heights
+    /// is. So two stages of equal height are bisimilar exactly when they agree on their
+    /// description, their self-loop label and the classes of their children: the signature
+    /// below, computed level by level from the leaves up, each level's signatures sorted and
+    /// equal runs made one class. `docs/verb-model.md` has the argument in full, and the
+    /// property test `the_trie_pass_partitions_as_the_refinement` checks it.
+    fn minimised_trie(&self) -> Machine {
+        // Every stage of a trie reaches its leaf; a leaf matters when some path ends in it.
+        let mut keep = BitSet::from_indices((0..self.states.len() as StateId).filter(|&s| {
+            !matches!(
+                self.states[s as usize].kind,
+                StateKind::Accepting | StateKind::Violation
+            )
+        }));
+        for out in &self.edges {
+            for &(_, to) in out {
+                keep.insert(to);
+            }
+        }
+        let n = self.states.len();
+        let edges = self.interned_edges(&keep);
+        // A stage's self-loop, in a signature, points at this marker rather than a class.
+        const ITSELF: u32 = u32::MAX - 1;
+        const NOT_A_START: u32 = u32::MAX;
+        // Leaves have no edges and every other child is created after its parent, so the leaves
+        // and then the rest from the last created to the first come children first. Heights
+        // follow in that order.
+        let (leaves, inner): (Vec<usize>, Vec<usize>) = (0..n)
+            .rev()
+            .filter(|&s| keep.contains(s as StateId))
+            .partition(|&s| edges[s].is_empty());
+        let mut height = vec![0u32; n];
+        for &s in &inner {
+            height[s] = edges[s]
+                .iter()
+                .filter(|&&(_, to)| to as usize != s)
+                .map(|&(_, to)| height[to as usize] + 1)
+                .max()
+                .unwrap_or(0);
+        }
+        // The states by height (a counting sort), so that each level is classified at once by
+        // sorting its signatures: no map of every state, and a long chain, one state a level,
+        // is walked in order.
+        let levels = height.iter().max().map_or(0, |&h| h as usize + 1);
+        let mut level_start = vec![0usize; levels + 1];
+        for &s in leaves.iter().chain(&inner) {
+            level_start[height[s] as usize + 1] += 1;
+        }
+        for h in 0..levels {
+            level_start[h + 1] += level_start[h];
+        }
+        let mut by_height = vec![0usize; level_start[levels]];
+        let mut fill = level_start.clone();
+        for &s in leaves.iter().chain(&inner) {
+            let h = height[s] as usize;
+            by_height[fill[h]] = s;
+            fill[h] += 1;
+        }
+        // A stage has its self-loop and usually one child: two edges, kept inline.
+        type Signature = (StateInfo, u32, SmallVec<[(u32, u32); 2]>);
+        let mut class = vec![u32::MAX; n];
+        let mut classes = 0u32;
+        let mut level: Vec<(Signature, usize)> = Vec::new();
+        for h in 0..levels {
+            level.clear();
+            for &s in &by_height[level_start[h]..level_start[h + 1]] {
+                let info = self.states[s];
+                let mut sig: SmallVec<[(u32, u32); 2]> = edges[s]
+                    .iter()
+                    .map(|&(l, to)| {
+                        let to = to as usize;
+                        (l, if to == s { ITSELF } else { class[to] })
+                    })
+                    .collect();
+                sig.sort_unstable();
+                sig.dedup();
+                let start = if info.kind == StateKind::Start {
+                    s as u32
+                } else {
+                    NOT_A_START
+                };
+                level.push(((info, start, sig), s));
+            }
+            if level.len() > 1 {
+                level.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+            }
+            for (k, (sig, s)) in level.iter().enumerate() {
+                if k == 0 || level[k - 1].0 != *sig {
+                    classes += 1;
+                }
+                class[*s] = classes - 1;
+            }
+        }
+        self.quotient(&keep, &edges, &class)
+    }
+
+    /// Each state's edges into kept states, with labels interned so that signatures compare
+    /// numbers, not bitsets: one flat table, indexed by state.
+    fn interned_edges(&self, keep: &BitSet) -> EdgeTable {
+        let mut label_ids: FastMap<&BitSet, u32> = FastMap::default();
+        let mut table = EdgeTable {
+            starts: Vec::with_capacity(self.states.len() + 1),
+            edges: Vec::with_capacity(self.states.len() * 2),
+        };
+        for out in &self.edges {
+            table.starts.push(table.edges.len());
+            for (label, to) in out.iter().filter(|(_, to)| keep.contains(*to)) {
+                let next_id = label_ids.len() as u32;
+                table
+                    .edges
+                    .push((*label_ids.entry(label).or_insert(next_id), *to));
+            }
+        }
+        table.starts.push(table.edges.len());
+        table
+    }
+
+    /// The machine of the classes of `class` over the kept states, numbered breadth-first from
+    /// the starts.
+    fn quotient(&self, keep: &BitSet, edges: &EdgeTable, class: &[u32]) -> Machine {
+        // Number classes in breadth-first order from the starts, for readable output. Class
+        // ids are dense, below the number of states.
+        const UNNUMBERED: StateId = StateId::MAX;
+        let mut order: Vec<StateId> = vec![UNNUMBERED; self.states.len()];
         let mut representative: Vec<usize> = Vec::new();
         let mut queue: VecDeque<usize> = self.starts.iter().map(|&s| s as usize).collect();
         for &s in &self.starts {
-            order.insert(class[s as usize], order.len() as StateId);
+            order[class[s as usize] as usize] = representative.len() as StateId;
             representative.push(s as usize);
         }
         while let Some(s) = queue.pop_front() {
             for &(_, to) in &edges[s] {
-                let c = class[to as usize];
-                if let std::collections::hash_map::Entry::Vacant(e) = order.entry(c) {
-                    e.insert(representative.len() as StateId);
+                let c = class[to as usize] as usize;
+                if order[c] == UNNUMBERED {
+                    order[c] = representative.len() as StateId;
                     representative.push(to as usize);
                     queue.push_back(to as usize);
                 }
@@ -1234,8 +1440,9 @@ impl Machine {
         }
         for (new_from, &r) in representative.iter().enumerate() {
             for (label, to) in &self.edges[r] {
-                if let Some(&new_to) = order.get(&class[*to as usize]) {
-                    if keep.contains(*to) {
+                if keep.contains(*to) {
+                    let new_to = order[class[*to as usize] as usize];
+                    if new_to != UNNUMBERED {
                         b.add_edge(new_from as StateId, label.clone(), new_to);
                     }
                 }
@@ -1678,6 +1885,33 @@ mod tests {
                 each.observe(&kept);
             }
             proptest::prop_assert_eq!(stream.active(), each.active());
+        }
+
+        /// The one-pass minimisation of a compressed trie gives the machine the refinement
+        /// gives, state for state and edge for edge; an uncompressed path is not taken for one.
+        #[test]
+        fn the_trie_pass_partitions_as_the_refinement(
+            positive in proptest::collection::vec(proptest::collection::vec(0u64..8, 1..7), 0..6),
+            negative in proptest::collection::vec(proptest::collection::vec(0u64..8, 1..7), 0..4),
+        ) {
+            // Few propositions (3), so that paths share prefixes and suffixes and stages merge.
+            let paths = |raw: &[Vec<u64>]| -> Vec<Vec<BitSet>> {
+                raw.iter()
+                    .map(|p| crate::Trace::new(p.iter().map(|&w| BitSet::from_words(&[w]))).states().to_vec())
+                    .collect()
+            };
+            let (pos, neg) = (paths(&positive), paths(&negative));
+            let trie = Machine::trie(pos.iter().map(Vec::as_slice), neg.iter().map(Vec::as_slice));
+            proptest::prop_assert!(trie.is_compressed_trie());
+            let (fast, refined) = (trie.minimised_trie(), trie.minimised());
+            proptest::prop_assert_eq!(fast.states(), refined.states());
+            for state in 0..refined.state_count() as StateId {
+                proptest::prop_assert_eq!(fast.edges_from(state), refined.edges_from(state));
+            }
+            // A path with a repeated state is no compressed trie.
+            let repeated = [BitSet::from_words(&[1]), BitSet::from_words(&[1]), BitSet::from_words(&[2])];
+            let uncompressed = Machine::trie(pos.iter().map(Vec::as_slice).chain([&repeated[..]]), []);
+            proptest::prop_assert!(!uncompressed.is_compressed_trie());
         }
     }
 }

@@ -110,11 +110,9 @@ impl VerbModel {
 
     /// Parses a trace written as role-level proposition strings, interning new propositions.
     pub fn intern_trace<S: AsRef<str>>(&mut self, states: &[Vec<S>]) -> Result<Trace, VfsmError> {
-        let sets = states
-            .iter()
-            .map(|s| self.table.parse_state(s, &self.signature))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(Trace::new(sets))
+        Ok(Trace::new(
+            self.table.parse_states(states, &self.signature)?,
+        ))
     }
 
     /// Parses a trace for tracking only, without growing the verb's table. Propositions the
@@ -123,11 +121,7 @@ impl VerbModel {
     /// changes is still a step).
     pub fn observe_trace<S: AsRef<str>>(&self, states: &[Vec<S>]) -> Result<Trace, VfsmError> {
         let mut scratch = self.table.clone();
-        let sets = states
-            .iter()
-            .map(|s| scratch.parse_state(s, &self.signature))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(Trace::new(sets))
+        Ok(Trace::new(scratch.parse_states(states, &self.signature)?))
     }
 
     /// Algorithm 1: updates the example sets with a labelled trace and rebuilds the machine if

@@ -232,6 +232,34 @@ impl PropositionTable {
         Ok(set)
     }
 
+    /// Parses and interns a whole trace of relational states, parsing each distinct string once
+    /// (a long recorded journey repeats the same few propositions at every step).
+    pub fn parse_states<S: AsRef<str>>(
+        &mut self,
+        states: &[Vec<S>],
+        signature: &Signature,
+    ) -> Result<Vec<BitSet>, VfsmError> {
+        let mut parsed: HashMap<&str, u32, rustc_hash::FxBuildHasher> = HashMap::default();
+        let mut sets = Vec::with_capacity(states.len());
+        for state in states {
+            let mut set = BitSet::new();
+            for text in state {
+                let text = text.as_ref();
+                let index = match parsed.get(text) {
+                    Some(&index) => index,
+                    None => {
+                        let index = self.intern_atom(&Atom::parse(text)?, signature)?;
+                        parsed.insert(text, index);
+                        index
+                    }
+                };
+                set.insert(index);
+            }
+            sets.push(set);
+        }
+        Ok(sets)
+    }
+
     /// Like [`parse_state`](Self::parse_state) but never grows the table: propositions this verb
     /// has never seen cannot match any edge, so they are dropped. Unknown roles are still errors.
     pub fn parse_state_known<S: AsRef<str>>(
