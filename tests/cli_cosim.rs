@@ -106,12 +106,33 @@ fn kill(pid: i32) {
         .unwrap();
 }
 
-/// Waits until something accepts TCP connections at a zenoh `tcp/HOST:PORT` endpoint, or fails
-/// naming it.
+/// Waits until a socket of this host listens on the port of a zenoh `tcp/HOST:PORT` endpoint,
+/// or fails naming it. It reads the kernel's socket table rather than connecting: a bare TCP
+/// connection that never speaks zenoh stalled an authenticated coordinator (see the session
+/// notes of issue 18).
 fn wait_listening(endpoint: &str) {
-    let addr = endpoint.trim_start_matches("tcp/");
+    let port = endpoint
+        .rsplit(':')
+        .next()
+        .and_then(|p| p.parse::<u16>().ok())
+        .unwrap_or_else(|| panic!("no port in {endpoint}"));
+    let listening = || {
+        ["/proc/net/tcp", "/proc/net/tcp6"].iter().any(|table| {
+            std::fs::read_to_string(table)
+                .unwrap_or_default()
+                .lines()
+                .skip(1)
+                .any(|line| {
+                    let fields: Vec<&str> = line.split_whitespace().collect();
+                    // `local_address` is HEXIP:HEXPORT; state 0A is LISTEN.
+                    fields.len() > 3
+                        && fields[3] == "0A"
+                        && fields[1].rsplit(':').next() == Some(format!("{port:04X}").as_str())
+                })
+        })
+    };
     let start = Instant::now();
-    while std::net::TcpStream::connect(addr).is_err() {
+    while !listening() {
         assert!(
             start.elapsed() < Duration::from_secs(60),
             "nothing listened on {endpoint} within 60 s"
@@ -494,4 +515,63 @@ fn a_hand_started_node_that_dies_is_named() {
             || err.contains("nodes never became ready: `planner`"),
         "{err}"
     );
+}
+
+/// A go graph whose extractor is the misbehaving fixture, looping forever in `extract`, with a
+/// 2 s plugin deadline and a coordinator that would wait 600 s for a step.
+fn looping_extractor_graph(dir: &Path) -> PathBuf {
+    let scenario = repo().join("worlds/scenarios/2d/go/01.toml");
+    let fixture = enact_builtin_plugins::component_path("misbehaving_extractor");
+    let graph = dir.join("looping.toml");
+    std::fs::write(
+        &graph,
+        format!(
+            r#"[run]
+scenario = "{}"
+seed = 5
+step_timeout_s = 600
+[nodes.environment]
+kind = "environment"
+[nodes.extractor]
+kind = "extractor"
+plugin = "{}"
+deadline_s = 2
+settings = {{ fault = "loop" }}
+[nodes.tracker]
+kind = "tracker"
+[nodes.planner]
+kind = "planner"
+"#,
+            scenario.display(),
+            fixture.display()
+        ),
+    )
+    .unwrap();
+    graph
+}
+
+#[test]
+fn a_plugin_that_loops_in_a_graph_run_is_stopped_by_its_deadline_on_every_transport() {
+    let dir = tempfile::tempdir().unwrap();
+    let graph = looping_extractor_graph(dir.path());
+    for transport in ["inproc", "iceoryx2", "zenoh"] {
+        let child = enact()
+            .args(["run", graph.to_str().unwrap(), "--transport", transport])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Only the plugin's deadline can end the run this soon: the step timeout is 600 s.
+        let o = wait_with_limit(child, Duration::from_secs(120));
+        assert!(!o.status.success(), "{transport}: the run should fail");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("misbehaving_extractor.wasm") && err.contains("deadline"),
+            "{transport}: {err}"
+        );
+        wait_none_matching(
+            &graph.display().to_string(),
+            &format!("{transport}: nodes left behind"),
+        );
+    }
 }

@@ -2,9 +2,10 @@
 
 use crate::files;
 use anyhow::{anyhow, bail, Context, Result};
+use enact_components::{ComponentPlanner, ComponentRelations, ComponentVerb, ComponentWorld};
 use enact_exec::{
-    execute_observed, ground_truth, ComponentRelations, ComponentVerb, ComponentWorld, ExecConfig,
-    Execution, NativeRelations, NativeWorld, PlannerChoice, PlannerModel, Planning, VerbMachine,
+    execute_observed, ground_truth, ExecConfig, Execution, NativeRelations, NativeWorld,
+    PlannerChoice, PlannerModel, Planning, VerbMachine,
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, VerbLearner, WorldModel};
 use enact_planning::{AstarConfig, UctConfig};
@@ -230,7 +231,7 @@ pub fn run_execution(
             ],
         ),
     };
-    let mut planner = Planner::new(&load(name)?, Sandbox::default(), settings)?;
+    let mut planner = ComponentPlanner(Planner::new(&load(name)?, Sandbox::default(), settings)?);
     let model = PlannerModel {
         world: Box::new(world()?),
         relations: Box::new(relations()?),

@@ -2,7 +2,8 @@
 //! by step, before anything is taught. The world and the relations run in their components.
 
 use anyhow::{anyhow, bail, Context, Result};
-use enact_exec::{ComponentRelations, ComponentWorld, Relations, WorldSim};
+use enact_components::{ComponentRelations, ComponentWorld};
+use enact_exec::{Relations, WorldSim};
 use enact_host::{FluentExtractor, Runtime, Sandbox, WorldModel};
 use enact_worlds::Vocabulary;
 use std::path::Path;

@@ -1,15 +1,12 @@
 //! `enact teach`, `enact define`, `enact lexicon` and `enact experiment`.
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, Context, Result};
 use enact_exec::Execution;
 use enact_teach::experiment::{self, Curve, Settings};
-use enact_teach::lexicon::{parse_world, LexiconEntry, Progress};
-use enact_teach::method::{ComponentVfsm, Example, Method, Vfsm};
-use enact_teach::protocol::{
-    episode_seed, run_episode, scenario_index, EpisodeSource, LabelledTrace,
+use enact_teach::lexicon::parse_world;
+use enact_teach::{
+    Episode, LearnerEngine, Lexicon, Person, Prompter, Task, Teacher, TeachingSession,
 };
-use enact_teach::rollout::{action_names, play_actions};
-use enact_teach::{scenarios, Episode, Lexicon, Task, Teacher};
 use enact_vfsm::Label;
 use enact_worlds::WorldKind;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -96,65 +93,6 @@ impl TeachingRecording {
     }
 }
 
-fn tasks(world: WorldKind, verb: &str, dir: Option<&Path>) -> Result<Vec<Task>> {
-    Ok(match dir {
-        Some(d) => scenarios::from_dir(d, world)?,
-        None => scenarios::builtin(world, verb)?,
-    })
-}
-
-/// Loads the verb's entry and model, or starts them from the verb's ground-truth signature;
-/// the learner runs natively or in the verb-learner component.
-fn open_verb(
-    lexicon: &Lexicon,
-    verb: &str,
-    world: WorldKind,
-    wasm: bool,
-) -> Result<(LexiconEntry, Box<dyn Method>)> {
-    let entry = match lexicon.get(verb)? {
-        Some(e) => e,
-        None => {
-            let truth = enact_exec::ground_truth::load(world, verb).map_err(|e| {
-                anyhow!(
-                    "cannot teach `{verb}` in the {} world: {e}",
-                    enact_worlds::world_name(world)
-                )
-            })?;
-            LexiconEntry::new(truth.signature(), world)
-        }
-    };
-    if entry.definition.is_some() {
-        bail!(
-            "`{verb}` is a composed verb ({}); teach the verbs it is defined from",
-            entry.definition.as_deref().unwrap_or_default()
-        );
-    }
-    if entry.world()? != world {
-        bail!(
-            "the lexicon's `{verb}` was taught in the {} world, not the {} world",
-            entry.world,
-            enact_worlds::world_name(world)
-        );
-    }
-    let model = lexicon.model(verb).or_else(|e| match lexicon.get(verb)? {
-        None => Ok(enact_vfsm::VerbModel::new(enact_vfsm::Signature::parse(
-            &entry.signature,
-        )?)),
-        Some(_) => Err(e),
-    })?;
-    let learner: Box<dyn Method> = if wasm {
-        Box::new(ComponentVfsm::new(world, &model)?)
-    } else {
-        Box::new(Vfsm::new(world, model))
-    };
-    Ok((entry, learner))
-}
-
-/// The learner's current model in its saved form.
-fn saved(learner: &dyn Method) -> Result<Option<enact_vfsm::model::SavedVerbModel>> {
-    Ok(learner.model()?.map(|m| m.to_saved()))
-}
-
 fn episode_line(e: &Episode) -> String {
     format!(
         "episode {:>3}  {:<14} {:<10} planning {:>8.1} ms  {:>2} steps  machine {:>3} states{}",
@@ -171,79 +109,92 @@ fn episode_line(e: &Episode) -> String {
     )
 }
 
-/// `enact teach`.
+/// `enact teach`: parses, opens the session, names the teacher, prints.
 pub fn teach(args: &TeachArgs) -> Result<()> {
     let world = parse_world(args.world)?;
     let lexicon = Lexicon::open(args.lexicon)?;
-    let (mut entry, mut vfsm) = open_verb(&lexicon, args.verb, world, args.wasm)?;
-    let tasks = tasks(world, args.verb, args.scenarios)?;
+    let engine = if args.wasm {
+        LearnerEngine::Component
+    } else {
+        LearnerEngine::Native
+    };
+    let mut session = TeachingSession::open(
+        &lexicon,
+        args.verb,
+        world,
+        engine,
+        args.scenarios,
+        args.seed,
+    )?;
     let mut recording = TeachingRecording::open(&args.rerun, world)?;
+    let keep_model = recording.is_some();
     if args.interactive {
-        interactive(
-            &lexicon,
-            &mut entry,
-            vfsm.as_mut(),
-            &tasks,
-            recording.as_mut(),
-        )?;
+        let verb = session.signature().clone();
+        println!("Teaching `{verb}` by hand. Each episode the robot tries the verb in a scenario;");
+        println!("you judge it with one key, and if it did not succeed you can show it how by");
+        println!(
+            "typing actions. Everything is saved in {} as you go.",
+            lexicon.dir().display()
+        );
+        let mut person = Person::new(Terminal, verb.clone());
+        let tasks = session.tasks().to_vec();
+        session.run(&mut person, None, keep_model, &mut |report| {
+            let task = task_named(&tasks, &report.result.episode.scenario);
+            if let (Some(r), Some(task)) = (recording.as_mut(), task) {
+                let k = report.result.episode.episode;
+                r.execution(k, report.model_before, task, &report.result.execution)
+                    .and_then(|()| r.numbers(&report.result.episode))
+                    .map_err(|e| enact_teach::TeachError::Invalid(format!("{e:#}")))?;
+            }
+            println!("{}", episode_line(&report.result.episode));
+            Ok(())
+        })?;
+        println!(
+            "bye; `{}` is saved in {}",
+            verb.name,
+            lexicon.dir().display()
+        );
         return recording.map_or(Ok(()), TeachingRecording::finish);
     }
     let teacher = Teacher::builtin(world, args.verb)?;
-    let progress = entry.progress.clone().unwrap_or(Progress {
-        seed: args.seed,
-        completed: 0,
-    });
-    if progress.seed != args.seed && progress.completed > 0 {
-        tracing::warn!(
-            "resuming a teaching run with seed {}, not {}",
-            progress.seed,
-            args.seed
-        );
-    }
-    let target = args.episodes.unwrap_or(tasks.len() as u32);
-    if progress.completed >= target {
+    let target = args.episodes.unwrap_or(session.tasks().len() as u32);
+    let completed = session.completed();
+    if completed >= target {
         println!(
-            "`{}` has had {} episodes already (target {target}); nothing to do",
-            args.verb, progress.completed
+            "`{}` has had {completed} episodes already (target {target}); nothing to do",
+            args.verb
         );
         return Ok(());
     }
-    if progress.completed > 0 {
-        println!("resuming at episode {}", progress.completed + 1);
+    if completed > 0 {
+        println!("resuming at episode {}", completed + 1);
     }
     let bar = ProgressBar::new(u64::from(target));
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} episodes, {elapsed} ({eta} left)")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    bar.set_position(u64::from(progress.completed));
+    bar.set_position(u64::from(completed));
     let mut successes = 0;
-    for k in progress.completed..target {
-        let task = &tasks[scenario_index(progress.seed, k, tasks.len())];
-        let seed = episode_seed(progress.seed, k);
-        let before = match recording {
-            Some(_) => vfsm.model()?,
-            None => None,
-        };
-        let result = run_episode(vfsm.as_mut(), &teacher, task, k + 1, seed)
-            .with_context(|| format!("episode {} in {}", k + 1, task.name))?;
-        if let Some(r) = recording.as_mut() {
-            r.execution(k + 1, before.as_ref(), task, &result.execution)?;
-            r.numbers(&result.episode)?;
+    let tasks = session.tasks().to_vec();
+    session.run(&mut &teacher, Some(target), keep_model, &mut |report| {
+        let episode = &report.result.episode;
+        let task = task_named(&tasks, &episode.scenario);
+        if let (Some(r), Some(task)) = (recording.as_mut(), task) {
+            r.execution(
+                episode.episode,
+                report.model_before,
+                task,
+                &report.result.execution,
+            )
+            .and_then(|()| r.numbers(episode))
+            .map_err(|e| enact_teach::TeachError::Invalid(format!("{e:#}")))?;
         }
-        successes += usize::from(result.episode.label == Label::Success);
-        entry.model = saved(vfsm.as_ref())?;
-        entry.traces.extend(result.traces);
-        bar.suspend(|| println!("{}", episode_line(&result.episode)));
-        entry.episodes.push(result.episode);
-        entry.progress = Some(Progress {
-            seed: progress.seed,
-            completed: k + 1,
-        });
-        // Saved before the next episode begins.
-        lexicon.put(&entry)?;
+        successes += usize::from(episode.label == Label::Success);
+        bar.suspend(|| println!("{}", episode_line(episode)));
         bar.inc(1);
-    }
+        Ok(())
+    })?;
     bar.finish_and_clear();
     if let Some(r) = recording {
         r.finish()?;
@@ -256,6 +207,29 @@ pub fn teach(args: &TeachArgs) -> Result<()> {
         lexicon.dir().display()
     );
     Ok(())
+}
+
+/// The scenario an episode ran in.
+fn task_named<'t>(tasks: &'t [Task], name: &str) -> Option<&'t Task> {
+    tasks.iter().find(|t| t.name == name)
+}
+
+/// The person at this terminal: one key without Enter on a terminal, else the first character
+/// of a line; lines for demonstrations.
+struct Terminal;
+
+impl Prompter for Terminal {
+    fn say(&mut self, text: &str) {
+        println!("{text}");
+    }
+
+    fn key(&mut self, prompt: &str) -> Result<Option<char>, enact_teach::TeachError> {
+        read_key(prompt).map_err(|e| enact_teach::TeachError::Invalid(format!("{e:#}")))
+    }
+
+    fn line(&mut self, prompt: &str) -> Result<Option<String>, enact_teach::TeachError> {
+        read_line(prompt).map_err(|e| enact_teach::TeachError::Invalid(format!("{e:#}")))
+    }
 }
 
 /// Reads one key: without Enter on a terminal, else the first character of a line.
@@ -284,151 +258,6 @@ fn read_line(prompt: &str) -> Result<Option<String>> {
         return Ok(None);
     }
     Ok(Some(line.trim().to_string()))
-}
-
-fn show_execution(execution: &Execution) {
-    println!("  start: {}", execution.start_relational.join(", "));
-    for s in &execution.steps {
-        println!(
-            "  step {:>2}: {:<14} {}",
-            s.step,
-            s.action,
-            s.relational.join(", ")
-        );
-    }
-    if execution.steps.is_empty() {
-        println!("  (the agent did nothing: it does not know how yet)");
-    }
-}
-
-fn interactive(
-    lexicon: &Lexicon,
-    entry: &mut LexiconEntry,
-    vfsm: &mut dyn Method,
-    tasks: &[Task],
-    mut recording: Option<&mut TeachingRecording>,
-) -> Result<()> {
-    let verb = vfsm.signature().clone();
-    println!("Teaching `{verb}` by hand. Each episode the robot tries the verb in a scenario;");
-    println!("you judge it with one key, and if it did not succeed you can show it how by");
-    println!(
-        "typing actions. Everything is saved in {} as you go.",
-        lexicon.dir().display()
-    );
-    let seed = entry.progress.as_ref().map_or(0, |p| p.seed);
-    loop {
-        let k = entry.episodes.len() as u32;
-        let task = &tasks[scenario_index(seed, k, tasks.len())];
-        let eseed = episode_seed(seed, k);
-        println!();
-        println!(
-            "episode {}: {} ({}) with {}",
-            k + 1,
-            task.name,
-            task.scenario.description,
-            task.binding(&verb)?.display(&verb)
-        );
-        let before = vfsm.model()?;
-        let execution = vfsm.execute(task, eseed)?;
-        show_execution(&execution);
-        if let Some(r) = recording.as_deref_mut() {
-            r.execution(k + 1, before.as_ref(), task, &execution)?;
-        }
-        let label = loop {
-            match read_key("How did it do? [s]uccess [i]ncomplete [v]iolation, [q]uit: ")? {
-                None | Some('q') => {
-                    println!(
-                        "bye; `{}` is saved in {}",
-                        verb.name,
-                        lexicon.dir().display()
-                    );
-                    return Ok(());
-                }
-                Some('s') => break Label::Success,
-                Some('i') => break Label::Incomplete,
-                Some('v') => break Label::Violation,
-                Some(other) => println!("`{other}` is not one of s, i, v, q"),
-            }
-        };
-        let states = execution.trace().states;
-        vfsm.learn(&Example {
-            states: &states,
-            label,
-            demonstration: false,
-            task,
-            seed: eseed,
-            end_state: None,
-        })?;
-        let trace = |source, label, states| LabelledTrace {
-            episode: k + 1,
-            source,
-            scenario: task.name.clone(),
-            seed: eseed,
-            label,
-            states,
-        };
-        entry
-            .traces
-            .push(trace(EpisodeSource::Execution, label, states));
-        let mut demonstrated = None;
-        if label != Label::Success {
-            let names = action_names(task).join(" ");
-            loop {
-                let Some(line) = read_line(&format!(
-                    "Show it? Type actions separated by spaces ({names}), or press Enter to skip:\n> "
-                ))?
-                else {
-                    break;
-                };
-                if line.is_empty() {
-                    break;
-                }
-                let actions: Vec<String> = line.split_whitespace().map(str::to_string).collect();
-                match play_actions(task, &verb, &actions, eseed) {
-                    Ok(demo) => {
-                        show_execution(&demo);
-                        let states = demo.trace().states;
-                        vfsm.learn(&Example {
-                            states: &states,
-                            label: Label::Success,
-                            demonstration: true,
-                            task,
-                            seed: eseed,
-                            end_state: None,
-                        })?;
-                        entry
-                            .traces
-                            .push(trace(EpisodeSource::Person, Label::Success, states));
-                        demonstrated = Some(Label::Success);
-                        println!("learned from your demonstration");
-                        break;
-                    }
-                    Err(e) => println!("{e}"),
-                }
-            }
-        }
-        let episode = Episode {
-            episode: k + 1,
-            scenario: task.name.clone(),
-            seed: eseed,
-            label,
-            planning_ms: execution.planning_ms(),
-            steps: execution.steps.len() as u32,
-            machine_size: vfsm.size(),
-            demonstration: demonstrated,
-        };
-        entry.model = saved(vfsm)?;
-        if let Some(r) = recording.as_deref() {
-            r.numbers(&episode)?;
-        }
-        println!("{}", episode_line(&episode));
-        entry.episodes.push(episode);
-        entry.progress = Some(Progress {
-            seed,
-            completed: k + 1,
-        });
-        lexicon.put(entry)?;
-    }
 }
 
 /// `enact define`.

@@ -162,9 +162,12 @@ pub fn run(
 
     let (tx, rx) = channel::<Event>();
     let liveliness_tx = tx.clone();
+    // With history: a worker that joined between the session opening and this subscriber
+    // (a worker started the moment the port listens) is seen too, not left waiting forever.
     let _workers_seen = session
         .liveliness()
         .declare_subscriber(format!("{PREFIX}/worker/*"))
+        .history(true)
         .callback(move |sample| {
             let id = sample
                 .key_expr()

@@ -171,6 +171,10 @@ pub struct NodeSpec {
     /// Viewer only: `save FILE.rrd`, `spawn [PORT]` or `connect [HOST:PORT]`.
     #[serde(default)]
     pub sink: Option<String>,
+    /// Longest one call into this node's plugins may run, in seconds (default 30, at most
+    /// [`MAX_TIMEOUT_S`]); a call past it is stopped and the run fails naming the plugin.
+    #[serde(default)]
+    pub deadline_s: Option<f64>,
     /// Port → topic renames for inputs.
     #[serde(default)]
     pub inputs: BTreeMap<String, String>,
@@ -208,6 +212,10 @@ pub enum PluginSource {
     File(PathBuf),
 }
 
+/// The longest timeout or deadline a graph may set, in seconds (one day): longer ones are
+/// mistakes, and `inf` cannot be waited for.
+pub const MAX_TIMEOUT_S: f64 = 86_400.0;
+
 impl Graph {
     /// Reads and checks a graph file.
     pub fn load(path: &Path) -> Result<Graph, CosimError> {
@@ -233,8 +241,11 @@ impl Graph {
             ("step_timeout_s", run.step_timeout_s),
             ("startup_timeout_s", run.startup_timeout_s),
         ] {
-            if value.is_nan() || value <= 0.0 {
-                return Err(bad(format!("`run.{name}` must be positive")));
+            if !(value > 0.0 && value <= MAX_TIMEOUT_S) {
+                return Err(bad(format!(
+                    "`run.{name}` = {value}: give a number of seconds above 0 and at most \
+                     {MAX_TIMEOUT_S} (one day)"
+                )));
             }
         }
         let mut nodes = file.nodes;
@@ -266,9 +277,18 @@ impl Graph {
                     }
                 }
             }
-            if let Some(source) = node.plugin.as_deref() {
-                if let PluginSource::File(p) = PluginSource::parse(source) {
-                    node.plugin = Some(base.join(p).display().to_string());
+            // Component files are found next to the graph, wherever it is run from.
+            for source in [&mut node.plugin, &mut node.model, &mut node.relations] {
+                if let Some(PluginSource::File(p)) = source.as_deref().map(PluginSource::parse) {
+                    *source = Some(base.join(p).display().to_string());
+                }
+            }
+            if let Some(deadline) = node.deadline_s {
+                if !(deadline > 0.0 && deadline <= MAX_TIMEOUT_S) {
+                    return Err(bad(format!(
+                        "node `{name}`: `deadline_s` = {deadline}: give a number of seconds \
+                         above 0 and at most {MAX_TIMEOUT_S}"
+                    )));
                 }
             }
             if node.sink.is_some() && node.kind != NodeKind::Viewer {
@@ -468,6 +488,29 @@ kind = "planner"
             "scenario = \"s.toml\"",
             "scenario = \"s.toml\"\nstep_timeout_s = 0",
         );
-        assert!(parse(&zero).unwrap_err().contains("must be positive"));
+        assert!(parse(&zero)
+            .unwrap_err()
+            .contains("`run.step_timeout_s` = 0: give a number of seconds above 0"));
+        // Timeouts that cannot be waited for are refused, not panicked on later.
+        for (field, value) in [
+            ("step_timeout_s", "inf"),
+            ("step_timeout_s", "1e308"),
+            ("startup_timeout_s", "1e300"),
+            ("step_timeout_s", "nan"),
+        ] {
+            let text = BASE.replace(
+                "scenario = \"s.toml\"",
+                &format!("scenario = \"s.toml\"\n{field} = {value}"),
+            );
+            let err = parse(&text).unwrap_err();
+            assert!(
+                err.contains(&format!("`run.{field}`")) && err.contains("at most 86400"),
+                "{err}"
+            );
+        }
+        let deadline = BASE.replace("kind = \"planner\"", "kind = \"planner\"\ndeadline_s = inf");
+        assert!(parse(&deadline)
+            .unwrap_err()
+            .contains("node `planner`: `deadline_s` = inf"));
     }
 }

@@ -10,10 +10,11 @@ use crate::graph::{Graph, NodeKind, NodeSpec, PluginSource, Port};
 use crate::message::{decode, encode, Body, Control, Envelope, FluentDecl, VocabularyDecl};
 use crate::transport::{Bus, Mailbox, Outlet};
 use crate::CosimError;
+use enact_components::{ComponentPlanner, ComponentRelations, ComponentVerb, ComponentWorld};
 use enact_exec::combined::{Combined, Lifting, Node as CombinedNode};
 use enact_exec::{
-    plan_step, ComponentRelations, ComponentVerb, ComponentWorld, NativeRelations, NativeWorld,
-    PlannerChoice, Planning, Relations, VerbMachine, WorldSim,
+    plan_step, NativeRelations, NativeWorld, PlannerChoice, PlannerComponent, Planning, Relations,
+    SharedCombined, VerbMachine, WorldSim,
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, VerbLearner, WorldModel};
 use enact_planning::{AstarConfig, UctConfig};
@@ -84,9 +85,10 @@ impl RunContext {
     }
 }
 
-/// Loads components once per node.
+/// Loads components once per node, each instance in the node's sandbox.
 struct Plugins {
     runtime: Option<Runtime>,
+    sandbox: Sandbox,
 }
 
 impl Plugins {
@@ -126,7 +128,7 @@ impl Plugins {
                 scenario: context.scenario.clone(),
             }),
             other => Box::new(ComponentWorld {
-                world: WorldModel::new(&self.load(other)?, Sandbox::default(), pairs(settings))?,
+                world: WorldModel::new(&self.load(other)?, self.sandbox.clone(), pairs(settings))?,
                 scenario: context.scenario_text.clone(),
             }),
         })
@@ -142,7 +144,7 @@ impl Plugins {
             other => Box::new(ComponentRelations {
                 extractor: FluentExtractor::new(
                     &self.load(other)?,
-                    Sandbox::default(),
+                    self.sandbox.clone(),
                     pairs(settings),
                 )?,
             }),
@@ -159,7 +161,7 @@ impl Plugins {
             PluginSource::Native => Arc::new(context.verb.clone()),
             other => {
                 let learner =
-                    VerbLearner::new(&self.load(other)?, Sandbox::default(), pairs(settings))?;
+                    VerbLearner::new(&self.load(other)?, self.sandbox.clone(), pairs(settings))?;
                 Arc::new(ComponentVerb::load(learner, &context.verb.to_json())?)
             }
         })
@@ -355,7 +357,7 @@ impl Behaviour for Tracker {
 
 enum PlannerEngine {
     Native(PlannerChoice),
-    Component(Box<Planner>),
+    Component(Box<ComponentPlanner>),
 }
 
 struct PlannerNode {
@@ -423,9 +425,7 @@ impl Behaviour for PlannerNode {
                 root,
             )));
             if let PlannerEngine::Component(p) = &mut self.engine {
-                p.set_combined_model(Box::new(enact_exec::combined::SharedCombined(
-                    combined.clone(),
-                )));
+                p.attach(SharedCombined(combined.clone()));
             }
             self.lifting = Some(lifting);
             self.combined = Some(combined);
@@ -454,7 +454,7 @@ impl Behaviour for PlannerNode {
             PlannerEngine::Component(p) => plan_step(
                 &combined,
                 &node,
-                &mut Planning::Component(p),
+                &mut Planning::Component(&mut **p),
                 self.seed,
                 step,
                 remaining,
@@ -582,7 +582,15 @@ fn build(
     spec: &NodeSpec,
     context: &RunContext,
 ) -> Result<Box<dyn Behaviour>, CosimError> {
-    let mut plugins = Plugins { runtime: None };
+    let mut sandbox = Sandbox::default();
+    if let Some(deadline) = spec.deadline_s {
+        // Checked when the graph was read: positive and at most a day.
+        sandbox.call_deadline = Duration::from_secs_f64(deadline);
+    }
+    let mut plugins = Plugins {
+        runtime: None,
+        sandbox,
+    };
     let plugin = spec.plugin.as_deref();
     Ok(match spec.kind {
         NodeKind::Environment => Box::new(Environment {
@@ -618,11 +626,11 @@ fn build(
                 PluginSource::Native => {
                     PlannerEngine::Native(native_planner(name, default, &spec.settings)?)
                 }
-                other => PlannerEngine::Component(Box::new(Planner::new(
+                other => PlannerEngine::Component(Box::new(ComponentPlanner(Planner::new(
                     &plugins.load(&other)?,
-                    Sandbox::default(),
+                    plugins.sandbox.clone(),
                     pairs(&spec.settings),
-                )?)),
+                )?))),
             };
             // The agent's world model and relations: the planner searches them thousands of
             // times per decision, so they live in the planner's process, not behind a topic.

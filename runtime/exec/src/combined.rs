@@ -9,7 +9,6 @@
 use crate::sim::{Relations, WorldSim};
 use crate::verb::VerbMachine;
 use crate::ExecError;
-use enact_host::bindings::enact::plugin::combined_model::Transition as WitTransition;
 use enact_planning::{Mdp, Transition};
 use enact_vfsm::{ActiveSet, Atom, Binding, BitSet, Outcome};
 use enact_worlds::fluents::GroundFluent;
@@ -352,40 +351,16 @@ impl Mdp for Combined {
     }
 }
 
-/// The combined model as a planner component sees it, through the host's `combined-model`
-/// import. The executor keeps the other handle to re-root it between decisions.
+/// The combined model shared with a planner that searches it from outside (a planner
+/// component, through the host's `combined-model` import). The executor keeps the other handle
+/// to re-root it between decisions.
+#[derive(Clone)]
 pub struct SharedCombined(pub Arc<Mutex<Combined>>);
 
 impl SharedCombined {
-    fn lock(&self) -> std::sync::MutexGuard<'_, Combined> {
+    /// The model, for one call.
+    pub fn lock(&self) -> std::sync::MutexGuard<'_, Combined> {
         // A poisoned lock means a panic elsewhere mid-step; the node list is still consistent.
         self.0.lock().unwrap_or_else(|p| p.into_inner())
-    }
-}
-
-impl enact_host::CombinedModel for SharedCombined {
-    fn root(&mut self) -> u32 {
-        0
-    }
-    fn action_count(&mut self) -> u32 {
-        self.lock().actions
-    }
-    fn step(&mut self, origin: u32, action: u32, seed: u64) -> Result<WitTransition, String> {
-        let t = Mdp::step(&mut *self.lock(), origin, action, seed).map_err(|e| e.to_string())?;
-        Ok(WitTransition {
-            next: t.next,
-            reward: t.reward,
-            terminal: t.terminal,
-            heuristic: t.heuristic,
-        })
-    }
-    fn heuristic(&mut self, target: u32) -> Result<Option<u32>, String> {
-        Mdp::heuristic(&mut *self.lock(), target).map_err(|e| e.to_string())
-    }
-    fn fingerprint(&mut self, target: u32) -> Result<u64, String> {
-        Mdp::fingerprint(&mut *self.lock(), target).map_err(|e| e.to_string())
-    }
-    fn release(&mut self, _nodes: Vec<u32>) {
-        // Nodes live until the next decision re-roots the model.
     }
 }

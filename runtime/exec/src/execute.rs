@@ -26,13 +26,23 @@ pub enum PlannerChoice {
     Uct(UctConfig),
 }
 
+/// A planner that searches the combined model from outside this crate: a planner component
+/// (`enact_components::ComponentPlanner`), reaching the model through the host.
+pub trait PlannerComponent {
+    /// Gives it the combined model of the execution about to start.
+    fn attach(&mut self, model: SharedCombined);
+    /// One decision: the plan from the model's root, searched with `seed`, at most `remaining`
+    /// steps long.
+    fn recommend(&mut self, seed: u64, remaining: u32) -> Result<Plan, ExecError>;
+}
+
 /// Where the planner runs: linked natively, or as a planner component searching the combined
 /// model through the host.
 pub enum Planning<'a> {
     /// A* or UCT linked natively.
     Native(PlannerChoice),
     /// A planner component.
-    Component(&'a mut enact_host::Planner),
+    Component(&'a mut dyn PlannerComponent),
 }
 
 /// An execution's settings.
@@ -165,14 +175,7 @@ pub fn plan_step(
                 )?,
             }
         }
-        Planning::Component(p) => {
-            let plan = p.recommend(search_seed, remaining)?;
-            Plan {
-                actions: plan.actions,
-                expanded: plan.expanded,
-                reaches_goal: plan.reaches_goal,
-            }
-        }
+        Planning::Component(p) => p.recommend(search_seed, remaining)?,
     })
 }
 
@@ -256,7 +259,7 @@ pub fn execute_observed(
         node.clone(),
     )));
     if let Planning::Component(p) = planning {
-        p.set_combined_model(Box::new(SharedCombined(combined.clone())));
+        p.attach(SharedCombined(combined.clone()));
     }
     let mut execution = Execution {
         verb: verb.signature().to_string(),

@@ -1,8 +1,8 @@
-//! Worlds and relation extractors as the executor uses them: natively, or through their
-//! components. Both give the same bits (`enact-worlds` is deterministic across platforms).
+//! Worlds and relation extractors as the executor uses them: the traits, and `enact-worlds`
+//! linked natively. Their components implement the same traits in `enact-components`; both give
+//! the same bits (`enact-worlds` is deterministic across platforms).
 
 use crate::ExecError;
-use enact_host::{FluentExtractor, WorldModel};
 use enact_vfsm::BitSet;
 use enact_worlds::fluents::{Extractor, GroundFluent};
 use enact_worlds::{Scenario, Vocabulary};
@@ -43,31 +43,6 @@ impl WorldSim for NativeWorld {
     }
 }
 
-/// A world-model component and the scenario text it simulates.
-pub struct ComponentWorld {
-    /// The component instance.
-    pub world: WorldModel,
-    /// The scenario's text.
-    pub scenario: String,
-}
-
-impl WorldSim for ComponentWorld {
-    fn vocabulary(&mut self) -> Result<Vocabulary, ExecError> {
-        let v = self.world.vocabulary(&self.scenario)?;
-        Ok(Vocabulary {
-            objects: v.objects.into_iter().map(|o| (o.name, o.class)).collect(),
-            attributes: v.attributes,
-            actions: v.actions,
-        })
-    }
-    fn reset(&mut self, seed: u64) -> Result<Vec<f64>, ExecError> {
-        Ok(self.world.reset(&self.scenario, seed)?)
-    }
-    fn step(&mut self, state: &[f64], action: u32, seed: u64) -> Result<Vec<f64>, ExecError> {
-        Ok(self.world.step(state, action, seed)?)
-    }
-}
-
 /// The spatial relations linked natively.
 #[derive(Default)]
 pub struct NativeRelations {
@@ -88,45 +63,6 @@ impl Relations for NativeRelations {
             .ok_or_else(|| ExecError::Binding("relations used before `declare`".into()))?;
         let indices = x.extract(previous, current).map_err(ExecError::Binding)?;
         Ok(indices.into_iter().collect())
-    }
-}
-
-/// A fluent-extractor component.
-pub struct ComponentRelations {
-    /// The component instance.
-    pub extractor: FluentExtractor,
-}
-
-impl Relations for ComponentRelations {
-    fn declare(&mut self, vocabulary: &Vocabulary) -> Result<Vec<GroundFluent>, ExecError> {
-        let v = enact_host::WorldVocabulary {
-            objects: vocabulary
-                .objects
-                .iter()
-                .map(|(name, class)| enact_host::ObjectDecl {
-                    name: name.clone(),
-                    class: class.clone(),
-                })
-                .collect(),
-            attributes: vocabulary.attributes.clone(),
-            actions: vocabulary.actions.clone(),
-        };
-        // Predicates are leaked into 'static names once per declaration; declarations happen
-        // once per run and the set of predicate names is small.
-        Ok(self
-            .extractor
-            .declare(&v)?
-            .into_iter()
-            .map(|d| GroundFluent {
-                predicate: intern(&d.predicate),
-                args: d.args,
-            })
-            .collect())
-    }
-    fn extract(&mut self, previous: Option<&[f64]>, current: &[f64]) -> Result<BitSet, ExecError> {
-        Ok(BitSet::from_words(
-            &self.extractor.extract(previous, current)?,
-        ))
     }
 }
 

@@ -19,14 +19,53 @@ use wasmtime::{Config, Engine, Store, Trap};
 /// How often the epoch advances; deadlines are counted in these ticks.
 const TICK: Duration = Duration::from_millis(2);
 
-/// The wasm engine, the host's imports, and the clock that enforces deadlines.
+/// The thread that advances the engine's epoch. Deadlines fire only while it runs, so the
+/// runtime, every component it loaded and every instance made from them share it: it stops
+/// when the last of them is gone, never while an instance can still be called.
+struct EpochTicker {
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl EpochTicker {
+    fn start(engine: &Engine) -> Result<Arc<EpochTicker>, HostError> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let thread = {
+            let (engine, stop) = (engine.clone(), stop.clone());
+            std::thread::Builder::new()
+                .name("enact-epoch".into())
+                .spawn(move || {
+                    while !stop.load(Ordering::Relaxed) {
+                        std::thread::sleep(TICK);
+                        engine.increment_epoch();
+                    }
+                })
+                .map_err(engine_error)?
+        };
+        Ok(Arc::new(EpochTicker {
+            stop,
+            thread: Some(thread),
+        }))
+    }
+}
+
+impl Drop for EpochTicker {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// The wasm engine, the host's imports, and the clock that enforces deadlines. Components
+/// loaded from it, and their instances, keep that clock running after the runtime is dropped.
 pub struct Runtime {
     engine: Engine,
     linker: Linker<HostState>,
     /// Compiled components by content hash: compiling is the slow part of loading.
     compiled: std::sync::Mutex<std::collections::HashMap<u64, Component>>,
-    stop: Arc<AtomicBool>,
-    ticker: Option<JoinHandle<()>>,
+    ticker: Arc<EpochTicker>,
 }
 
 fn engine_error(e: impl std::fmt::Display) -> HostError {
@@ -53,25 +92,12 @@ impl Runtime {
             .map_err(engine_error)?;
         simulator::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
             .map_err(engine_error)?;
-        let stop = Arc::new(AtomicBool::new(false));
-        let ticker = {
-            let (engine, stop) = (engine.clone(), stop.clone());
-            std::thread::Builder::new()
-                .name("enact-epoch".into())
-                .spawn(move || {
-                    while !stop.load(Ordering::Relaxed) {
-                        std::thread::sleep(TICK);
-                        engine.increment_epoch();
-                    }
-                })
-                .map_err(engine_error)?
-        };
+        let ticker = EpochTicker::start(&engine)?;
         Ok(Runtime {
             engine,
             linker,
             compiled: Default::default(),
-            stop,
-            ticker: Some(ticker),
+            ticker,
         })
     }
 
@@ -120,6 +146,7 @@ impl Runtime {
             pre,
             kinds,
             mismatches,
+            ticker: Arc::clone(&self.ticker),
         })
     }
 
@@ -155,15 +182,6 @@ impl Runtime {
     }
 }
 
-impl Drop for Runtime {
-    fn drop(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
-        if let Some(t) = self.ticker.take() {
-            let _ = t.join();
-        }
-    }
-}
-
 fn check_kind(kind: Kind, pre: &InstancePre<HostState>) -> Result<(), String> {
     let result = match kind {
         Kind::WorldModel => world_model::GuestIndices::new(pre).map(drop),
@@ -182,6 +200,8 @@ pub struct Loaded {
     pre: InstancePre<HostState>,
     kinds: Vec<Kind>,
     mismatches: Vec<(Kind, String)>,
+    /// The deadline clock, kept running while this component can be instantiated.
+    ticker: Arc<EpochTicker>,
 }
 
 impl Loaded {
@@ -288,6 +308,8 @@ pub struct Instance<E: Exports> {
     exports: E,
     broken: bool,
     generation: u64,
+    /// The deadline clock, kept running while this instance can be called.
+    _ticker: Arc<EpochTicker>,
 }
 
 fn ticks(deadline: Duration) -> u64 {
@@ -312,6 +334,7 @@ impl<E: Exports> Instance<E> {
             exports,
             broken: false,
             generation: 0,
+            _ticker: Arc::clone(&loaded.ticker),
         })
     }
 

@@ -257,10 +257,10 @@ impl Baseline {
                 })?;
                 let loaded = runtime()?
                     .load_bytes(builtin.name, builtin.wasm)
-                    .map_err(enact_exec::ExecError::from)?;
+                    .map_err(enact_components::plugin)?;
                 let mut component =
                     PolicyLearner::new(&loaded, Sandbox::default(), config, &signature.to_string())
-                        .map_err(enact_exec::ExecError::from)?;
+                        .map_err(enact_components::plugin)?;
                 component.set_simulator(Box::new(Shared(sims.clone())));
                 Learner::Component(Box::new(component))
             }
@@ -300,7 +300,7 @@ impl Baseline {
             Learner::Component(c) => {
                 let d = c
                     .decide(task, history, t, seed)
-                    .map_err(enact_exec::ExecError::from)?;
+                    .map_err(enact_components::plugin)?;
                 Ok(Decision {
                     action: d.action,
                     intended: d.intended,
@@ -344,13 +344,13 @@ impl Method for Baseline {
                     Verdict::Violation => WitVerdict::Violation,
                 };
                 c.learn(&trace, w, task, example.seed, end)
-                    .map_err(enact_exec::ExecError::from)?;
+                    .map_err(enact_components::plugin)?;
             }
         }
         self.size = match &mut self.learner {
             Learner::Ml(ml) => ml.size(),
             Learner::Irl(irl) => irl.size(),
-            Learner::Component(c) => c.size().map_err(enact_exec::ExecError::from)? as usize,
+            Learner::Component(c) => c.size().map_err(enact_components::plugin)? as usize,
         };
         self.lock().clear();
         Ok(())

@@ -7,7 +7,9 @@
 //!   the definition of a composed verb, the teaching progress), written so that a crash at any
 //!   moment loses no completed step;
 //! - [`method`]: a way of learning and executing a verb: the VFSM, or the [`baselines`];
-//! - [`protocol`]: one teaching episode (execute, label, learn, demonstrate, learn);
+//! - [`protocol`]: the episode records, seeds and scenario order of the teaching protocol;
+//! - [`session`]: one loop for every teacher (the automatic one, a person, a graph's teacher
+//!   node): execute, judge, learn, demonstrate, learn, save;
 //! - [`experiment`]: Figure 2's learning curves, written as CSV, JSON and a figure.
 
 pub mod baselines;
@@ -18,12 +20,14 @@ pub mod method;
 pub mod protocol;
 pub mod rollout;
 pub mod scenarios;
+pub mod session;
 pub mod teacher;
 
 pub use lexicon::{Lexicon, LexiconEntry};
 pub use method::{Method, MethodKind};
 pub use protocol::{Episode, EpisodeSource};
 pub use scenarios::Task;
+pub use session::{Judge, LearnerEngine, Person, Prompter, TeachingSession};
 pub use teacher::Teacher;
 
 use thiserror::Error;

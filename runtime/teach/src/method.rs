@@ -5,7 +5,8 @@ use crate::baselines::{Baseline, Engine};
 use crate::scenarios::Task;
 use crate::teacher::{execute_native, planner_for};
 use crate::TeachError;
-use enact_exec::{ComponentVerb, Execution, VerbMachine};
+use enact_components::ComponentVerb;
+use enact_exec::{Execution, VerbMachine};
 use enact_host::{Sandbox, VerbLearner};
 use enact_vfsm::{compose, Definition, Label, Signature, VerbModel};
 use enact_worlds::WorldKind;
@@ -169,9 +170,9 @@ impl ComponentVfsm {
         })?;
         let loaded = crate::baselines::runtime()?
             .load_bytes(builtin.name, builtin.wasm)
-            .map_err(enact_exec::ExecError::from)?;
+            .map_err(enact_components::plugin)?;
         let learner = VerbLearner::new(&loaded, Sandbox::default(), vec![])
-            .map_err(enact_exec::ExecError::from)?;
+            .map_err(enact_components::plugin)?;
         Ok(ComponentVfsm {
             world,
             verb: Arc::new(ComponentVerb::load(learner, &model.to_json())?),

@@ -2,7 +2,7 @@
 //! labels the execution, the learner updates on it, and if it was not a success the teacher
 //! demonstrates in the same scenario and the learner updates on the demonstration.
 
-use crate::method::{Example, Method};
+use crate::method::Method;
 use crate::scenarios::Task;
 use crate::teacher::Teacher;
 use crate::TeachError;
@@ -90,7 +90,8 @@ pub fn scenario_index(seed: u64, k: u32, count: usize) -> usize {
     order[k as usize % count]
 }
 
-/// Runs one episode.
+/// Runs one episode with the automatic teacher ([`crate::session::teach_episode`] with the
+/// teacher as judge).
 pub fn run_episode(
     method: &mut dyn Method,
     teacher: &Teacher,
@@ -98,72 +99,7 @@ pub fn run_episode(
     episode: u32,
     seed: u64,
 ) -> Result<EpisodeResult, TeachError> {
-    let execution = method.execute(task, seed)?;
-    let states = execution.trace().states;
-    let label = teacher.label(&states)?;
-    let end = execution
-        .steps
-        .last()
-        .map_or(&execution.start_state, |s| &s.state)
-        .clone();
-    method.learn(&Example {
-        states: &states,
-        label,
-        demonstration: false,
-        task,
-        seed,
-        end_state: Some(&end),
-    })?;
-    let mut traces = vec![LabelledTrace {
-        episode,
-        source: EpisodeSource::Execution,
-        scenario: task.name.clone(),
-        seed,
-        label,
-        states,
-    }];
-    let mut demonstration = None;
-    if label != Label::Success {
-        let (demo, demo_label) = teacher.demonstrate(task, seed)?;
-        let demo_states = demo.trace().states;
-        let demo_end = demo
-            .steps
-            .last()
-            .map_or(&demo.start_state, |s| &s.state)
-            .clone();
-        demonstration = Some(demo_label);
-        // A failed demonstration teaches nothing (the planner could not do it either).
-        if demo_label == Label::Success {
-            method.learn(&Example {
-                states: &demo_states,
-                label: demo_label,
-                demonstration: true,
-                task,
-                seed,
-                end_state: Some(&demo_end),
-            })?;
-            traces.push(LabelledTrace {
-                episode,
-                source: EpisodeSource::Demonstration,
-                scenario: task.name.clone(),
-                seed,
-                label: demo_label,
-                states: demo_states,
-            });
-        }
-    }
-    Ok(EpisodeResult {
-        episode: Episode {
-            episode,
-            scenario: task.name.clone(),
-            seed,
-            label,
-            planning_ms: execution.planning_ms(),
-            steps: execution.steps.len() as u32,
-            machine_size: method.size(),
-            demonstration,
-        },
-        traces,
-        execution,
-    })
+    let mut judge = teacher;
+    crate::session::teach_episode(method, &mut judge, task, episode, seed)?
+        .ok_or_else(|| TeachError::Invalid("the automatic teacher never ends a session".into()))
 }

@@ -7,14 +7,14 @@
 //! - At the end, `go-via` taught directly against `go-via` composed from `go`: the machine
 //!   sizes and the planning time of whole executions over the shipped `go-via` scenarios.
 //!
-//! Run with `cargo bench -p enact-exec --bench planning`.
+//! Run with `cargo bench -p enact-components --bench planning`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use enact_components::{ComponentRelations, ComponentWorld, HostCombined};
 use enact_exec::combined::{Lifting, Node, SharedCombined};
 use enact_exec::{
-    execute, ground_truth, Combined, ComponentRelations, ComponentWorld, ExecConfig, Execution,
-    NativeRelations, NativeWorld, PlannerChoice, PlannerModel, Planning, Relations, VerbMachine,
-    WorldSim,
+    execute, ground_truth, Combined, ExecConfig, Execution, NativeRelations, NativeWorld,
+    PlannerChoice, PlannerModel, Planning, Relations, VerbMachine, WorldSim,
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, WorldModel};
 use enact_planning::{astar, uct, AstarConfig, UctConfig};
@@ -157,7 +157,7 @@ fn planner(runtime: &Runtime, name: &str, model: &Arc<Mutex<Combined>>) -> Plann
         vec![],
     )
     .expect("planner");
-    p.set_combined_model(Box::new(SharedCombined(model.clone())));
+    p.set_combined_model(Box::new(HostCombined(SharedCombined(model.clone()))));
     p
 }
 
