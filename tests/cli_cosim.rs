@@ -171,34 +171,36 @@ fn wait_with_limit(mut child: Child, limit: Duration) -> Output {
     child.wait_with_output().unwrap()
 }
 
-/// A go graph whose UCT planner runs many simulations per decision (seconds a step), with
-/// `run_extra` lines in its `[run]` table.
-fn slow_graph(dir: &Path, run_extra: &str) -> PathBuf {
+/// A graph file `name` over the 2D go scenario 01 (seed 5): the four nodes, `run_extra` lines in
+/// its `[run]` table, and lines of the extractor's and the planner's own tables.
+fn go_graph(dir: &Path, name: &str, run_extra: &str, extractor: &str, planner: &str) -> PathBuf {
     let scenario = repo().join("worlds/scenarios/2d/go/01.toml");
-    let graph = dir.join("slow.toml");
+    let graph = dir.join(name);
     std::fs::write(
         &graph,
         format!(
-            r#"[run]
-scenario = "{}"
-seed = 5
-{run_extra}
-[nodes.environment]
-kind = "environment"
-[nodes.extractor]
-kind = "extractor"
-[nodes.tracker]
-kind = "tracker"
-[nodes.planner]
-kind = "planner"
-plugin = "builtin:uct"
-settings = {{ iterations = "200000" }}
-"#,
+            "[run]\nscenario = \"{}\"\nseed = 5\n{run_extra}\n\
+             [nodes.environment]\nkind = \"environment\"\n\
+             [nodes.extractor]\nkind = \"extractor\"\n{extractor}\n\
+             [nodes.tracker]\nkind = \"tracker\"\n\
+             [nodes.planner]\nkind = \"planner\"\n{planner}\n",
             scenario.display()
         ),
     )
     .unwrap();
     graph
+}
+
+/// A go graph whose UCT planner runs many simulations per decision (seconds a step), with
+/// `run_extra` lines in its `[run]` table.
+fn slow_graph(dir: &Path, run_extra: &str) -> PathBuf {
+    go_graph(
+        dir,
+        "slow.toml",
+        run_extra,
+        "",
+        "plugin = \"builtin:uct\"\nsettings = { iterations = \"200000\" }",
+    )
 }
 
 #[test]
@@ -520,34 +522,17 @@ fn a_hand_started_node_that_dies_is_named() {
 /// A go graph whose extractor is the misbehaving fixture, looping forever in `extract`, with a
 /// 2 s plugin deadline and a coordinator that would wait 600 s for a step.
 fn looping_extractor_graph(dir: &Path) -> PathBuf {
-    let scenario = repo().join("worlds/scenarios/2d/go/01.toml");
     let fixture = enact_builtin_plugins::component_path("misbehaving_extractor");
-    let graph = dir.join("looping.toml");
-    std::fs::write(
-        &graph,
-        format!(
-            r#"[run]
-scenario = "{}"
-seed = 5
-step_timeout_s = 600
-[nodes.environment]
-kind = "environment"
-[nodes.extractor]
-kind = "extractor"
-plugin = "{}"
-deadline_s = 2
-settings = {{ fault = "loop" }}
-[nodes.tracker]
-kind = "tracker"
-[nodes.planner]
-kind = "planner"
-"#,
-            scenario.display(),
+    go_graph(
+        dir,
+        "looping.toml",
+        "step_timeout_s = 600",
+        &format!(
+            "plugin = \"{}\"\ndeadline_s = 2\nsettings = {{ fault = \"loop\" }}",
             fixture.display()
         ),
+        "",
     )
-    .unwrap();
-    graph
 }
 
 #[test]

@@ -303,7 +303,7 @@ pub fn process_group_alive(pid: u32) -> bool {
     entries
         .filter_map(|e| e.ok())
         .filter_map(|e| e.file_name().to_str()?.parse::<u32>().ok())
-        .filter_map(|p| process_stat(p))
+        .filter_map(process_stat)
         .any(|(state, group)| group == pid && state != 'Z')
 }
 

@@ -511,6 +511,6 @@ kind = "planner"
         let deadline = BASE.replace("kind = \"planner\"", "kind = \"planner\"\ndeadline_s = inf");
         assert!(parse(&deadline)
             .unwrap_err()
-            .contains("node `planner`: `deadline_s` = inf"));
+            .contains("node `pl`: `deadline_s` = inf"));
     }
 }

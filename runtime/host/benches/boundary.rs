@@ -26,21 +26,9 @@ use std::time::{Duration, Instant};
 /// and the 256-bit fluent set of the call benchmark (labels of up to 4 words).
 const PROPS: [u32; 2] = [64, 256];
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn state(&mut self, size: usize, props: u32) -> BitSet {
-        (0..size)
-            .map(|_| (self.next() % u64::from(props)) as u32)
-            .collect()
-    }
-}
+#[path = "../../vfsm/benches/support/rng.rs"]
+mod rng;
+use rng::Rng;
 
 /// What one tracking workload tracks: a verb's example sets (its machine) and the observations.
 struct Workload {

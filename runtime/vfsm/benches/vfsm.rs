@@ -14,25 +14,12 @@ use std::hint::black_box;
 const PROPS: u32 = 64;
 const PATH_LEN: usize = 10;
 
-/// SplitMix64: deterministic benchmark data without a dependency.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn state(&mut self, size: usize) -> BitSet {
-        (0..size)
-            .map(|_| (self.next() % u64::from(PROPS)) as u32)
-            .collect()
-    }
-}
+#[path = "support/rng.rs"]
+mod rng;
+use rng::Rng;
 
 fn random_path(rng: &mut Rng) -> Trace {
-    Trace::new((0..PATH_LEN).map(|_| rng.state(4)))
+    Trace::new((0..PATH_LEN).map(|_| rng.state(4, PROPS)))
 }
 
 /// Example sets with `n` positive core paths (random paths of this size essentially never
@@ -87,7 +74,7 @@ fn track(c: &mut Criterion) {
         .positive
         .iter()
         .flat_map(|t| t.states().to_vec())
-        .map(|s| s.union(&rng.state(2)))
+        .map(|s| s.union(&rng.state(2, PROPS)))
         .collect();
     let mut group = c.benchmark_group("track");
     group.throughput(Throughput::Elements(observations.len() as u64));
