@@ -7,48 +7,104 @@ use std::env;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// Components built from `plugins/`: (file stem, shipped in the binary).
-const COMPONENTS: [(&str, bool); 10] = [
-    ("enact_ml_learner", true),
-    ("enact_irl_learner", true),
-    ("enact_astar_planner", true),
-    ("enact_uct_planner", true),
-    ("enact_verb_learner", true),
-    ("enact_worlds_component", true),
-    ("enact_spatial_fluents", true),
-    ("near_extractor", false),
-    ("misbehaving_extractor", false),
-    ("wrong_interface", false),
-];
+/// One row of `components.toml`.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Component {
+    stem: String,
+    #[serde(default)]
+    builtin: Option<String>,
+    #[serde(default)]
+    description: Option<String>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Table {
+    component: Vec<Component>,
+}
+
+/// Every folder the plugins workspace builds from: its members and, recursively, their path
+/// dependencies (so editing `runtime/vfsm` or `worlds/model` rebuilds the components), read from
+/// the manifests rather than listed by hand.
+fn source_folders(plugins: &Path) -> Vec<PathBuf> {
+    let read = |dir: &Path| -> toml::Table {
+        let manifest = dir.join("Cargo.toml");
+        let text = std::fs::read_to_string(&manifest)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", manifest.display()));
+        text.parse()
+            .unwrap_or_else(|e| panic!("{}: {e}", manifest.display()))
+    };
+    let paths_in = |dir: &Path, table: &toml::Table| -> Vec<PathBuf> {
+        let mut out = Vec::new();
+        let mut tables: Vec<&toml::Table> = Vec::new();
+        for key in ["dependencies", "build-dependencies", "dev-dependencies"] {
+            if let Some(t) = table.get(key).and_then(|v| v.as_table()) {
+                tables.push(t);
+            }
+        }
+        if let Some(t) = table
+            .get("workspace")
+            .and_then(|w| w.get("dependencies"))
+            .and_then(|v| v.as_table())
+        {
+            tables.push(t);
+        }
+        for t in tables {
+            for dep in t.values() {
+                if let Some(p) = dep.get("path").and_then(|p| p.as_str()) {
+                    out.push(dir.join(p));
+                }
+            }
+        }
+        out
+    };
+    let root = read(plugins);
+    let mut queue: Vec<PathBuf> = root
+        .get("workspace")
+        .and_then(|w| w.get("members"))
+        .and_then(|m| m.as_array())
+        .map(|members| {
+            members
+                .iter()
+                .filter_map(|m| m.as_str())
+                .map(|m| plugins.join(m))
+                .collect()
+        })
+        .unwrap_or_default();
+    queue.extend(paths_in(plugins, &root));
+    let mut seen: Vec<PathBuf> = Vec::new();
+    while let Some(dir) = queue.pop() {
+        let dir = dir
+            .canonicalize()
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+        if seen.contains(&dir) {
+            continue;
+        }
+        let table = read(&dir);
+        queue.extend(paths_in(&dir, &table));
+        seen.push(dir);
+    }
+    seen
+}
 
 fn main() {
     let here =
         PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let repo = here.join("../..");
     let plugins = repo.join("plugins");
-    for watched in [
-        "plugins/Cargo.toml",
-        "plugins/.cargo/config.toml",
-        "plugins/Cargo.lock",
-        "plugins/sdk",
-        "plugins/verb-learner",
-        "plugins/examples",
-        "plugins/fixtures",
-        "plugins/spatial-fluents",
-        "plugins/planners",
-        "plugins/baselines",
-        "runtime/baselines/src",
-        "runtime/baselines/Cargo.toml",
-        "runtime/planning/src",
-        "runtime/planning/Cargo.toml",
-        "worlds/model/src",
-        "worlds/model/Cargo.toml",
-        "worlds/component",
-        "wit",
-        "runtime/vfsm/src",
-        "runtime/vfsm/Cargo.toml",
-    ] {
+    let table_path = here.join("components.toml");
+    println!("cargo:rerun-if-changed={}", table_path.display());
+    let table: Table = toml::from_str(
+        &std::fs::read_to_string(&table_path)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", table_path.display())),
+    )
+    .unwrap_or_else(|e| panic!("{}: {e}", table_path.display()));
+    for watched in ["plugins/Cargo.toml", "plugins/Cargo.lock", "plugins/.cargo", "wit"] {
         println!("cargo:rerun-if-changed={}", repo.join(watched).display());
+    }
+    for folder in source_folders(&plugins) {
+        println!("cargo:rerun-if-changed={}", folder.display());
     }
 
     let outer_target = env::var_os("CARGO_TARGET_DIR")
@@ -60,6 +116,8 @@ fn main() {
     cmd.args([
         "build",
         "--release",
+        // The components' lock file is part of the repository, as the host's is.
+        "--locked",
         "--target",
         "wasm32-wasip2",
         "--manifest-path",
@@ -100,16 +158,28 @@ fn main() {
     let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     let built = wasm_target.join("wasm32-wasip2/release");
     let mut generated = String::new();
-    for (stem, _) in COMPONENTS {
-        let from = built.join(format!("{stem}.wasm"));
-        let to = out.join(format!("{stem}.wasm"));
+    let mut builtin = String::from("/// The built-in plugins, as `components.toml` lists them.\npub const BUILTIN: &[Builtin] = &[\n");
+    for c in &table.component {
+        let from = built.join(format!("{}.wasm", c.stem));
+        let to = out.join(format!("{}.wasm", c.stem));
         copy(&from, &to);
+        let constant = c.stem.to_uppercase();
         generated.push_str(&format!(
-            "/// The `{stem}` component, as built.\npub const {}: &[u8] = include_bytes!({:?});\n",
-            stem.to_uppercase(),
+            "/// The `{}` component, as built.\npub const {constant}: &[u8] = include_bytes!({:?});\n",
+            c.stem,
             to.display().to_string()
         ));
+        if let Some(name) = &c.builtin {
+            let description = c.description.as_deref().unwrap_or_else(|| {
+                panic!("components.toml: built-in `{name}` needs a description")
+            });
+            builtin.push_str(&format!(
+                "    Builtin {{ name: {name:?}, description: {description:?}, wasm: {constant} }},\n"
+            ));
+        }
     }
+    builtin.push_str("];\n");
+    generated.push_str(&builtin);
     generated.push_str(&format!(
         "/// Folder holding every built component as a file (examples and test fixtures included).\npub const COMPONENT_DIR: &str = {:?};\n",
         out.display().to_string()

@@ -91,7 +91,7 @@ fn round_trips(
 }
 
 fn latency(transport: TransportKind) {
-    let run = enact_cosim::run::fresh_run_id();
+    let run = enact_cosim::transport::fresh_run_id();
     let mut peer = None;
     let mut thread = None;
     let mut bus: Box<dyn Bus> = match transport {

@@ -113,7 +113,7 @@ fn carry_out(engine: &EngineChoice, saved_go: &str) -> Result<()> {
     let go = VerbModel::from_json(saved_go)?;
     let binding = Binding::parse("Robot=agent,Target=place1", go.signature())?;
     let config = ExecConfig {
-        horizon: 30,
+        horizon: enact_exec::HORIZON,
         seed: 1,
     };
     println!(

@@ -1,14 +1,13 @@
 //! `enact execute`: carry a verb out in a scenario (Algorithm 2) and print what happened.
 
 use crate::files;
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, Context, Result};
 use enact_components::{ComponentPlanner, ComponentRelations, ComponentVerb, ComponentWorld};
 use enact_exec::{
     execute_observed, ground_truth, ExecConfig, Execution, NativeRelations, NativeWorld,
-    PlannerChoice, PlannerModel, Planning, VerbMachine,
+    PlannerChoice, PlannerModel, PlannerRequest, Planning, VerbMachine, HORIZON,
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, VerbLearner, WorldModel};
-use enact_planning::{AstarConfig, UctConfig};
 use enact_vfsm::{Binding, VerbModel};
 use enact_worlds::{Scenario, WorldKind};
 use std::path::Path;
@@ -58,25 +57,18 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
             args.scenario.display()
         )
     })?;
-    let planner = match (args.planner, scenario.world) {
-        (Some("astar"), _) | (None, WorldKind::ThreeD) => PlannerChoice::Astar(AstarConfig {
-            max_expansions: args.expansions,
-            ..AstarConfig::default()
-        }),
-        (Some("uct"), _) | (None, WorldKind::TwoD) => {
-            let gamma = args
-                .gamma
-                .unwrap_or(if signature.name == "go-via" { 0.9 } else { 0.8 });
-            PlannerChoice::Uct(UctConfig {
-                gamma,
-                iterations: args.iterations,
-                ..UctConfig::default()
-            })
-        }
-        (Some(other), _) => bail!("unknown planner `{other}` (astar or uct)"),
-    };
+    let planner = PlannerChoice::requested(
+        scenario.world,
+        &signature.name,
+        &PlannerRequest {
+            algorithm: args.planner,
+            max_expansions: Some(args.expansions),
+            gamma: args.gamma,
+            iterations: Some(args.iterations),
+        },
+    )?;
     let config = ExecConfig {
-        horizon: 30,
+        horizon: HORIZON,
         seed: args.seed,
     };
     let is_astar = matches!(planner, PlannerChoice::Astar(_));

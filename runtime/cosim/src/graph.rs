@@ -144,7 +144,7 @@ fn default_startup_timeout() -> f64 {
 }
 
 fn default_horizon() -> u32 {
-    30
+    enact_exec::HORIZON
 }
 fn default_step_timeout() -> f64 {
     120.0

@@ -8,6 +8,7 @@
 //! trace ([`trace`]). The coordinator of a run is in [`run`]; distributed learning experiments
 //! are in [`distributed`].
 
+pub mod context;
 pub mod distributed;
 pub mod graph;
 pub mod message;

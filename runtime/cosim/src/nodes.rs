@@ -6,6 +6,7 @@
 //! seeds, the same search ([`enact_exec::plan_step`]), so a run's trace does not depend on
 //! where its nodes run.
 
+use crate::context::{render_observed, RunContext};
 use crate::graph::{Graph, NodeKind, NodeSpec, PluginSource, Port};
 use crate::message::{decode, encode, Body, Control, Envelope, FluentDecl, VocabularyDecl};
 use crate::transport::{Bus, Mailbox, Outlet};
@@ -18,72 +19,15 @@ use enact_exec::{
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, VerbLearner, WorldModel};
 use enact_planning::{AstarConfig, UctConfig};
-use enact_vfsm::{ActiveSet, Binding, BitSet, Outcome, VerbModel};
+use enact_vfsm::{ActiveSet, Binding, BitSet, Outcome};
 use enact_worlds::fluents::GroundFluent;
-use enact_worlds::{Scenario, Vocabulary};
+use enact_worlds::Vocabulary;
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// The control topic every node and the coordinator share.
 pub const CONTROL: &str = "control";
-
-/// What every node of a run knows: the scenario, the verb and its binding.
-pub struct RunContext {
-    /// The scenario's text (components parse it themselves).
-    pub scenario_text: String,
-    /// The scenario.
-    pub scenario: Scenario,
-    /// The verb the agent executes.
-    pub verb: VerbModel,
-    /// The command's binding.
-    pub binding: Binding,
-}
-
-impl RunContext {
-    /// Reads the graph's scenario and verb.
-    pub fn load(graph: &Graph) -> Result<RunContext, CosimError> {
-        let path = &graph.run.scenario;
-        let scenario_text = std::fs::read_to_string(path).map_err(|e| CosimError::Graph {
-            path: graph.path.clone(),
-            message: format!("cannot read the scenario {}: {e}", path.display()),
-        })?;
-        let scenario = Scenario::parse(&scenario_text).map_err(|e| CosimError::Graph {
-            path: graph.path.clone(),
-            message: format!("scenario {}: {e}", path.display()),
-        })?;
-        let verb = match &graph.run.verb {
-            Some(p) => {
-                let text = std::fs::read_to_string(p).map_err(|e| CosimError::Graph {
-                    path: graph.path.clone(),
-                    message: format!("cannot read the verb {}: {e}", p.display()),
-                })?;
-                VerbModel::from_json(&text).map_err(|e| CosimError::Graph {
-                    path: graph.path.clone(),
-                    message: format!("verb {}: {e}", p.display()),
-                })?
-            }
-            None => enact_exec::ground_truth::load(scenario.world, &scenario.command.verb)?,
-        };
-        let binding = Binding::parse(
-            &scenario.command.binding_pairs().join(","),
-            verb.signature(),
-        )
-        .map_err(|e| CosimError::Graph {
-            path: graph.path.clone(),
-            message: format!(
-                "the scenario's binding does not fit {}: {e}",
-                verb.signature()
-            ),
-        })?;
-        Ok(RunContext {
-            scenario_text,
-            scenario,
-            verb,
-            binding,
-        })
-    }
-}
 
 /// Loads components once per node, each instance in the node's sandbox.
 struct Plugins {
@@ -515,16 +459,6 @@ struct TeacherNode {
     teacher: enact_teach::Teacher,
     propositions: Vec<String>,
     states: Vec<Vec<String>>,
-}
-
-/// A relational state's proposition names, sorted (as the execution's trace shows them).
-pub fn render_observed(words: &[u64], names: &[String]) -> Vec<String> {
-    let mut out: Vec<String> = BitSet::from_words(words)
-        .iter()
-        .filter_map(|i| names.get(i as usize).cloned())
-        .collect();
-    out.sort();
-    out
 }
 
 impl Behaviour for TeacherNode {

@@ -2,9 +2,10 @@
 //! processes otherwise), says go once all are ready, collects every topic into the trace, and
 //! stops the run when it ends or when a node fails or disappears.
 
+use crate::context::RunContext;
 use crate::graph::{Graph, NodeKind, Port};
 use crate::message::{decode, Control, Envelope};
-use crate::nodes::{run_node, ControlOutlet, RunContext, CONTROL};
+use crate::nodes::{run_node, ControlOutlet, CONTROL};
 use crate::trace::{LiveView, TraceBuilder};
 use crate::transport::{Bus, Iceoryx2Bus, InprocBus, TransportKind, ZenohBus, ZenohSettings};
 use crate::CosimError;
@@ -43,14 +44,6 @@ pub struct RunResult {
     pub execution: Execution,
     /// The teacher's label, when the graph has a teacher.
     pub label: Option<Label>,
-}
-
-/// A fresh run id: unique on this host, and short enough for shared-memory names.
-pub fn fresh_run_id() -> String {
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.subsec_nanos());
-    format!("r{}x{:x}", std::process::id(), nanos)
 }
 
 /// A free TCP port on loopback (for the coordinator's zenoh endpoint).
@@ -150,7 +143,10 @@ fn describe_exit(status: std::process::ExitStatus) -> String {
 /// Runs a graph once.
 pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError> {
     let context = RunContext::load(graph)?;
-    let run_id = options.run_id.clone().unwrap_or_else(fresh_run_id);
+    let run_id = options
+        .run_id
+        .clone()
+        .unwrap_or_else(crate::transport::fresh_run_id);
     let mut inproc = None;
     let mut zenoh_endpoint = None;
     let mut bus: Box<dyn Bus> = match options.transport {

@@ -1,9 +1,9 @@
 //! Assembling a run's messages into the execution record `enact execute` prints, so a
 //! co-simulated run can be compared with a plain one field by field.
 
+use crate::context::{render_observed, RunContext};
 use crate::graph::Port;
 use crate::message::{Body, Envelope};
-use crate::nodes::{render_observed, RunContext};
 use crate::CosimError;
 use enact_exec::{Execution, StepRecord};
 use enact_vfsm::{BitSet, Label, Outcome};

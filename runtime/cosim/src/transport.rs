@@ -479,6 +479,14 @@ impl Bus for ZenohBus {
     }
 }
 
+/// A fresh run id: unique on this host, and short enough for shared-memory names.
+pub fn fresh_run_id() -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    format!("r{}x{:x}", std::process::id(), nanos)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -510,7 +518,7 @@ mod tests {
 
     #[test]
     fn iceoryx2_fans_out() {
-        let run = crate::run::fresh_run_id();
+        let run = fresh_run_id();
         fan_out(&mut |n| Box::new(Iceoryx2Bus::open(&run, &format!("{run}{n}"), false).unwrap()));
     }
 }

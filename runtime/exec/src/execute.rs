@@ -12,7 +12,7 @@ use crate::ExecError;
 use enact_planning::{astar, mix, uct, AstarConfig, Plan, UctConfig};
 use enact_vfsm::{Binding, BitSet, Outcome, TraceRecord};
 use enact_worlds::fluents::GroundFluent;
-use enact_worlds::Vocabulary;
+use enact_worlds::{Vocabulary, WorldKind};
 use serde::Serialize;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -34,6 +34,70 @@ pub trait PlannerComponent {
     /// One decision: the plan from the model's root, searched with `seed`, at most `remaining`
     /// steps long.
     fn recommend(&mut self, seed: u64, remaining: u32) -> Result<Plan, ExecError>;
+}
+
+/// The most steps of one execution (the paper's cut-off).
+pub const HORIZON: u32 = 30;
+
+/// What a user asked of the planner; `None` keeps the choice for the world and verb.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlannerRequest<'a> {
+    /// `astar` or `uct`.
+    pub algorithm: Option<&'a str>,
+    /// A*'s most expansions per search.
+    pub max_expansions: Option<u64>,
+    /// UCT's discount.
+    pub gamma: Option<f64>,
+    /// UCT's simulations per decision.
+    pub iterations: Option<u32>,
+}
+
+impl PlannerChoice {
+    /// The planner for a verb in a world, the one place this is decided: A* in the
+    /// deterministic 3D world, UCT in the stochastic 2D world, with the verb's discount from
+    /// `worlds/verbs/verbs.toml` (`uct_gamma`, default 0.8).
+    pub fn for_verb(world: WorldKind, verb: &str) -> PlannerChoice {
+        Self::requested(world, verb, &PlannerRequest::default())
+            .unwrap_or_else(|_| PlannerChoice::Astar(AstarConfig::default()))
+    }
+
+    /// [`PlannerChoice::for_verb`] with what the user asked for.
+    pub fn requested(
+        world: WorldKind,
+        verb: &str,
+        request: &PlannerRequest<'_>,
+    ) -> Result<PlannerChoice, ExecError> {
+        let algorithm = request.algorithm.unwrap_or(match world {
+            WorldKind::ThreeD => "astar",
+            WorldKind::TwoD => "uct",
+        });
+        match algorithm {
+            "astar" => {
+                let mut config = AstarConfig::default();
+                if let Some(n) = request.max_expansions {
+                    config.max_expansions = n;
+                }
+                Ok(PlannerChoice::Astar(config))
+            }
+            "uct" => {
+                let mut config = UctConfig::default();
+                // A verb without a ground truth here (a user's) keeps the default.
+                if let Some(gamma) = crate::ground_truth::uct_gamma(world, verb)? {
+                    config.gamma = gamma;
+                }
+                if let Some(gamma) = request.gamma {
+                    config.gamma = gamma;
+                }
+                if let Some(n) = request.iterations {
+                    config.iterations = n;
+                }
+                Ok(PlannerChoice::Uct(config))
+            }
+            other => Err(ExecError::Binding(format!(
+                "unknown planner `{other}` (astar or uct)"
+            ))),
+        }
+    }
 }
 
 /// Where the planner runs: linked natively, or as a planner component searching the combined

@@ -54,6 +54,9 @@ struct Entry {
     traces: Option<String>,
     #[serde(default)]
     definition: Option<String>,
+    /// UCT's discount for this verb (2D world).
+    #[serde(default)]
+    uct_gamma: Option<f64>,
 }
 
 fn index() -> Result<Index, ExecError> {
@@ -73,6 +76,18 @@ pub fn names(world: WorldKind) -> Result<Vec<String>, ExecError> {
         .filter(|e| e.world == world_key(world))
         .filter_map(|e| Signature::parse(&e.signature).ok().map(|s| s.name))
         .collect())
+}
+
+/// UCT's discount for `verb` in `world` when `worlds/verbs/verbs.toml` sets one.
+pub fn uct_gamma(world: WorldKind, verb: &str) -> Result<Option<f64>, ExecError> {
+    Ok(index()?
+        .verb
+        .iter()
+        .find(|e| {
+            e.world == world_key(world)
+                && Signature::parse(&e.signature).is_ok_and(|s| s.name == verb)
+        })
+        .and_then(|e| e.uct_gamma))
 }
 
 /// The ground truth of `verb` in `world`.

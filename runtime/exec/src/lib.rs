@@ -18,7 +18,7 @@ pub use combined::Combined;
 pub use combined::SharedCombined;
 pub use execute::{
     execute, execute_observed, plan_step, ExecConfig, Execution, PlannerChoice, PlannerComponent,
-    PlannerModel, Planning, StepRecord,
+    PlannerModel, PlannerRequest, Planning, StepRecord, HORIZON,
 };
 pub use sim::{intern, NativeRelations, NativeWorld, Relations, WorldSim};
 pub use verb::VerbMachine;

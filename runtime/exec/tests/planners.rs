@@ -139,3 +139,41 @@ fn the_same_seed_gives_the_same_execution() {
         "another seed, another run"
     );
 }
+
+/// One place chooses the planner: by world, with the verb's discount from the ground-truth data
+/// (go-via's 0.9 comes from `worlds/verbs/verbs.toml`, not from its name in code), and what the
+/// user asked for on top.
+#[test]
+fn the_planner_is_chosen_by_world_and_verb_data() {
+    use enact_exec::{PlannerChoice, PlannerRequest};
+    use enact_worlds::WorldKind;
+    let gamma = |verb: &str| match PlannerChoice::for_verb(WorldKind::TwoD, verb) {
+        PlannerChoice::Uct(c) => c.gamma,
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(gamma("go-via"), 0.9);
+    assert_eq!(gamma("go"), 0.8);
+    assert_eq!(gamma("a-verb-of-my-own"), 0.8);
+    assert!(matches!(
+        PlannerChoice::for_verb(WorldKind::ThreeD, "deliver"),
+        PlannerChoice::Astar(c) if c.max_expansions == 10_000
+    ));
+    let asked = PlannerRequest {
+        algorithm: Some("uct"),
+        gamma: Some(0.5),
+        iterations: Some(7),
+        ..PlannerRequest::default()
+    };
+    assert!(matches!(
+        PlannerChoice::requested(WorldKind::ThreeD, "go", &asked),
+        Ok(PlannerChoice::Uct(c)) if c.gamma == 0.5 && c.iterations == 7
+    ));
+    let wrong = PlannerRequest {
+        algorithm: Some("dijkstra"),
+        ..PlannerRequest::default()
+    };
+    let err = PlannerChoice::requested(WorldKind::TwoD, "go", &wrong).unwrap_err();
+    assert!(err
+        .to_string()
+        .contains("unknown planner `dijkstra` (astar or uct)"));
+}

@@ -4,8 +4,7 @@
 //! [`set_combined_model`](crate::Instance::set_combined_model); a planner called without one
 //! traps with a message saying so.
 
-use crate::bindings::enact::plugin::combined_model::{self, Node, Transition};
-use crate::sandbox::HostState;
+use crate::bindings::enact::plugin::combined_model::{Node, Transition};
 
 /// The search problem a planner sees: Algorithm 2's product of a world and a verb machine.
 pub trait CombinedModel: Send {
@@ -21,42 +20,4 @@ pub trait CombinedModel: Send {
     fn fingerprint(&mut self, target: Node) -> Result<u64, String>;
     /// Nodes the planner no longer needs.
     fn release(&mut self, nodes: Vec<Node>);
-}
-
-fn missing() -> wasmtime::Error {
-    wasmtime::Error::msg("this run provides no combined model to plan in")
-}
-
-impl HostState {
-    fn combined(&mut self) -> wasmtime::Result<&mut Box<dyn CombinedModel>> {
-        self.combined.as_mut().ok_or_else(missing)
-    }
-}
-
-impl combined_model::Host for HostState {
-    fn root(&mut self) -> wasmtime::Result<Node> {
-        Ok(self.combined()?.root())
-    }
-    fn action_count(&mut self) -> wasmtime::Result<u32> {
-        Ok(self.combined()?.action_count())
-    }
-    fn step(&mut self, origin: Node, action: u32, seed: u64) -> wasmtime::Result<Transition> {
-        self.combined()?
-            .step(origin, action, seed)
-            .map_err(wasmtime::Error::msg)
-    }
-    fn heuristic(&mut self, target: Node) -> wasmtime::Result<Option<u32>> {
-        self.combined()?
-            .heuristic(target)
-            .map_err(wasmtime::Error::msg)
-    }
-    fn fingerprint(&mut self, target: Node) -> wasmtime::Result<u64> {
-        self.combined()?
-            .fingerprint(target)
-            .map_err(wasmtime::Error::msg)
-    }
-    fn release(&mut self, nodes: Vec<Node>) -> wasmtime::Result<()> {
-        self.combined()?.release(nodes);
-        Ok(())
-    }
 }

@@ -6,8 +6,9 @@ use crate::bindings::exports::enact::plugin::{
     fluent_extractor, planner, policy_learner, verb_learner, world_model,
 };
 use crate::error::HostError;
+use crate::host_state::HostState;
 use crate::kind::Kind;
-use crate::sandbox::{HostState, Sandbox};
+use crate::sandbox::Sandbox;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;

@@ -11,6 +11,7 @@ pub mod bindings;
 pub mod combined;
 pub mod error;
 pub mod extractor;
+pub mod host_state;
 pub mod instance;
 pub mod kind;
 pub mod learner;

@@ -4,8 +4,7 @@
 //! [`set_simulator`](crate::Instance::set_simulator); a learner called without one traps with
 //! a message saying so.
 
-use crate::bindings::enact::plugin::simulator::{self, Moment};
-use crate::sandbox::HostState;
+use crate::bindings::enact::plugin::simulator::Moment;
 
 /// Simulated tasks as a policy learner sees them.
 pub trait Simulate: Send {
@@ -23,49 +22,4 @@ pub trait Simulate: Send {
     fn fingerprint(&mut self, at: Moment) -> Result<u64, String>;
     /// Moments no longer needed.
     fn release(&mut self, moments: Vec<Moment>);
-}
-
-impl HostState {
-    fn simulator(&mut self) -> wasmtime::Result<&mut Box<dyn Simulate>> {
-        self.simulator
-            .as_mut()
-            .ok_or_else(|| wasmtime::Error::msg("this run provides no simulator"))
-    }
-}
-
-impl simulator::Host for HostState {
-    fn action_count(&mut self, task: u32) -> wasmtime::Result<u32> {
-        self.simulator()?
-            .action_count(task)
-            .map_err(wasmtime::Error::msg)
-    }
-    fn idle_action(&mut self, task: u32) -> wasmtime::Result<u32> {
-        self.simulator()?
-            .idle_action(task)
-            .map_err(wasmtime::Error::msg)
-    }
-    fn reset(&mut self, task: u32, seed: u64) -> wasmtime::Result<Moment> {
-        self.simulator()?
-            .reset(task, seed)
-            .map_err(wasmtime::Error::msg)
-    }
-    fn step(&mut self, origin: Moment, action: u32, seed: u64) -> wasmtime::Result<Moment> {
-        self.simulator()?
-            .step(origin, action, seed)
-            .map_err(wasmtime::Error::msg)
-    }
-    fn relations(&mut self, at: Moment) -> wasmtime::Result<Vec<u32>> {
-        self.simulator()?
-            .relations(at)
-            .map_err(wasmtime::Error::msg)
-    }
-    fn fingerprint(&mut self, at: Moment) -> wasmtime::Result<u64> {
-        self.simulator()?
-            .fingerprint(at)
-            .map_err(wasmtime::Error::msg)
-    }
-    fn release(&mut self, moments: Vec<Moment>) -> wasmtime::Result<()> {
-        self.simulator()?.release(moments);
-        Ok(())
-    }
 }

@@ -2,7 +2,7 @@
 //! inverse RL), run natively or as the built-in `ml-learner` / `irl-learner` components, over
 //! a [`Simulators`] registry that simulates the scenarios natively for both.
 
-use crate::method::{Example, Method, MethodKind};
+use crate::method::{runtime, Example, Method, MethodKind};
 use crate::rollout::{Moment as SimMoment, Sim};
 use crate::scenarios::Task;
 use crate::teacher::HORIZON;
@@ -10,10 +10,10 @@ use crate::TeachError;
 use enact_baselines::{irl::Irl, ml::MaxLikelihood, Decision, Moment, Simulator, Verdict};
 use enact_exec::Execution;
 use enact_host::policy::Verdict as WitVerdict;
-use enact_host::{PolicyLearner, Runtime, Sandbox, Simulate};
+use enact_host::{PolicyLearner, Sandbox, Simulate};
 use enact_vfsm::{Label, Signature};
 use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// Where a baseline runs.
@@ -199,15 +199,6 @@ enum Learner {
     Ml(MaxLikelihood),
     Irl(Irl),
     Component(Box<PolicyLearner>),
-}
-
-/// The engine's one runtime, shared by every component learner of the process.
-pub(crate) fn runtime() -> Result<&'static Runtime, TeachError> {
-    static RUNTIME: OnceLock<Result<Runtime, String>> = OnceLock::new();
-    RUNTIME
-        .get_or_init(|| Runtime::new().map_err(|e| e.to_string()))
-        .as_ref()
-        .map_err(|e| TeachError::Invalid(format!("cannot start the plugin runtime: {e}")))
 }
 
 /// A baseline method.

@@ -9,10 +9,11 @@
 //! Trajectories are independent, so they run in parallel; each is a pure function of its seed,
 //! so the results do not depend on how many threads ran them.
 
-use crate::baselines::Engine;
-use crate::method::{composed, MethodKind, Vfsm};
-use crate::protocol::{episode_seed, run_episode, scenario_index};
+use crate::baselines::{Baseline, Engine};
+use crate::method::{composed, Method, MethodKind, Vfsm};
+use crate::protocol::{episode_seed, scenario_index};
 use crate::scenarios::{builtin, Task};
+use crate::session::run_episode;
 use crate::teacher::Teacher;
 use crate::TeachError;
 use enact_planning::mix;
@@ -184,7 +185,7 @@ pub fn run_trajectory(
     let tasks = builtin(world, &taught)?;
     let teacher = Teacher::builtin(world, &taught)?;
     let signature: Signature = teacher.truth().signature().clone();
-    let mut method = curve.method.learner(world, signature, engine)?;
+    let mut method = learner(curve.method, world, signature, engine)?;
     let n = episodes.unwrap_or(tasks.len() as u32);
     // For a bootstrapped curve: the scored verb's scenarios and teacher.
     let scored = match &curve.taught {
@@ -472,4 +473,18 @@ pub fn planning_table(curves: &[Curve], points: &[Point]) -> String {
         out.push_str(&format!(" {total:.1} |\n"));
     }
     out
+}
+
+/// A fresh learner of `kind` for a verb; the baselines run natively or as their components
+/// (the VFSM runs natively here; `enact verb` runs it as its component).
+pub fn learner(
+    kind: MethodKind,
+    world: WorldKind,
+    signature: Signature,
+    engine: Engine,
+) -> Result<Box<dyn Method>, TeachError> {
+    Ok(match kind {
+        MethodKind::Vfsm => Box::new(Vfsm::new(world, VerbModel::new(signature))),
+        kind => Box::new(Baseline::new(kind, signature, engine)?),
+    })
 }

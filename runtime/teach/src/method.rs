@@ -1,7 +1,7 @@
 //! A method: a way to learn a verb from labelled traces and to carry it out. The VFSM of the
-//! paper, and the two baselines of Section VI ([`crate::baselines`]).
+//! paper; the two baselines of Section VI implement it in [`crate::baselines`] (which uses this
+//! module, never the reverse).
 
-use crate::baselines::{Baseline, Engine};
 use crate::scenarios::Task;
 use crate::teacher::{execute_native, planner_for};
 use crate::TeachError;
@@ -53,20 +53,17 @@ impl MethodKind {
             ))),
         }
     }
+}
 
-    /// A fresh learner of this kind for a verb; the baselines run natively or as their
-    /// components (the VFSM runs natively here; `enact verb` runs it as its component).
-    pub fn learner(
-        self,
-        world: WorldKind,
-        signature: Signature,
-        engine: Engine,
-    ) -> Result<Box<dyn Method>, TeachError> {
-        Ok(match self {
-            MethodKind::Vfsm => Box::new(Vfsm::new(world, VerbModel::new(signature))),
-            kind => Box::new(Baseline::new(kind, signature, engine)?),
-        })
-    }
+/// The process's one plugin runtime, shared by every component learner (the VFSM's and the
+/// baselines').
+pub(crate) fn runtime() -> Result<&'static enact_host::Runtime, TeachError> {
+    static RUNTIME: std::sync::OnceLock<Result<enact_host::Runtime, String>> =
+        std::sync::OnceLock::new();
+    RUNTIME
+        .get_or_init(|| enact_host::Runtime::new().map_err(|e| e.to_string()))
+        .as_ref()
+        .map_err(|e| TeachError::Invalid(format!("cannot start the plugin runtime: {e}")))
 }
 
 /// One labelled trace and where it came from.
@@ -168,7 +165,7 @@ impl ComponentVfsm {
         let builtin = enact_builtin_plugins::builtin("vfsm-learner").ok_or_else(|| {
             TeachError::Invalid("built-in plugin `vfsm-learner` is missing".into())
         })?;
-        let loaded = crate::baselines::runtime()?
+        let loaded = runtime()?
             .load_bytes(builtin.name, builtin.wasm)
             .map_err(enact_components::plugin)?;
         let learner = VerbLearner::new(&loaded, Sandbox::default(), vec![])

@@ -2,10 +2,6 @@
 //! labels the execution, the learner updates on it, and if it was not a success the teacher
 //! demonstrates in the same scenario and the learner updates on the demonstration.
 
-use crate::method::Method;
-use crate::scenarios::Task;
-use crate::teacher::Teacher;
-use crate::TeachError;
 use enact_exec::Execution;
 use enact_planning::mix;
 use enact_vfsm::Label;
@@ -88,18 +84,4 @@ pub fn scenario_index(seed: u64, k: u32, count: usize) -> usize {
         order.swap(i, (r % (i as u64 + 1)) as usize);
     }
     order[k as usize % count]
-}
-
-/// Runs one episode with the automatic teacher ([`crate::session::teach_episode`] with the
-/// teacher as judge).
-pub fn run_episode(
-    method: &mut dyn Method,
-    teacher: &Teacher,
-    task: &Task,
-    episode: u32,
-    seed: u64,
-) -> Result<EpisodeResult, TeachError> {
-    let mut judge = teacher;
-    crate::session::teach_episode(method, &mut judge, task, episode, seed)?
-        .ok_or_else(|| TeachError::Invalid("the automatic teacher never ends a session".into()))
 }

@@ -142,6 +142,20 @@ pub fn teach_episode(
     }))
 }
 
+/// Runs one episode with the automatic teacher ([`teach_episode`] with the
+/// teacher as judge).
+pub fn run_episode(
+    method: &mut dyn Method,
+    teacher: &Teacher,
+    task: &Task,
+    episode: u32,
+    seed: u64,
+) -> Result<EpisodeResult, TeachError> {
+    let mut judge = teacher;
+    teach_episode(method, &mut judge, task, episode, seed)?
+        .ok_or_else(|| TeachError::Invalid("the automatic teacher never ends a session".into()))
+}
+
 fn end_state(execution: &Execution) -> &[f64] {
     execution
         .steps

@@ -9,25 +9,19 @@ use enact_exec::{
     execute, ground_truth, ExecConfig, Execution, NativeRelations, NativeWorld, PlannerChoice,
     PlannerModel, Planning, VerbMachine,
 };
-use enact_planning::{AstarConfig, UctConfig};
+
 use enact_vfsm::{Label, Outcome, VerbModel};
 use enact_worlds::WorldKind;
 use std::sync::Arc;
 
-/// The paper's planner for a world: A* with 10,000 expansions in the deterministic 3D world,
-/// UCT with 500 simulations in the stochastic 2D world (discount 0.9 for go-via, else 0.8).
+/// The paper's planner for a verb in a world ([`PlannerChoice::for_verb`]): A* with 10,000
+/// expansions in the deterministic 3D world, UCT with 500 simulations in the stochastic 2D world.
 pub fn planner_for(world: WorldKind, verb: &str) -> PlannerChoice {
-    match world {
-        WorldKind::ThreeD => PlannerChoice::Astar(AstarConfig::default()),
-        WorldKind::TwoD => PlannerChoice::Uct(UctConfig {
-            gamma: if verb == "go-via" { 0.9 } else { 0.8 },
-            ..UctConfig::default()
-        }),
-    }
+    PlannerChoice::for_verb(world, verb)
 }
 
 /// The most steps of one execution (the paper's cut-off).
-pub const HORIZON: u32 = 30;
+pub use enact_exec::HORIZON;
 
 /// Executes a verb machine natively in a task: Algorithm 2 with the world's planner.
 pub fn execute_native(

@@ -1,0 +1,74 @@
+//! What every node of a run shares: the scenario, the verb, its binding, and how relational
+//! states are written. Both the node behaviours and the trace read it (it depends on neither).
+
+use crate::graph::Graph;
+use crate::CosimError;
+use enact_vfsm::{Binding, BitSet, VerbModel};
+use enact_worlds::Scenario;
+
+/// What every node of a run knows: the scenario, the verb and its binding.
+pub struct RunContext {
+    /// The scenario's text (components parse it themselves).
+    pub scenario_text: String,
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The verb the agent executes.
+    pub verb: VerbModel,
+    /// The command's binding.
+    pub binding: Binding,
+}
+
+impl RunContext {
+    /// Reads the graph's scenario and verb.
+    pub fn load(graph: &Graph) -> Result<RunContext, CosimError> {
+        let path = &graph.run.scenario;
+        let scenario_text = std::fs::read_to_string(path).map_err(|e| CosimError::Graph {
+            path: graph.path.clone(),
+            message: format!("cannot read the scenario {}: {e}", path.display()),
+        })?;
+        let scenario = Scenario::parse(&scenario_text).map_err(|e| CosimError::Graph {
+            path: graph.path.clone(),
+            message: format!("scenario {}: {e}", path.display()),
+        })?;
+        let verb = match &graph.run.verb {
+            Some(p) => {
+                let text = std::fs::read_to_string(p).map_err(|e| CosimError::Graph {
+                    path: graph.path.clone(),
+                    message: format!("cannot read the verb {}: {e}", p.display()),
+                })?;
+                VerbModel::from_json(&text).map_err(|e| CosimError::Graph {
+                    path: graph.path.clone(),
+                    message: format!("verb {}: {e}", p.display()),
+                })?
+            }
+            None => enact_exec::ground_truth::load(scenario.world, &scenario.command.verb)?,
+        };
+        let binding = Binding::parse(
+            &scenario.command.binding_pairs().join(","),
+            verb.signature(),
+        )
+        .map_err(|e| CosimError::Graph {
+            path: graph.path.clone(),
+            message: format!(
+                "the scenario's binding does not fit {}: {e}",
+                verb.signature()
+            ),
+        })?;
+        Ok(RunContext {
+            scenario_text,
+            scenario,
+            verb,
+            binding,
+        })
+    }
+}
+
+/// A relational state's proposition names, sorted (as the execution's trace shows them).
+pub fn render_observed(words: &[u64], names: &[String]) -> Vec<String> {
+    let mut out: Vec<String> = BitSet::from_words(words)
+        .iter()
+        .filter_map(|i| names.get(i as usize).cloned())
+        .collect();
+    out.sort();
+    out
+}

@@ -1,0 +1,182 @@
+//! The state of one plugin instance's store, and the host imports it serves: WASI under the
+//! sandbox's grants, the `combined-model` a planner searches and the `simulator` a policy
+//! learner rolls out in. The sandbox ([`crate::sandbox`]) says what is allowed; the traits in
+//! [`crate::combined`] and [`crate::simulator`] say what a run provides; this module joins them.
+
+use crate::bindings::enact::plugin::combined_model::{self, Node, Transition};
+use crate::bindings::enact::plugin::simulator::{self, Moment};
+use crate::combined::CombinedModel;
+use crate::error::HostError;
+use crate::sandbox::{FrozenClock, Limiter, NetworkGrant, Sandbox, STDERR_CAPACITY};
+use crate::simulator::Simulate;
+use std::net::SocketAddr;
+use wasmtime_wasi::p2::pipe::MemoryOutputPipe;
+use wasmtime_wasi::sockets::SocketAddrUse;
+use wasmtime_wasi::{FsPerms, ResourceTable, WasiCtx, WasiCtxBuilder, WasiCtxView, WasiView};
+
+/// The host-side state of one plugin instance.
+pub struct HostState {
+    pub(crate) plugin: String,
+    wasi: WasiCtx,
+    table: ResourceTable,
+    pub(crate) limiter: Limiter,
+    pub(crate) stderr: MemoryOutputPipe,
+    pub(crate) combined: Option<Box<dyn CombinedModel>>,
+    pub(crate) simulator: Option<Box<dyn Simulate>>,
+}
+
+impl WasiView for HostState {
+    fn ctx(&mut self) -> WasiCtxView<'_> {
+        WasiCtxView {
+            ctx: &mut self.wasi,
+            table: &mut self.table,
+        }
+    }
+}
+
+impl HostState {
+    /// A fresh state for one instance of `plugin` under `sandbox`.
+    pub(crate) fn new(plugin: &str, sandbox: &Sandbox) -> Result<HostState, HostError> {
+        let stderr = MemoryOutputPipe::new(STDERR_CAPACITY);
+        let mut b = WasiCtxBuilder::new();
+        b.stderr(stderr.clone());
+        for (k, v) in &sandbox.grants.env {
+            b.env(k, v);
+        }
+        if !sandbox.grants.clock {
+            b.wall_clock(FrozenClock).monotonic_clock(FrozenClock);
+        }
+        for d in &sandbox.grants.dirs {
+            let perms = if d.writable {
+                FsPerms::ReadWrite
+            } else {
+                FsPerms::ReadOnly
+            };
+            b.preopened_dir(&d.host, &d.guest, perms)
+                .map_err(|e| HostError::Grant {
+                    plugin: plugin.to_string(),
+                    what: format!("folder {}", d.host.display()),
+                    reason: e.to_string(),
+                })?;
+        }
+        match sandbox.grants.network {
+            NetworkGrant::Denied => {}
+            NetworkGrant::Loopback => {
+                b.allow_tcp(true)
+                    .socket_addr_check(|addr: SocketAddr, usage| {
+                        // A connect binds implicitly to the wildcard address first; the peer is
+                        // checked separately and must be loopback.
+                        let implicit_bind =
+                            matches!(usage, SocketAddrUse::TcpBind) && addr.ip().is_unspecified();
+                        Box::pin(async move { implicit_bind || addr.ip().is_loopback() })
+                    });
+            }
+            NetworkGrant::Any => {
+                b.allow_tcp(true).inherit_network();
+            }
+        }
+        Ok(HostState {
+            plugin: plugin.to_string(),
+            wasi: b.build(),
+            table: ResourceTable::new(),
+            limiter: Limiter {
+                memory_limit: sandbox.memory_limit,
+                refused: false,
+            },
+            stderr,
+            combined: None,
+            simulator: None,
+        })
+    }
+
+    /// The last lines the plugin wrote to stderr.
+    pub(crate) fn stderr_tail(&self) -> String {
+        let bytes = self.stderr.contents();
+        let text = String::from_utf8_lossy(&bytes);
+        let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+        lines[lines.len().saturating_sub(5)..].join(" | ")
+    }
+}
+
+fn missing() -> wasmtime::Error {
+    wasmtime::Error::msg("this run provides no combined model to plan in")
+}
+
+impl HostState {
+    fn combined(&mut self) -> wasmtime::Result<&mut Box<dyn CombinedModel>> {
+        self.combined.as_mut().ok_or_else(missing)
+    }
+}
+
+impl combined_model::Host for HostState {
+    fn root(&mut self) -> wasmtime::Result<Node> {
+        Ok(self.combined()?.root())
+    }
+    fn action_count(&mut self) -> wasmtime::Result<u32> {
+        Ok(self.combined()?.action_count())
+    }
+    fn step(&mut self, origin: Node, action: u32, seed: u64) -> wasmtime::Result<Transition> {
+        self.combined()?
+            .step(origin, action, seed)
+            .map_err(wasmtime::Error::msg)
+    }
+    fn heuristic(&mut self, target: Node) -> wasmtime::Result<Option<u32>> {
+        self.combined()?
+            .heuristic(target)
+            .map_err(wasmtime::Error::msg)
+    }
+    fn fingerprint(&mut self, target: Node) -> wasmtime::Result<u64> {
+        self.combined()?
+            .fingerprint(target)
+            .map_err(wasmtime::Error::msg)
+    }
+    fn release(&mut self, nodes: Vec<Node>) -> wasmtime::Result<()> {
+        self.combined()?.release(nodes);
+        Ok(())
+    }
+}
+
+impl HostState {
+    fn simulator(&mut self) -> wasmtime::Result<&mut Box<dyn Simulate>> {
+        self.simulator
+            .as_mut()
+            .ok_or_else(|| wasmtime::Error::msg("this run provides no simulator"))
+    }
+}
+
+impl simulator::Host for HostState {
+    fn action_count(&mut self, task: u32) -> wasmtime::Result<u32> {
+        self.simulator()?
+            .action_count(task)
+            .map_err(wasmtime::Error::msg)
+    }
+    fn idle_action(&mut self, task: u32) -> wasmtime::Result<u32> {
+        self.simulator()?
+            .idle_action(task)
+            .map_err(wasmtime::Error::msg)
+    }
+    fn reset(&mut self, task: u32, seed: u64) -> wasmtime::Result<Moment> {
+        self.simulator()?
+            .reset(task, seed)
+            .map_err(wasmtime::Error::msg)
+    }
+    fn step(&mut self, origin: Moment, action: u32, seed: u64) -> wasmtime::Result<Moment> {
+        self.simulator()?
+            .step(origin, action, seed)
+            .map_err(wasmtime::Error::msg)
+    }
+    fn relations(&mut self, at: Moment) -> wasmtime::Result<Vec<u32>> {
+        self.simulator()?
+            .relations(at)
+            .map_err(wasmtime::Error::msg)
+    }
+    fn fingerprint(&mut self, at: Moment) -> wasmtime::Result<u64> {
+        self.simulator()?
+            .fingerprint(at)
+            .map_err(wasmtime::Error::msg)
+    }
+    fn release(&mut self, moments: Vec<Moment>) -> wasmtime::Result<()> {
+        self.simulator()?.release(moments);
+        Ok(())
+    }
+}
