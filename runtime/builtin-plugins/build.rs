@@ -100,7 +100,12 @@ fn main() {
             .unwrap_or_else(|e| panic!("cannot read {}: {e}", table_path.display())),
     )
     .unwrap_or_else(|e| panic!("{}: {e}", table_path.display()));
-    for watched in ["plugins/Cargo.toml", "plugins/Cargo.lock", "plugins/.cargo", "wit"] {
+    for watched in [
+        "plugins/Cargo.toml",
+        "plugins/Cargo.lock",
+        "plugins/.cargo",
+        "wit",
+    ] {
         println!("cargo:rerun-if-changed={}", repo.join(watched).display());
     }
     for folder in source_folders(&plugins) {
