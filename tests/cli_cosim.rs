@@ -2,6 +2,9 @@
 //! `enact node` processes over iceoryx2 and zenoh), a node killed mid-run, distributed
 //! experiments with a worker killed mid-experiment, and zenoh credentials.
 
+mod common;
+use common::{free_port, repo};
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -14,18 +17,6 @@ fn enact() -> Command {
 
 fn run(args: &[&str]) -> Output {
     enact().args(args).output().unwrap()
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
 }
 
 /// An execution without its wall-clock fields (the only ones that may differ between runs).
@@ -159,6 +150,21 @@ fn wait_none_matching(pattern: &str, what: &str) {
     }
 }
 
+/// Asserts that a run failed with every one of `needles` in its error, and that none of the
+/// graph's nodes is left running.
+fn fails_naming(o: &Output, transport: &str, needles: &[&str], graph: &Path) {
+    assert!(!o.status.success(), "{transport}: the run should fail");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        needles.iter().all(|n| err.contains(n)),
+        "{transport}: expected {needles:?} in: {err}"
+    );
+    wait_none_matching(
+        &graph.display().to_string(),
+        &format!("{transport}: nodes left behind"),
+    );
+}
+
 fn wait_with_limit(mut child: Child, limit: Duration) -> Output {
     let start = Instant::now();
     while child.try_wait().unwrap().is_none() {
@@ -231,16 +237,12 @@ fn killing_a_node_stops_the_run_with_an_error_naming_it() {
         std::thread::sleep(Duration::from_secs(3));
         kill(planner);
         let o = wait_with_limit(child, Duration::from_secs(60));
-        assert!(!o.status.success(), "{transport}: the run should fail");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(
-            err.contains("node `planner` stopped") && err.contains("signal 9"),
-            "{transport}: {err}"
-        );
         // Its other nodes went with it.
-        wait_none_matching(
-            &graph.display().to_string(),
-            &format!("{transport}: nodes left behind"),
+        fails_naming(
+            &o,
+            transport,
+            &["node `planner` stopped", "signal 9"],
+            &graph,
         );
     }
 }
@@ -548,15 +550,11 @@ fn a_plugin_that_loops_in_a_graph_run_is_stopped_by_its_deadline_on_every_transp
             .unwrap();
         // Only the plugin's deadline can end the run this soon: the step timeout is 600 s.
         let o = wait_with_limit(child, Duration::from_secs(120));
-        assert!(!o.status.success(), "{transport}: the run should fail");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(
-            err.contains("misbehaving_extractor.wasm") && err.contains("deadline"),
-            "{transport}: {err}"
-        );
-        wait_none_matching(
-            &graph.display().to_string(),
-            &format!("{transport}: nodes left behind"),
+        fails_naming(
+            &o,
+            transport,
+            &["misbehaving_extractor.wasm", "deadline"],
+            &graph,
         );
     }
 }

@@ -1,7 +1,9 @@
 //! End-to-end tests of `enact execute`: the real binary, the world and relation components,
 //! the ground-truth verbs, both planners.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::repo;
+
 use std::process::{Command, Output};
 
 fn enact(args: &[&str]) -> Output {
@@ -10,10 +12,6 @@ fn enact(args: &[&str]) -> Output {
         .current_dir(repo())
         .output()
         .unwrap()
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 fn json(o: &Output) -> serde_json::Value {

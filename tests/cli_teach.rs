@@ -2,26 +2,15 @@
 //! keystrokes through a pseudo-terminal), `enact define`, `enact lexicon list`, `enact
 //! experiment figure2`, and the lexicon's crash safety under `kill -9` at random moments.
 
+mod common;
+use common::{bin, ok};
+
 use serde_json::Value;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_enact")
-}
-
 fn enact(args: &[&str]) -> Output {
     Command::new(bin()).args(args).output().unwrap()
-}
-
-fn ok(o: Output) -> String {
-    assert!(
-        o.status.success(),
-        "stdout:\n{}\nstderr:\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
 fn entry(lexicon: &Path, verb: &str) -> Value {

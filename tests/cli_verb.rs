@@ -1,8 +1,11 @@
 //! End-to-end tests of `enact verb`, `enact recognize` and `enact demo`: the real binary on real
 //! files.
 
+mod common;
+use common::{repo, stderr, stdout};
+
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn enact(args: &[&str], cwd: &Path) -> Output {
@@ -14,20 +17,8 @@ fn enact(args: &[&str], cwd: &Path) -> Output {
         .expect("the enact binary runs")
 }
 
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
 fn last_line(o: &Output) -> String {
     stdout(o).lines().last().unwrap_or_default().to_string()
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 /// A scratch folder with the shipped `go` traces in it.

@@ -3,34 +3,19 @@
 //! `viewer/tools/rrd_summary.py`) and checked against the run's own trace; and `enact view`'s
 //! refusals.
 
+mod common;
+use common::{bin, free_port, ok, repo};
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_enact")
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
 fn enact(args: &[&str]) -> Output {
     Command::new(bin())
         .args(args)
-        .current_dir(root())
+        .current_dir(repo())
         .output()
         .unwrap()
-}
-
-fn ok(o: Output) -> String {
-    assert!(
-        o.status.success(),
-        "stdout:\n{}\nstderr:\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
 fn s(p: &Path) -> &str {
@@ -40,7 +25,7 @@ fn s(p: &Path) -> &str {
 /// The recording as Rerun's reader sees it.
 fn summary(rrd: &Path) -> Value {
     let out = Command::new("python3")
-        .arg(root().join("viewer/tools/rrd_summary.py"))
+        .arg(repo().join("viewer/tools/rrd_summary.py"))
         .arg(rrd)
         .output()
         .expect("python3 runs (the set-up installs rerun-sdk: ./setup)");
@@ -112,7 +97,7 @@ fn a_recorded_deliver_execution_reads_back_as_its_trace() {
     assert_eq!(sum["blueprints"], 1, "the recording carries its layout");
 
     // Every object of the scenario, once at the start and once per step, on the step timeline.
-    let text = std::fs::read_to_string(root().join(scenario)).unwrap();
+    let text = std::fs::read_to_string(repo().join(scenario)).unwrap();
     let scenario: toml::Value = toml::from_str(&text).unwrap();
     let all_steps: Vec<i64> = (0..=n as i64).collect();
     for object in scenario["object"].as_array().unwrap() {
@@ -412,14 +397,6 @@ fn bad_rerun_requests_and_viewers_are_refused_clearly() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("./setup"));
 }
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 /// Row counts per entity, without Rerun's own bookkeeping entities.
 fn row_counts(summary: &Value) -> Vec<(String, u64)> {
     summary["entities"]
@@ -434,7 +411,7 @@ fn row_counts(summary: &Value) -> Vec<(String, u64)> {
 /// The row counts of a recording a viewer is still writing, or `None` while it cannot be read.
 fn row_counts_so_far(rrd: &Path) -> Option<Vec<(String, u64)>> {
     let out = Command::new("python3")
-        .arg(root().join("viewer/tools/rrd_summary.py"))
+        .arg(repo().join("viewer/tools/rrd_summary.py"))
         .arg(rrd)
         .output()
         .ok()?;
@@ -635,7 +612,7 @@ fn connect_and_spawn_stream_the_same_rows_as_a_saved_file() {
     let o = with_sigint_ignored(bin())
         .args(["execute", "--scenario", scenario, "--rerun", "spawn"])
         .arg(port.to_string())
-        .current_dir(root())
+        .current_dir(repo())
         .env("RERUN_CLI_PATH", &wrapper)
         .output()
         .unwrap();
