@@ -1,5 +1,6 @@
 //! `enact execute`: carry a verb out in a scenario (Algorithm 2) and print what happened.
 
+use crate::args::RerunArgs;
 use crate::files;
 use anyhow::{anyhow, Context, Result};
 use enact_components::{ComponentPlanner, ComponentRelations, ComponentVerb, ComponentWorld};
@@ -10,42 +11,54 @@ use enact_exec::{
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, VerbLearner, WorldModel};
 use enact_vfsm::{Binding, VerbModel};
 use enact_worlds::{Scenario, WorldKind};
-use std::path::Path;
+use std::path::PathBuf;
 use std::sync::Arc;
 
 /// The options of `enact execute`.
-pub struct ExecuteArgs<'a> {
+#[derive(clap::Args)]
+pub struct ExecuteArgs {
     /// The scenario file.
-    pub scenario: &'a Path,
-    /// A verb model file; `None` uses the verb's ground truth.
-    pub verb: Option<&'a Path>,
-    /// `astar` or `uct`; `None` picks by world (A* in 3D, UCT in 2D).
-    pub planner: Option<&'a str>,
-    /// The run's seed.
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// A verb model (JSON); without it, the verb's ground truth is used.
+    #[arg(long)]
+    pub verb: Option<PathBuf>,
+    /// `astar` or `uct` (default: A* in the 3D world, UCT in the 2D world).
+    #[arg(long)]
+    pub planner: Option<String>,
+    /// The run's seed (start state, world noise, planner draws).
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// UCT's discount (default 0.8, 0.9 for go-via).
+    /// UCT's discount (default: the verb's in worlds/verbs/verbs.toml, else 0.8).
+    #[arg(long)]
     pub gamma: Option<f64>,
     /// UCT's simulations per decision.
+    #[arg(long, default_value_t = 500)]
     pub iterations: u32,
-    /// A*'s expansion cap.
+    /// A*'s expansion cap per decision.
+    #[arg(long, default_value_t = 10_000)]
     pub expansions: u64,
-    /// Run the world and relations natively instead of in their components.
+    /// Run the world and the relations natively instead of in their components.
+    #[arg(long)]
     pub native: bool,
-    /// Print the whole execution as JSON.
+    /// Print the whole execution (trace, planning time per step, statistics) as JSON.
+    #[arg(long)]
     pub json: bool,
-    /// Save the trace (verb-model trace format) here.
-    pub save_trace: Option<&'a Path>,
-    /// Stream the execution to Rerun.
-    pub rerun: Option<enact_viewer::Sink>,
+    /// Save the execution's trace, in the verb-model trace format, to this file.
+    #[arg(long)]
+    pub save_trace: Option<PathBuf>,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
 }
 
 /// `enact execute`.
 pub fn run(args: &ExecuteArgs) -> Result<()> {
-    let text = std::fs::read_to_string(args.scenario)
+    let rerun = args.rerun.sink()?;
+    let text = std::fs::read_to_string(&args.scenario)
         .with_context(|| format!("cannot read {}", args.scenario.display()))?;
     let scenario =
         Scenario::parse(&text).map_err(|e| anyhow!("{}: {e}", args.scenario.display()))?;
-    let verb: VerbModel = match args.verb {
+    let verb: VerbModel = match args.verb.as_deref() {
         Some(path) => files::read_model(path)?,
         None => ground_truth::load(scenario.world, &scenario.command.verb)?,
     };
@@ -61,7 +74,7 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
         scenario.world,
         &signature.name,
         &PlannerRequest {
-            algorithm: args.planner,
+            algorithm: args.planner.as_deref(),
             max_expansions: Some(args.expansions),
             gamma: args.gamma,
             iterations: Some(args.iterations),
@@ -73,7 +86,7 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
     };
     let is_astar = matches!(planner, PlannerChoice::Astar(_));
 
-    let mut recording = match &args.rerun {
+    let mut recording = match &rerun {
         Some(sink) => {
             let mut recorder = enact_viewer::Recorder::open(
                 sink,
@@ -109,7 +122,7 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
     if let Some(r) = recording {
         r.finish().context("recording to Rerun")?;
     }
-    if let Some(path) = args.save_trace {
+    if let Some(path) = args.save_trace.as_deref() {
         let mut record = execution.trace();
         record.label = None;
         files::write_atomic(path, &(serde_json::to_string(&record)? + "\n"))?;

@@ -1,5 +1,6 @@
 //! `enact`: teach a robot verbs, compose them, check and recognise traces.
 
+mod args;
 mod backend;
 mod cosim;
 mod demo;
@@ -10,8 +11,8 @@ mod scenario;
 mod teach;
 mod verb;
 
-use backend::EngineChoice;
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use args::{EngineArgs, RerunArgs};
+use clap::{Parser, Subcommand, ValueEnum};
 use enact_cosim::TransportKind;
 use enact_vfsm::MatchMode;
 use std::path::PathBuf;
@@ -26,54 +27,6 @@ struct Cli {
     verbose: u8,
     #[command(subcommand)]
     command: Command,
-}
-
-/// Where verb models are learned and tracked.
-#[derive(Args, Clone)]
-struct EngineArgs {
-    /// `wasm`: in the verb-learner component (the default); `native`: linked into the binary.
-    #[arg(long, value_enum, default_value_t = Engine::Wasm, global = true)]
-    engine: Engine,
-    /// Use this verb-learner component instead of the built-in one.
-    #[arg(long, value_name = "FILE.wasm", global = true)]
-    learner: Option<PathBuf>,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum Engine {
-    /// The verb-learner WebAssembly component.
-    Wasm,
-    /// The verb model linked natively.
-    Native,
-}
-
-impl EngineArgs {
-    fn choice(&self) -> EngineChoice {
-        match (self.engine, &self.learner) {
-            (Engine::Native, _) => EngineChoice::Native,
-            (Engine::Wasm, Some(path)) => EngineChoice::File(path.clone()),
-            (Engine::Wasm, None) => EngineChoice::Builtin,
-        }
-    }
-}
-
-/// Where a run is streamed to Rerun (off unless asked).
-#[derive(Args, Clone, Default)]
-struct RerunArgs {
-    /// Stream to Rerun: `save FILE.rrd`, `spawn [PORT]` (start a local viewer) or
-    /// `connect [HOST:PORT]` (a running viewer; default 127.0.0.1:9876).
-    #[arg(long, num_args = 1..=2, value_names = ["SINK", "TARGET"])]
-    rerun: Option<Vec<String>>,
-}
-
-impl RerunArgs {
-    fn sink(&self) -> anyhow::Result<Option<enact_viewer::Sink>> {
-        self.rerun
-            .as_deref()
-            .map(enact_viewer::Sink::parse)
-            .transpose()
-            .map_err(Into::into)
-    }
 }
 
 #[derive(Subcommand)]
@@ -154,40 +107,7 @@ enum Command {
     },
     /// Carry a verb out in a scenario (plan, act, observe, track; Algorithm 2). The last line
     /// is the outcome.
-    Execute {
-        /// The scenario file.
-        #[arg(long)]
-        scenario: PathBuf,
-        /// A verb model (JSON); without it, the verb's ground truth is used.
-        #[arg(long)]
-        verb: Option<PathBuf>,
-        /// `astar` or `uct` (default: A* in the 3D world, UCT in the 2D world).
-        #[arg(long)]
-        planner: Option<String>,
-        /// The run's seed (start state, world noise, planner draws).
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// UCT's discount (default 0.8; 0.9 for go-via).
-        #[arg(long)]
-        gamma: Option<f64>,
-        /// UCT's simulations per decision.
-        #[arg(long, default_value_t = 500)]
-        iterations: u32,
-        /// A*'s expansion cap per decision.
-        #[arg(long, default_value_t = 10_000)]
-        expansions: u64,
-        /// Run the world and the relations natively instead of in their components.
-        #[arg(long)]
-        native: bool,
-        /// Print the whole execution (trace, planning time per step, statistics) as JSON.
-        #[arg(long)]
-        json: bool,
-        /// Save the execution's trace, in the verb-model trace format, to this file.
-        #[arg(long)]
-        save_trace: Option<PathBuf>,
-        #[command(flatten)]
-        rerun: RerunArgs,
-    },
+    Execute(execute::ExecuteArgs),
     /// Open a Rerun recording (`--rerun save FILE.rrd`) in the Rerun viewer.
     View {
         /// The recording.
@@ -202,35 +122,7 @@ enum Command {
     Plugins(PluginsCommand),
     /// Teach a verb: the robot executes it scenario by scenario, the teacher labels each
     /// execution and demonstrates where it failed, and everything goes into the lexicon.
-    Teach {
-        /// The verb (its ground truth teaches, unless a person does).
-        verb: String,
-        /// `2d` or `3d`.
-        #[arg(long)]
-        world: String,
-        /// How many episodes the verb should have had in all (default: one per scenario);
-        /// a run that stopped resumes where it stopped.
-        #[arg(long)]
-        episodes: Option<u32>,
-        /// The lexicon folder.
-        #[arg(long, default_value = "lexicon")]
-        lexicon: PathBuf,
-        /// The seed of a new teaching run (scenario order, world noise, planner draws).
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Teach in these scenarios (a folder of *.toml) instead of the built-in set.
-        #[arg(long)]
-        scenarios: Option<PathBuf>,
-        /// You are the teacher: judge each execution with one key, demonstrate by typing actions.
-        #[arg(long)]
-        interactive: bool,
-        /// `native` (the default here, for speed) or `wasm`: learn and track inside the
-        /// verb-learner component (the same episodes, tested).
-        #[arg(long, value_enum, default_value_t = Engine::Native)]
-        engine: Engine,
-        #[command(flatten)]
-        rerun: RerunArgs,
-    },
+    Teach(teach::TeachArgs),
     /// Define a verb from others in the lexicon: 'go-via(R,W,T) = go(R,W) then go(R,T)'. It
     /// improves whenever the verbs it uses are taught.
     Define {
@@ -444,31 +336,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             all,
             engine,
         } => verb::recognize_cmd(&engine.choice(), &models, &trace, bind.as_deref(), all),
-        Command::Execute {
-            scenario,
-            verb,
-            planner,
-            seed,
-            gamma,
-            iterations,
-            expansions,
-            native,
-            json,
-            save_trace,
-            rerun,
-        } => execute::run(&execute::ExecuteArgs {
-            scenario: &scenario,
-            verb: verb.as_deref(),
-            planner: planner.as_deref(),
-            seed,
-            gamma,
-            iterations,
-            expansions,
-            native,
-            json,
-            save_trace: save_trace.as_deref(),
-            rerun: rerun.sink()?,
-        }),
+        Command::Execute(args) => execute::run(&args),
         Command::Run {
             graph,
             transport,
@@ -516,27 +384,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             seed,
             actions,
         }) => scenario::show(&file, seed, &actions),
-        Command::Teach {
-            verb,
-            world,
-            episodes,
-            lexicon,
-            seed,
-            scenarios,
-            interactive,
-            engine,
-            rerun,
-        } => teach::teach(&teach::TeachArgs {
-            verb: &verb,
-            world: &world,
-            episodes,
-            lexicon: &lexicon,
-            seed,
-            scenarios: scenarios.as_deref(),
-            interactive,
-            wasm: matches!(engine, Engine::Wasm),
-            rerun: rerun.sink()?,
-        }),
+        Command::Teach(args) => teach::teach(&args),
         Command::Define {
             definition,
             lexicon,

@@ -1,5 +1,6 @@
 //! `enact teach`, `enact define`, `enact lexicon` and `enact experiment`.
 
+use crate::args::{Engine, RerunArgs};
 use anyhow::{anyhow, Context, Result};
 use enact_exec::Execution;
 use enact_teach::experiment::{self, Curve, Settings};
@@ -11,28 +12,38 @@ use enact_vfsm::Label;
 use enact_worlds::WorldKind;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::{BufRead, IsTerminal, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The options of `enact teach`.
-pub struct TeachArgs<'a> {
-    /// The verb.
-    pub verb: &'a str,
+#[derive(clap::Args)]
+pub struct TeachArgs {
+    /// The verb (its ground truth teaches, unless a person does).
+    pub verb: String,
     /// `2d` or `3d`.
-    pub world: &'a str,
-    /// Total episodes the verb should have been taught (default: the scenario set's size).
+    #[arg(long)]
+    pub world: String,
+    /// How many episodes the verb should have had in all (default: one per scenario);
+    /// a run that stopped resumes where it stopped.
+    #[arg(long)]
     pub episodes: Option<u32>,
     /// The lexicon folder.
-    pub lexicon: &'a Path,
-    /// The seed of a new teaching run (a resumed run keeps its own).
+    #[arg(long, default_value = "lexicon")]
+    pub lexicon: PathBuf,
+    /// The seed of a new teaching run (scenario order, world noise, planner draws).
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// A folder of scenarios instead of the built-in set.
-    pub scenarios: Option<&'a Path>,
-    /// A person teaches.
+    /// Teach in these scenarios (a folder of *.toml) instead of the built-in set.
+    #[arg(long)]
+    pub scenarios: Option<PathBuf>,
+    /// You are the teacher: judge each execution with one key, demonstrate by typing actions.
+    #[arg(long)]
     pub interactive: bool,
-    /// Learn and track inside the verb-learner component instead of natively.
-    pub wasm: bool,
-    /// Stream the teaching run to Rerun.
-    pub rerun: Option<enact_viewer::Sink>,
+    /// `native` (the default here, for speed) or `wasm`: learn and track inside the
+    /// verb-learner component (the same episodes, tested).
+    #[arg(long, value_enum, default_value_t = Engine::Native)]
+    pub engine: Engine,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
 }
 
 /// A teaching run streamed to Rerun: per episode, the machine the agent executed with, its
@@ -111,22 +122,21 @@ fn episode_line(e: &Episode) -> String {
 
 /// `enact teach`: parses, opens the session, names the teacher, prints.
 pub fn teach(args: &TeachArgs) -> Result<()> {
-    let world = parse_world(args.world)?;
-    let lexicon = Lexicon::open(args.lexicon)?;
-    let engine = if args.wasm {
-        LearnerEngine::Component
-    } else {
-        LearnerEngine::Native
+    let world = parse_world(&args.world)?;
+    let lexicon = Lexicon::open(&args.lexicon)?;
+    let engine = match args.engine {
+        Engine::Wasm => LearnerEngine::Component,
+        Engine::Native => LearnerEngine::Native,
     };
     let mut session = TeachingSession::open(
         &lexicon,
-        args.verb,
+        &args.verb,
         world,
         engine,
-        args.scenarios,
+        args.scenarios.as_deref(),
         args.seed,
     )?;
-    let mut recording = TeachingRecording::open(&args.rerun, world)?;
+    let mut recording = TeachingRecording::open(&args.rerun.sink()?, world)?;
     let keep_model = recording.is_some();
     if args.interactive {
         let verb = session.signature().clone();
@@ -156,7 +166,7 @@ pub fn teach(args: &TeachArgs) -> Result<()> {
         );
         return recording.map_or(Ok(()), TeachingRecording::finish);
     }
-    let teacher = Teacher::builtin(world, args.verb)?;
+    let teacher = Teacher::builtin(world, &args.verb)?;
     let target = args.episodes.unwrap_or(session.tasks().len() as u32);
     let completed = session.completed();
     if completed >= target {
