@@ -150,6 +150,16 @@ fn wait_none_matching(pattern: &str, what: &str) {
     }
 }
 
+/// `enact run GRAPH --transport TRANSPORT`, started with its output captured.
+fn spawn_run(graph: &Path, transport: &str) -> Child {
+    enact()
+        .args(["run", graph.to_str().unwrap(), "--transport", transport])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 /// Asserts that a run failed with every one of `needles` in its error, and that none of the
 /// graph's nodes is left running.
 fn fails_naming(o: &Output, transport: &str, needles: &[&str], graph: &Path) {
@@ -215,12 +225,7 @@ fn killing_a_node_stops_the_run_with_an_error_naming_it() {
     // A slow planner (many simulations per decision), so the run is still going when killed.
     let graph = slow_graph(dir.path(), "step_timeout_s = 600");
     for transport in ["iceoryx2", "zenoh"] {
-        let child = enact()
-            .args(["run", graph.to_str().unwrap(), "--transport", transport])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+        let child = spawn_run(&graph, transport);
         let pattern = format!("{}.*--name planner", graph.display());
         let start = Instant::now();
         let planner = loop {
@@ -542,12 +547,7 @@ fn a_plugin_that_loops_in_a_graph_run_is_stopped_by_its_deadline_on_every_transp
     let dir = tempfile::tempdir().unwrap();
     let graph = looping_extractor_graph(dir.path());
     for transport in ["inproc", "iceoryx2", "zenoh"] {
-        let child = enact()
-            .args(["run", graph.to_str().unwrap(), "--transport", transport])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+        let child = spawn_run(&graph, transport);
         // Only the plugin's deadline can end the run this soon: the step timeout is 600 s.
         let o = wait_with_limit(child, Duration::from_secs(120));
         fails_naming(

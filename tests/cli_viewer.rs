@@ -24,13 +24,17 @@ fn s(p: &Path) -> &str {
 
 /// The recording as Rerun's reader sees it.
 fn summary(rrd: &Path) -> Value {
-    let out = Command::new("python3")
+    let text = ok(read_recording(rrd));
+    serde_json::from_str(&text).unwrap()
+}
+
+/// `viewer/tools/rrd_summary.py` on a recording.
+fn read_recording(rrd: &Path) -> Output {
+    Command::new("python3")
         .arg(repo().join("viewer/tools/rrd_summary.py"))
         .arg(rrd)
         .output()
-        .expect("python3 runs (the set-up installs rerun-sdk: ./setup)");
-    let text = ok(out);
-    serde_json::from_str(&text).unwrap()
+        .expect("python3 runs (the set-up installs rerun-sdk: ./setup)")
 }
 
 fn entity<'a>(summary: &'a Value, path: &str) -> &'a Value {
@@ -410,11 +414,7 @@ fn row_counts(summary: &Value) -> Vec<(String, u64)> {
 
 /// The row counts of a recording a viewer is still writing, or `None` while it cannot be read.
 fn row_counts_so_far(rrd: &Path) -> Option<Vec<(String, u64)>> {
-    let out = Command::new("python3")
-        .arg(repo().join("viewer/tools/rrd_summary.py"))
-        .arg(rrd)
-        .output()
-        .ok()?;
+    let out = read_recording(rrd);
     if !out.status.success() {
         return None;
     }

@@ -59,8 +59,13 @@ struct Entry {
     uct_gamma: Option<f64>,
 }
 
-fn index() -> Result<Index, ExecError> {
-    toml::from_str(INDEX)
+/// The ground-truth table, parsed once per process: the planner choice and every teacher read
+/// it, some once per episode.
+fn index() -> Result<&'static Index, ExecError> {
+    static INDEX_PARSED: std::sync::OnceLock<Result<Index, String>> = std::sync::OnceLock::new();
+    INDEX_PARSED
+        .get_or_init(|| toml::from_str(INDEX).map_err(|e| e.to_string()))
+        .as_ref()
         .map_err(|e| ExecError::GroundTruth(format!("worlds/verbs/verbs.toml: {e}")))
 }
 
@@ -92,8 +97,7 @@ pub fn uct_gamma(world: WorldKind, verb: &str) -> Result<Option<f64>, ExecError>
 
 /// The ground truth of `verb` in `world`.
 pub fn load(world: WorldKind, verb: &str) -> Result<VerbModel, ExecError> {
-    let index = index()?;
-    load_from(&index, world, verb, 0)
+    load_from(index()?, world, verb, 0)
 }
 
 fn load_from(
