@@ -14,7 +14,7 @@
 //! - `done`: the experiment is over, workers exit.
 
 use crate::transport::ZenohSettings;
-use crate::CosimError;
+use crate::{BusError, CosimError};
 use enact_teach::experiment::{
     run_trajectory, sort_records, trajectory_seed, Curve, Record, Settings,
 };
@@ -90,8 +90,13 @@ enum Event {
     Result(Vec<u8>),
 }
 
-fn zerr(what: &str) -> impl Fn(zenoh::Error) -> CosimError + '_ {
-    move |e| CosimError::Transport(format!("zenoh: {what}: {e}"))
+fn zerr(what: &str) -> impl FnOnce(zenoh::Error) -> CosimError + '_ {
+    move |source| {
+        CosimError::Bus(BusError::Zenoh {
+            what: what.to_string(),
+            source,
+        })
+    }
 }
 
 /// A random secret for the workers this coordinator starts itself.
@@ -134,18 +139,21 @@ pub fn run(
     let mut dictionary_file = None;
     let local_credentials = match &options.users {
         Some(users) => {
-            let text = std::fs::read_to_string(users).map_err(|e| {
-                CosimError::Transport(format!("cannot read {}: {e}", users.display()))
+            let text = std::fs::read_to_string(users).map_err(|e| CosimError::Io {
+                what: format!("cannot read {}", users.display()),
+                source: e,
             })?;
             let secret = local_secret();
-            let mut file = tempfile::NamedTempFile::new().map_err(|e| {
-                CosimError::Transport(format!("cannot write a credentials file: {e}"))
+            let mut file = tempfile::NamedTempFile::new().map_err(|e| CosimError::Io {
+                what: "cannot write a credentials file".into(),
+                source: e,
             })?;
             use std::io::Write;
             writeln!(file, "{}", text.trim_end())
                 .and_then(|_| writeln!(file, "enact-local:{secret}"))
-                .map_err(|e| {
-                    CosimError::Transport(format!("cannot write a credentials file: {e}"))
+                .map_err(|e| CosimError::Io {
+                    what: "cannot write a credentials file".into(),
+                    source: e,
                 })?;
             dictionary_file = Some(file);
             Some(("enact-local".to_string(), secret))
@@ -206,12 +214,12 @@ pub fn run(
                 .args(["--user", user])
                 .env("ENACT_ZENOH_PASSWORD", password);
         }
-        local.children.push(command.spawn().map_err(|e| {
-            CosimError::Transport(format!(
-                "cannot start a worker ({}): {e}",
-                options.program.display()
-            ))
-        })?);
+        local
+            .children
+            .push(command.spawn().map_err(|e| CosimError::Io {
+                what: format!("cannot start a worker ({})", options.program.display()),
+                source: e,
+            })?);
     }
 
     let mut queue: VecDeque<u64> = jobs.iter().map(|j| j.id).collect();
@@ -222,8 +230,11 @@ pub fn run(
     while results.len() < jobs.len() {
         // Hand out work to idle workers.
         while let (Some(worker), Some(&job)) = (idle.iter().next().cloned(), queue.front()) {
-            let message = serde_json::to_vec(&jobs[job as usize])
-                .map_err(|e| CosimError::Codec(e.to_string()))?;
+            let message =
+                serde_json::to_vec(&jobs[job as usize]).map_err(|source| CosimError::Json {
+                    what: "an assignment".into(),
+                    source,
+                })?;
             session
                 .put(format!("{PREFIX}/assign/{worker}"), message)
                 .congestion_control(zenoh::qos::CongestionControl::Block)
@@ -253,8 +264,11 @@ pub fn run(
                 }
             }
             Ok(Event::Result(bytes)) => {
-                let result: JobResult = serde_json::from_slice(&bytes)
-                    .map_err(|e| CosimError::Codec(format!("a worker's result: {e}")))?;
+                let result: JobResult =
+                    serde_json::from_slice(&bytes).map_err(|source| CosimError::Json {
+                        what: "a worker's result".into(),
+                        source,
+                    })?;
                 if busy.get(&result.worker) == Some(&result.job) {
                     busy.remove(&result.worker);
                     idle.insert(result.worker.clone());
@@ -279,7 +293,7 @@ pub fn run(
             }
             Err(RecvTimeoutError::Timeout) => {}
             Err(RecvTimeoutError::Disconnected) => {
-                return Err(CosimError::Transport("zenoh: the session closed".into()))
+                return Err(CosimError::Bus(BusError::Disconnected))
             }
         }
         if !idle.is_empty() || !busy.is_empty() {
@@ -350,8 +364,10 @@ pub fn work(settings: &ZenohSettings) -> Result<(), CosimError> {
         .map_err(zerr("liveliness token"))?;
     tracing::info!(worker = %id, "worker joined");
     while let Ok(Some(bytes)) = rx.recv() {
-        let job: Job = serde_json::from_slice(&bytes)
-            .map_err(|e| CosimError::Codec(format!("an assignment: {e}")))?;
+        let job: Job = serde_json::from_slice(&bytes).map_err(|source| CosimError::Json {
+            what: "an assignment".into(),
+            source,
+        })?;
         tracing::info!(worker = %id, curve = %job.curve.id, trajectory = job.trajectory, "running");
         let engine = if job.wasm_baselines {
             enact_teach::baselines::Engine::Wasm
@@ -365,7 +381,10 @@ pub fn work(settings: &ZenohSettings) -> Result<(), CosimError> {
             job: job.id,
             outcome,
         })
-        .map_err(|e| CosimError::Codec(e.to_string()))?;
+        .map_err(|source| CosimError::Json {
+            what: "a job's result".into(),
+            source,
+        })?;
         session
             .put(format!("{PREFIX}/result"), message)
             .congestion_control(zenoh::qos::CongestionControl::Block)

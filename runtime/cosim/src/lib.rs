@@ -5,21 +5,19 @@
 //! in lockstep ([`nodes`]): each message carries its step, and a node acts on step `k` only
 //! with all of its inputs for `k`. The same graph runs on any [`transport`] (threads of one
 //! process, iceoryx2 shared memory between processes, zenoh between hosts) and gives the same
-//! trace ([`trace`]). The coordinator of a run is in [`run`]; distributed learning experiments
-//! are in [`distributed`].
+//! trace ([`trace`]). The transports and messages are `enact-bus`'s, re-exported here. The
+//! coordinator of a run is in [`run`]; distributed learning experiments are in [`distributed`].
 
 pub mod context;
 pub mod distributed;
 pub mod graph;
-pub mod message;
 pub mod nodes;
 pub mod run;
 pub mod trace;
-pub mod transport;
 
+pub use enact_bus::{message, transport, BusError, TransportKind, ZenohSettings};
 pub use graph::{Graph, NodeKind, Port};
 pub use run::{run, RunOptions, RunResult};
-pub use transport::{TransportKind, ZenohSettings};
 
 use std::path::PathBuf;
 use thiserror::Error;
@@ -35,12 +33,27 @@ pub enum CosimError {
         /// What is wrong.
         message: String,
     },
-    /// A transport failed.
-    #[error("{0}")]
-    Transport(String),
-    /// A message could not be encoded or decoded.
-    #[error("message: {0}")]
-    Codec(String),
+    /// The bus failed.
+    #[error(transparent)]
+    Bus(#[from] BusError),
+    /// A file, a process or a socket of the run could not be used.
+    #[error("{what}: {source}")]
+    Io {
+        /// What was being done.
+        what: String,
+        /// Why it failed.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A distributed experiment's message could not be encoded or decoded.
+    #[error("{what}: {source}")]
+    Json {
+        /// Which message.
+        what: String,
+        /// Why.
+        #[source]
+        source: serde_json::Error,
+    },
     /// The nodes disagree on the protocol.
     #[error("{0}")]
     Protocol(String),

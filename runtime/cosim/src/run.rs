@@ -48,12 +48,17 @@ pub struct RunResult {
 
 /// A free TCP port on loopback (for the coordinator's zenoh endpoint).
 pub fn free_loopback_port() -> Result<u16, CosimError> {
-    let listener = std::net::TcpListener::bind("127.0.0.1:0")
-        .map_err(|e| CosimError::Transport(format!("no free loopback port: {e}")))?;
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").map_err(|source| CosimError::Io {
+        what: "no free loopback port".into(),
+        source,
+    })?;
     listener
         .local_addr()
         .map(|a| a.port())
-        .map_err(|e| CosimError::Transport(format!("no free loopback port: {e}")))
+        .map_err(|source| CosimError::Io {
+            what: "no free loopback port".into(),
+            source,
+        })
 }
 
 enum Worker {
@@ -208,11 +213,9 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
             if let Some(e) = &zenoh_endpoint {
                 command.args(["--connect", e]);
             }
-            let child = command.spawn().map_err(|e| {
-                CosimError::Transport(format!(
-                    "cannot start node `{name}` ({}): {e}",
-                    options.program.display()
-                ))
+            let child = command.spawn().map_err(|e| CosimError::Io {
+                what: format!("cannot start node `{name}` ({})", options.program.display()),
+                source: e,
             })?;
             Worker::Process(child)
         };

@@ -4,7 +4,7 @@
 //!
 //! Messages are encoded with `postcard` (compact, varint integers, exact floats).
 
-use crate::CosimError;
+use crate::BusError;
 use enact_vfsm::{Label, Outcome};
 use serde::{Deserialize, Serialize};
 
@@ -114,11 +114,14 @@ pub enum Control {
 }
 
 /// Encodes a message.
-pub fn encode<T: Serialize>(message: &T) -> Result<Vec<u8>, CosimError> {
-    postcard::to_allocvec(message).map_err(|e| CosimError::Codec(e.to_string()))
+pub fn encode<T: Serialize>(message: &T) -> Result<Vec<u8>, BusError> {
+    postcard::to_allocvec(message).map_err(BusError::Encode)
 }
 
 /// Decodes a message; `from` names the topic for the error.
-pub fn decode<'a, T: Deserialize<'a>>(bytes: &'a [u8], from: &str) -> Result<T, CosimError> {
-    postcard::from_bytes(bytes).map_err(|e| CosimError::Codec(format!("on `{from}`: {e}")))
+pub fn decode<'a, T: Deserialize<'a>>(bytes: &'a [u8], from: &str) -> Result<T, BusError> {
+    postcard::from_bytes(bytes).map_err(|source| BusError::Decode {
+        topic: from.to_string(),
+        source,
+    })
 }

@@ -5,7 +5,7 @@
 //! runs on one host or one zenoh network do not see each other. Delivery is reliable and, per
 //! publisher, in order on every transport; nodes rely on that for lockstep.
 
-use crate::CosimError;
+use crate::BusError;
 use std::collections::HashMap;
 use std::str::FromStr;
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
@@ -24,15 +24,13 @@ pub enum TransportKind {
 }
 
 impl FromStr for TransportKind {
-    type Err = CosimError;
-    fn from_str(s: &str) -> Result<Self, CosimError> {
+    type Err = BusError;
+    fn from_str(s: &str) -> Result<Self, BusError> {
         match s {
             "inproc" => Ok(TransportKind::Inproc),
             "iceoryx2" => Ok(TransportKind::Iceoryx2),
             "zenoh" => Ok(TransportKind::Zenoh),
-            other => Err(CosimError::Transport(format!(
-                "unknown transport `{other}` (inproc, iceoryx2 or zenoh)"
-            ))),
+            other => Err(BusError::UnknownTransport(other.to_string())),
         }
     }
 }
@@ -50,21 +48,21 @@ impl std::fmt::Display for TransportKind {
 /// Sends on one topic.
 pub trait Outlet {
     /// Publishes one message; blocks rather than drop it when a reader is behind.
-    fn send(&mut self, bytes: &[u8]) -> Result<(), CosimError>;
+    fn send(&mut self, bytes: &[u8]) -> Result<(), BusError>;
 }
 
 /// Receives from several topics in arrival order.
 pub trait Mailbox {
     /// The next message and the index of its topic, or `None` after `timeout`.
-    fn recv(&mut self, timeout: Duration) -> Result<Option<(usize, Vec<u8>)>, CosimError>;
+    fn recv(&mut self, timeout: Duration) -> Result<Option<(usize, Vec<u8>)>, BusError>;
 }
 
 /// Opens ports on one transport.
 pub trait Bus {
     /// A publisher on `topic`.
-    fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, CosimError>;
+    fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, BusError>;
     /// One mailbox reading all of `topics`.
-    fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, CosimError>;
+    fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, BusError>;
 }
 
 /// The full key of a topic in a run.
@@ -100,7 +98,7 @@ struct InprocOutlet {
 }
 
 impl Outlet for InprocOutlet {
-    fn send(&mut self, bytes: &[u8]) -> Result<(), CosimError> {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), BusError> {
         let subs = self.subscribers.lock().unwrap_or_else(|p| p.into_inner());
         for (index, tx) in subs.get(&self.key).map_or(&[][..], Vec::as_slice) {
             // A reader that has gone away is not this publisher's failure.
@@ -117,25 +115,23 @@ struct ChannelMailbox {
 }
 
 impl Mailbox for ChannelMailbox {
-    fn recv(&mut self, timeout: Duration) -> Result<Option<(usize, Vec<u8>)>, CosimError> {
+    fn recv(&mut self, timeout: Duration) -> Result<Option<(usize, Vec<u8>)>, BusError> {
         match self.rx.recv_timeout(timeout) {
             Ok(m) => Ok(Some(m)),
             Err(RecvTimeoutError::Timeout) => Ok(None),
-            Err(RecvTimeoutError::Disconnected) => Err(CosimError::Transport(
-                "the mailbox's publishers are gone".into(),
-            )),
+            Err(RecvTimeoutError::Disconnected) => Err(BusError::Disconnected),
         }
     }
 }
 
 impl Bus for InprocBus {
-    fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, CosimError> {
+    fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, BusError> {
         Ok(Box::new(InprocOutlet {
             key: key(&self.run, topic),
             subscribers: self.subscribers.clone(),
         }))
     }
-    fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, CosimError> {
+    fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, BusError> {
         let (tx, rx) = channel();
         let mut subs = self.subscribers.lock().unwrap_or_else(|p| p.into_inner());
         for (i, t) in topics.iter().enumerate() {
@@ -178,12 +174,10 @@ impl Iceoryx2Bus {
     /// left behind. Only one process of a run cleans up, before the run's services exist: a
     /// cleaner racing another process's service creation would take the half-made service for
     /// a corrupted one and remove it.
-    pub fn open(run: &str, name: &str, cleanup: bool) -> Result<Iceoryx2Bus, CosimError> {
+    pub fn open(run: &str, name: &str, cleanup: bool) -> Result<Iceoryx2Bus, BusError> {
         use iceoryx2::prelude::*;
         set_log_level_from_env_or(LogLevel::Error);
-        let err = |what: &str, e: &dyn std::fmt::Debug| {
-            CosimError::Transport(format!("iceoryx2: {what}: {e:?}"))
-        };
+        let err = |what: &str, e: &dyn std::fmt::Debug| BusError::iceoryx2(what, e);
         let node_name = NodeName::new(name).map_err(|e| err("node name", &e))?;
         let node = NodeBuilder::new()
             .name(&node_name)
@@ -211,17 +205,14 @@ impl Iceoryx2Bus {
         })
     }
 
-    fn service(&mut self, topic: &str) -> Result<&IcePortFactory, CosimError> {
+    fn service(&mut self, topic: &str) -> Result<&IcePortFactory, BusError> {
         use iceoryx2::prelude::*;
         if self.services.contains_key(topic) {
-            return self
-                .services
-                .get(topic)
-                .ok_or_else(|| CosimError::Transport("iceoryx2: service lost".into()));
+            return Ok(&self.services[topic]);
         }
         let name = key(&self.run, topic);
         let service_name = ServiceName::new(&name)
-            .map_err(|e| CosimError::Transport(format!("iceoryx2: service `{name}`: {e:?}")))?;
+            .map_err(|e| BusError::iceoryx2(format!("service `{name}`"), &e))?;
         let service = self
             .node
             .service_builder(&service_name)
@@ -232,7 +223,7 @@ impl Iceoryx2Bus {
             .max_subscribers(ICEORYX_MAX_PORTS)
             .max_nodes(ICEORYX_MAX_PORTS * 2)
             .open_or_create()
-            .map_err(|e| CosimError::Transport(format!("iceoryx2: service `{name}`: {e:?}")))?;
+            .map_err(|e| BusError::iceoryx2(format!("service `{name}`"), &e))?;
         Ok(self.services.entry(topic.to_string()).or_insert(service))
     }
 }
@@ -243,9 +234,9 @@ struct IceOutlet {
 }
 
 impl Outlet for IceOutlet {
-    fn send(&mut self, bytes: &[u8]) -> Result<(), CosimError> {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), BusError> {
         let err = |e: &dyn std::fmt::Debug| {
-            CosimError::Transport(format!("iceoryx2: sending on `{}`: {e:?}", self.topic))
+            BusError::iceoryx2(format!("sending on `{}`", self.topic), &e)
         };
         let sample = self
             .publisher
@@ -265,7 +256,7 @@ struct IceMailbox {
 }
 
 impl Mailbox for IceMailbox {
-    fn recv(&mut self, timeout: Duration) -> Result<Option<(usize, Vec<u8>)>, CosimError> {
+    fn recv(&mut self, timeout: Duration) -> Result<Option<(usize, Vec<u8>)>, BusError> {
         // Polling with a backoff: a few hundred yields keep a step's latency in microseconds,
         // then short sleeps keep an idle node off the CPU.
         let start = Instant::now();
@@ -276,10 +267,7 @@ impl Mailbox for IceMailbox {
                 // Round-robin, so one busy topic cannot starve the others.
                 let i = (self.next + offset) % n;
                 let received = self.subscribers[i].receive().map_err(|e| {
-                    CosimError::Transport(format!(
-                        "iceoryx2: receiving on `{}`: {e:?}",
-                        self.topics[i]
-                    ))
+                    BusError::iceoryx2(format!("receiving on `{}`", self.topics[i]), &e)
                 })?;
                 if let Some(sample) = received {
                     self.next = (i + 1) % n;
@@ -304,7 +292,7 @@ impl Mailbox for IceMailbox {
 }
 
 impl Bus for Iceoryx2Bus {
-    fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, CosimError> {
+    fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, BusError> {
         use iceoryx2::prelude::*;
         let publisher = self
             .service(topic)?
@@ -319,24 +307,20 @@ impl Bus for Iceoryx2Bus {
                 BackpressureStrategy::RetryUntilDelivered
             })
             .create()
-            .map_err(|e| {
-                CosimError::Transport(format!("iceoryx2: publisher on `{topic}`: {e:?}"))
-            })?;
+            .map_err(|e| BusError::iceoryx2(format!("publisher on `{topic}`"), &e))?;
         Ok(Box::new(IceOutlet {
             publisher,
             topic: topic.to_string(),
         }))
     }
-    fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, CosimError> {
+    fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, BusError> {
         let mut subscribers = Vec::new();
         for t in topics {
             subscribers.push(
                 self.service(t)?
                     .subscriber_builder()
                     .create()
-                    .map_err(|e| {
-                        CosimError::Transport(format!("iceoryx2: subscriber on `{t}`: {e:?}"))
-                    })?,
+                    .map_err(|e| BusError::iceoryx2(format!("subscriber on `{t}`"), &e))?,
             );
         }
         Ok(Box::new(IceMailbox {
@@ -370,7 +354,7 @@ pub struct ZenohSettings {
 
 impl ZenohSettings {
     /// The zenoh configuration.
-    pub fn config(&self) -> Result<zenoh::Config, CosimError> {
+    pub fn config(&self) -> Result<zenoh::Config, BusError> {
         let mut auth = serde_json::Map::new();
         if let Some((user, password)) = &self.credentials {
             auth.insert("user".into(), user.clone().into());
@@ -391,23 +375,20 @@ impl ZenohSettings {
             // No admin space and no plugins: this process exposes nothing but its topics.
             "adminspace": { "enabled": false },
         });
-        zenoh::Config::from_json5(&config.to_string())
-            .map_err(|e| CosimError::Transport(format!("zenoh configuration: {e}")))
+        zenoh::Config::from_json5(&config.to_string()).map_err(BusError::zenoh("configuration"))
     }
 
     /// Opens a session. A client that cannot reach or authenticate with its router fails here.
-    pub fn open(&self) -> Result<zenoh::Session, CosimError> {
+    pub fn open(&self) -> Result<zenoh::Session, BusError> {
         use zenoh::Wait;
-        zenoh::open(self.config()?).wait().map_err(|e| {
-            CosimError::Transport(format!(
-                "zenoh: cannot open a session{}: {e}",
-                if self.connect.is_empty() {
-                    String::new()
-                } else {
-                    format!(" to {}", self.connect.join(", "))
-                }
-            ))
-        })
+        let what = if self.connect.is_empty() {
+            "cannot open a session".to_string()
+        } else {
+            format!("cannot open a session to {}", self.connect.join(", "))
+        };
+        zenoh::open(self.config()?)
+            .wait()
+            .map_err(BusError::zenoh(what))
     }
 }
 
@@ -433,17 +414,17 @@ struct ZenohOutlet {
 }
 
 impl Outlet for ZenohOutlet {
-    fn send(&mut self, bytes: &[u8]) -> Result<(), CosimError> {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), BusError> {
         use zenoh::Wait;
         self.publisher
             .put(bytes.to_vec())
             .wait()
-            .map_err(|e| CosimError::Transport(format!("zenoh: sending on `{}`: {e}", self.topic)))
+            .map_err(BusError::zenoh(format!("sending on `{}`", self.topic)))
     }
 }
 
 impl Bus for ZenohBus {
-    fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, CosimError> {
+    fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, BusError> {
         use zenoh::Wait;
         let publisher = self
             .session
@@ -453,13 +434,13 @@ impl Bus for ZenohBus {
             // One message per step: send it now, do not batch.
             .express(true)
             .wait()
-            .map_err(|e| CosimError::Transport(format!("zenoh: publisher on `{topic}`: {e}")))?;
+            .map_err(BusError::zenoh(format!("publisher on `{topic}`")))?;
         Ok(Box::new(ZenohOutlet {
             publisher,
             topic: topic.to_string(),
         }))
     }
-    fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, CosimError> {
+    fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, BusError> {
         use zenoh::Wait;
         let (tx, rx) = channel();
         let mut keep: Vec<Box<dyn std::any::Any + Send>> = Vec::new();
@@ -472,7 +453,7 @@ impl Bus for ZenohBus {
                     let _ = tx.send((i, sample.payload().to_bytes().to_vec()));
                 })
                 .wait()
-                .map_err(|e| CosimError::Transport(format!("zenoh: subscriber on `{t}`: {e}")))?;
+                .map_err(BusError::zenoh(format!("subscriber on `{t}`")))?;
             keep.push(Box::new(subscriber));
         }
         Ok(Box::new(ChannelMailbox { rx, _keep: keep }))

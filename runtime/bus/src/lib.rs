@@ -1,0 +1,69 @@
+//! # enact-bus: the message bus of a co-simulation
+//!
+//! What the nodes of a run say to each other ([`message`]) and the transports that carry it
+//! ([`transport`]): threads of one process, iceoryx2 shared memory between the processes of one
+//! host, zenoh between hosts. The bus knows nothing of what the nodes do; `enact-cosim` builds
+//! the node behaviours and the lockstep on top of it.
+
+pub mod message;
+pub mod transport;
+
+pub use transport::{fresh_run_id, Bus, Mailbox, Outlet, TransportKind, ZenohSettings};
+
+use thiserror::Error;
+
+/// What can go wrong on the bus.
+#[derive(Debug, Error)]
+pub enum BusError {
+    /// A transport name that is not one of ours.
+    #[error("unknown transport `{0}` (inproc, iceoryx2 or zenoh)")]
+    UnknownTransport(String),
+    /// Every publisher feeding a mailbox has gone.
+    #[error("the mailbox's publishers are gone")]
+    Disconnected,
+    /// iceoryx2 refused an operation.
+    #[error("iceoryx2: {what}: {detail}")]
+    Iceoryx2 {
+        /// The operation, with the topic or service it was on.
+        what: String,
+        /// iceoryx2's own account (its errors are plain enums, shown with `Debug`).
+        detail: String,
+    },
+    /// zenoh refused an operation.
+    #[error("zenoh: {what}: {source}")]
+    Zenoh {
+        /// The operation, with the topic it was on.
+        what: String,
+        /// zenoh's error.
+        #[source]
+        source: zenoh::Error,
+    },
+    /// A message could not be encoded.
+    #[error("encoding a message: {0}")]
+    Encode(#[source] postcard::Error),
+    /// A message could not be decoded.
+    #[error("a message on `{topic}` cannot be decoded: {source}")]
+    Decode {
+        /// The topic it came on.
+        topic: String,
+        /// Why.
+        #[source]
+        source: postcard::Error,
+    },
+}
+
+impl BusError {
+    /// A zenoh error, with what was being done.
+    pub fn zenoh(what: impl Into<String>) -> impl FnOnce(zenoh::Error) -> BusError {
+        let what = what.into();
+        move |source| BusError::Zenoh { what, source }
+    }
+
+    /// An iceoryx2 error, with what was being done.
+    pub fn iceoryx2(what: impl Into<String>, detail: &dyn std::fmt::Debug) -> BusError {
+        BusError::Iceoryx2 {
+            what: what.into(),
+            detail: format!("{detail:?}"),
+        }
+    }
+}
