@@ -81,7 +81,7 @@ fn uct_replays_exactly_and_components_match_native_code() {
     assert_eq!(a["outcome"], "success");
     assert_eq!(replayable(&a), replayable(&b));
     let mut native = args.to_vec();
-    native.push("--native");
+    native.extend(["--engine", "native"]);
     assert_eq!(replayable(&a), replayable(&json(&enact(&native))));
     let step = &a["steps"][0];
     assert_eq!(step["expanded"], 500);

@@ -197,7 +197,7 @@ fn experiment_writes_csv_json_and_the_figure() {
     ok(small_figure2(
         "go-3d-ml,go-3d-irl",
         &wasm,
-        &["--wasm-baselines"],
+        &["--engine", "wasm"],
     ));
     let native: Vec<String> = strip(csv)
         .into_iter()

@@ -1,29 +1,23 @@
 //! Arguments several commands share: where verb models run, and where a run streams to Rerun.
 
 use crate::backend::EngineChoice;
-use clap::{Args, ValueEnum};
+use clap::Args;
+use enact_exec::Engine;
 use std::path::PathBuf;
 
 /// Where verb models are learned and tracked.
 #[derive(Args, Clone)]
 pub struct EngineArgs {
     /// `wasm`: in the verb-learner component (the default); `native`: linked into the binary.
-    #[arg(long, value_enum, default_value_t = Engine::Wasm, global = true)]
+    #[arg(long, value_name = "native|wasm", default_value_t = Engine::Wasm, global = true)]
     pub engine: Engine,
     /// Use this verb-learner component instead of the built-in one.
     #[arg(long, value_name = "FILE.wasm", global = true)]
     pub learner: Option<PathBuf>,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-pub enum Engine {
-    /// The verb-learner WebAssembly component.
-    Wasm,
-    /// The verb model linked natively.
-    Native,
-}
-
 impl EngineArgs {
+    /// The verb learner these arguments name.
     pub fn choice(&self) -> EngineChoice {
         match (self.engine, &self.learner) {
             (Engine::Native, _) => EngineChoice::Native,

@@ -1,19 +1,27 @@
-//! `enact demo`: teach `go` from recorded traces, show the machine, define `go-via` from it and
-//! recognise recorded journeys. Everything it reads is built into the binary, so it runs from any
-//! folder.
+//! `enact demo`: learn a verb from recorded traces, show the machine, define a verb from it,
+//! recognise recorded journeys and carry the learned verb out. What it teaches is data
+//! (`worlds/traces/demo.toml`); everything it reads is built into the binary, so it runs from
+//! any folder.
 
 use crate::backend::{EngineChoice, Verbs};
 use crate::files;
 use crate::verb;
-use anyhow::Result;
+use anyhow::{anyhow, Context, Result};
 use enact_exec::{ExecConfig, PlannerChoice};
-use enact_planning::UctConfig;
 use enact_vfsm::Binding;
 use enact_vfsm::{Outcome, Signature, VerbModel};
+use serde::Deserialize;
 use std::path::Path;
 
-const GO_TRACES: &str = include_str!("../../../worlds/traces/go.jsonl");
-const JOURNEYS: [(&str, &str); 2] = [
+/// The demo's description.
+const DEMO: (&str, &str) = (
+    "worlds/traces/demo.toml",
+    include_str!("../../../worlds/traces/demo.toml"),
+);
+
+/// The files the description may name (relative to its folder), built in.
+const FILES: [(&str, &str); 4] = [
+    ("go.jsonl", include_str!("../../../worlds/traces/go.jsonl")),
     (
         "visit-place1-then-place2.json",
         include_str!("../../../worlds/traces/visit-place1-then-place2.json"),
@@ -22,15 +30,55 @@ const JOURNEYS: [(&str, &str); 2] = [
         "straight-to-place2.json",
         include_str!("../../../worlds/traces/straight-to-place2.json"),
     ),
+    (
+        "../scenarios/2d/go/06.toml",
+        include_str!("../../../worlds/scenarios/2d/go/06.toml"),
+    ),
 ];
-const GO_VIA: &str = "go-via(R,W,T) = go(R,W) then go(R,T)";
-const SCENARIO: (&str, &str) = (
-    "worlds/scenarios/2d/go/06.toml",
-    include_str!("../../../worlds/scenarios/2d/go/06.toml"),
-);
+
+/// `worlds/traces/demo.toml`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Demo {
+    signature: String,
+    traces: String,
+    definition: String,
+    journeys: Vec<String>,
+    carry_out: CarryOut,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CarryOut {
+    scenario: String,
+    binding: String,
+    seed: u64,
+}
+
+/// A file the description names: its path from the repository's root, and its text.
+fn file(name: &str) -> Result<(String, &'static str)> {
+    let text = FILES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
+        .ok_or_else(|| anyhow!("{}: `{name}` is not built into the binary", DEMO.0))?;
+    let mut path = Path::new(DEMO.0)
+        .parent()
+        .unwrap_or(Path::new(""))
+        .to_path_buf();
+    for part in name.split('/') {
+        if part == ".." {
+            path.pop();
+        } else {
+            path.push(part);
+        }
+    }
+    Ok((path.display().to_string(), text))
+}
 
 /// Runs the demo; with `out`, also saves the models and their DOT drawings there.
 pub fn run(engine: &EngineChoice, out: Option<&Path>) -> Result<()> {
+    let demo: Demo = toml::from_str(DEMO.1).with_context(|| format!("{} is invalid", DEMO.0))?;
     let mut verbs = Verbs::open(engine)?;
     let where_ = match engine {
         EngineChoice::Builtin => {
@@ -39,10 +87,15 @@ pub fn run(engine: &EngineChoice, out: Option<&Path>) -> Result<()> {
         EngineChoice::File(p) => format!("the verb-learner component {}", p.display()),
         EngineChoice::Native => "the verb model linked natively".to_string(),
     };
-    println!("== Teaching go(Robot,Target) from recorded traces (worlds/traces/go.jsonl)");
+    let (traces_path, traces) = file(&demo.traces)?;
+    println!(
+        "== Teaching {} from recorded traces ({traces_path})",
+        demo.signature
+    );
     println!("   (learning runs in {where_})\n");
-    let go = verbs.create(&Signature::parse("go(Robot,Target)")?)?;
-    let records = files::parse_traces_jsonl(GO_TRACES, "worlds/traces/go.jsonl")?;
+    let go = verbs.create(&Signature::parse(&demo.signature)?)?;
+    let go_name = verbs.signature(go).name.clone();
+    let records = files::parse_traces_jsonl(traces, &traces_path)?;
     for step in verb::learn_records(&mut verbs, go, &records)? {
         let line = step.place.rsplit(':').next().unwrap_or("?");
         println!(
@@ -56,18 +109,21 @@ pub fn run(engine: &EngineChoice, out: Option<&Path>) -> Result<()> {
     let go_model = VerbModel::from_json(&verbs.save(go)?)?;
     print!("{}", verb::show_text(&go_model));
 
-    println!("\n== Defining a verb from it: {GO_VIA}\n");
-    let via = verbs.compose(GO_VIA, &[go])?;
+    println!("\n== Defining a verb from it: {}\n", demo.definition);
+    let via = verbs.compose(&demo.definition, &[go])?;
+    let via_name = verbs.signature(via).name.clone();
     let via_model = VerbModel::from_json(&verbs.save(via)?)?;
     println!(
-        "  go-via has {} states and {} edges; it improves whenever go is taught more.",
+        "  {via_name} has {} states and {} edges; it improves whenever {go_name} is taught more.",
         via_model.machine().state_count(),
         via_model.machine().edge_count()
     );
 
     println!("\n== Recognising recorded journeys (every binding of objects to roles is tried)\n");
-    for (name, text) in JOURNEYS {
-        let record: files::TraceRecord = serde_json::from_str(text)?;
+    for name in &demo.journeys {
+        let (path, text) = file(name)?;
+        let record: files::TraceRecord =
+            serde_json::from_str(text).with_context(|| format!("{path} is invalid"))?;
         let located = files::Located {
             place: name.to_string(),
             value: record,
@@ -89,41 +145,49 @@ pub fn run(engine: &EngineChoice, out: Option<&Path>) -> Result<()> {
             }
         }
     }
-    carry_out(engine, &verbs.save(go)?)?;
+    carry_out(engine, &demo.carry_out, &verbs.save(go)?, records.len())?;
 
     if let Some(dir) = out {
         std::fs::create_dir_all(dir)?;
-        for (v, name) in [(go, "go"), (via, "go-via")] {
+        for (v, name) in [(go, &go_name), (via, &via_name)] {
             files::write_atomic(&dir.join(format!("{name}.json")), &(verbs.save(v)? + "\n"))?;
             files::write_atomic(&dir.join(format!("{name}.dot")), &verbs.dot(v)?)?;
         }
         println!(
-            "\nsaved go.json, go-via.json and their .dot drawings in {}",
+            "\nsaved {go_name}.json, {via_name}.json and their .dot drawings in {}",
             dir.display()
         );
     }
-    println!("\nNext: `enact verb show go.json --dot | dot -Tpng > go.png` draws a machine.");
+    println!(
+        "\nNext: `enact verb show {go_name}.json --dot | dot -Tpng > {go_name}.png` draws a machine."
+    );
     Ok(())
 }
 
-/// Carries the learned `go` out in a 2D scenario with UCT (Algorithm 2), step by step.
-fn carry_out(engine: &EngineChoice, saved_go: &str) -> Result<()> {
-    let (name, text) = SCENARIO;
-    let scenario = enact_worlds::Scenario::parse(text)?;
-    let go = VerbModel::from_json(saved_go)?;
-    let binding = Binding::parse("Robot=agent,Target=place1", go.signature())?;
+/// Carries the learned verb out in a scenario (Algorithm 2), step by step, with the planner its
+/// world gives the verb.
+fn carry_out(engine: &EngineChoice, plan: &CarryOut, saved: &str, traces: usize) -> Result<()> {
+    let (name, text) = file(&plan.scenario)?;
+    let scenario =
+        enact_worlds::Scenario::parse(text).with_context(|| format!("{name} is invalid"))?;
+    let go = VerbModel::from_json(saved)?;
+    let go_name = go.signature().name.clone();
+    let binding = Binding::parse(&plan.binding, go.signature())?;
     let config = ExecConfig {
         horizon: enact_exec::HORIZON,
-        seed: 1,
+        seed: plan.seed,
     };
+    let planner = PlannerChoice::for_verb(scenario.world, &go_name);
     println!(
-        "\n== Carrying out the learned go in {name}: {} (UCT, 500 simulations a step)\n",
+        "\n== Carrying out the learned {go_name} in {name}: {} ({planner})\n",
         scenario.description
     );
-    let planner = PlannerChoice::Uct(UctConfig::default());
-    let native = matches!(engine, EngineChoice::Native);
+    let where_world_runs = match engine {
+        EngineChoice::Native => enact_exec::Engine::Native,
+        EngineChoice::Builtin | EngineChoice::File(_) => enact_exec::Engine::Wasm,
+    };
     let execution = crate::execute::run_execution(
-        native,
+        where_world_runs,
         text,
         &scenario,
         go,
@@ -140,7 +204,7 @@ fn carry_out(engine: &EngineChoice, saved_go: &str) -> Result<()> {
         );
     }
     println!(
-        "\n  {} in {} steps ({:.0} ms of planning). The agent learned go from nine labelled traces and",
+        "\n  {} in {} steps ({:.0} ms of planning). The agent learned {go_name} from {traces} labelled traces and",
         execution.outcome,
         execution.steps.len(),
         execution.planning_ms()

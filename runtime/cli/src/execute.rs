@@ -5,7 +5,7 @@ use crate::files;
 use anyhow::{anyhow, Context, Result};
 use enact_components::{ComponentPlanner, ComponentRelations, ComponentVerb, ComponentWorld};
 use enact_exec::{
-    execute_observed, ground_truth, ExecConfig, Execution, NativeRelations, NativeWorld,
+    execute_observed, ground_truth, Engine, ExecConfig, Execution, NativeRelations, NativeWorld,
     PlannerChoice, PlannerModel, PlannerRequest, Planning, VerbMachine, HORIZON,
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, VerbLearner, WorldModel};
@@ -38,9 +38,10 @@ pub struct ExecuteArgs {
     /// A*'s expansion cap per decision.
     #[arg(long, default_value_t = 10_000)]
     pub expansions: u64,
-    /// Run the world and the relations natively instead of in their components.
-    #[arg(long)]
-    pub native: bool,
+    /// `wasm`: the world, the relations and the planner run as their built-in components (the
+    /// default); `native`: linked into the binary.
+    #[arg(long, value_name = "native|wasm", default_value_t = Engine::Wasm)]
+    pub engine: Engine,
     /// Print the whole execution (trace, planning time per step, statistics) as JSON.
     #[arg(long)]
     pub json: bool,
@@ -106,7 +107,7 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
         None => None,
     };
     let execution = run_execution(
-        args.native,
+        args.engine,
         &text,
         &scenario,
         verb,
@@ -168,12 +169,12 @@ pub fn step_summary(s: &enact_exec::StepRecord) -> String {
     )
 }
 
-/// Runs Algorithm 2 once, with the world, the relations and the planner linked natively
-/// (`native`) or as the built-in components; `observe` sees the execution after its start and
+/// Runs Algorithm 2 once, with the world, the relations and the planner linked natively or as
+/// the built-in components (`engine`); `observe` sees the execution after its start and
 /// after every step.
 #[allow(clippy::too_many_arguments)]
 pub fn run_execution(
-    native: bool,
+    engine: Engine,
     text: &str,
     scenario: &Scenario,
     verb: VerbModel,
@@ -182,7 +183,7 @@ pub fn run_execution(
     config: &ExecConfig,
     observe: &mut dyn FnMut(&Execution),
 ) -> Result<Execution> {
-    if native {
+    if engine == Engine::Native {
         let model = PlannerModel {
             world: Box::new(NativeWorld {
                 scenario: scenario.clone(),

@@ -65,10 +65,10 @@ enum ExperimentCommand {
         /// Worker threads (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
-        /// Run the ML and IRL baselines as their policy-learner components (same results as
-        /// native, slower).
-        #[arg(long)]
-        wasm_baselines: bool,
+        /// `native`: the ML and IRL baselines linked in (the default, for speed); `wasm`: as
+        /// their policy-learner components (the same results, tested).
+        #[arg(long, value_name = "native|wasm", default_value_t = enact_teach::Engine::Native)]
+        engine: enact_teach::Engine,
         /// Run the trajectories on N local worker processes over zenoh (0: only workers that
         /// join with `enact worker --connect`).
         #[arg(long, value_name = "N")]
@@ -398,7 +398,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             quick,
             episodes,
             threads,
-            wasm_baselines,
+            engine,
             workers,
             listen,
             users,
@@ -411,7 +411,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             quick,
             episodes,
             threads,
-            wasm_baselines,
+            engine,
             rerun: rerun.sink()?,
             distributed: match workers {
                 Some(n) => Some(enact_cosim::distributed::CoordinatorOptions {

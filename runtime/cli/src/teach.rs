@@ -1,13 +1,12 @@
 //! `enact teach`, `enact define`, `enact lexicon` and `enact experiment`.
 
-use crate::args::{Engine, RerunArgs};
+use crate::args::RerunArgs;
 use anyhow::{anyhow, Context, Result};
 use enact_exec::Execution;
 use enact_teach::experiment::{self, Curve, Settings};
 use enact_teach::lexicon::parse_world;
-use enact_teach::{
-    Episode, LearnerEngine, Lexicon, Person, Prompter, Task, Teacher, TeachingSession,
-};
+use enact_teach::Engine;
+use enact_teach::{Episode, Lexicon, Person, Prompter, Task, Teacher, TeachingSession};
 use enact_vfsm::Label;
 use enact_worlds::WorldKind;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -40,7 +39,7 @@ pub struct TeachArgs {
     pub interactive: bool,
     /// `native` (the default here, for speed) or `wasm`: learn and track inside the
     /// verb-learner component (the same episodes, tested).
-    #[arg(long, value_enum, default_value_t = Engine::Native)]
+    #[arg(long, value_name = "native|wasm", default_value_t = Engine::Native)]
     pub engine: Engine,
     #[command(flatten)]
     pub rerun: RerunArgs,
@@ -124,10 +123,7 @@ fn episode_line(e: &Episode) -> String {
 pub fn teach(args: &TeachArgs) -> Result<()> {
     let world = parse_world(&args.world)?;
     let lexicon = Lexicon::open(&args.lexicon)?;
-    let engine = match args.engine {
-        Engine::Wasm => LearnerEngine::Component,
-        Engine::Native => LearnerEngine::Native,
-    };
+    let engine = args.engine;
     let mut session = TeachingSession::open(
         &lexicon,
         &args.verb,
@@ -330,8 +326,8 @@ pub struct ExperimentArgs<'a> {
     pub episodes: Option<u32>,
     /// Worker threads (default: the machine's cores).
     pub threads: Option<usize>,
-    /// Run the baselines as their components (`ml-learner`, `irl-learner`).
-    pub wasm_baselines: bool,
+    /// Where the baselines run.
+    pub engine: Engine,
     /// Stream each finished trajectory and the curves to Rerun.
     pub rerun: Option<enact_viewer::Sink>,
     /// Run the trajectories on worker processes over zenoh instead of threads.
@@ -366,11 +362,7 @@ pub fn figure2(args: &ExperimentArgs) -> Result<()> {
         threads: args
             .threads
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
-        engine: if args.wasm_baselines {
-            enact_teach::baselines::Engine::Wasm
-        } else {
-            enact_teach::baselines::Engine::Native
-        },
+        engine: args.engine,
     };
     std::fs::create_dir_all(args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;

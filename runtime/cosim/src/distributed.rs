@@ -41,8 +41,8 @@ pub struct Job {
     pub seed: u64,
     /// Episodes (`None`: the verb's scenario set).
     pub episodes: Option<u32>,
-    /// Run the baselines as components.
-    pub wasm_baselines: bool,
+    /// Where the baselines run.
+    pub engine: enact_teach::Engine,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -120,7 +120,6 @@ pub fn run(
     options: &CoordinatorOptions,
     progress: Progress<'_>,
 ) -> Result<Vec<Record>, CosimError> {
-    let wasm_baselines = matches!(settings.engine, enact_teach::baselines::Engine::Wasm);
     let jobs: Vec<Job> = curves
         .iter()
         .flat_map(|c| (0..settings.trajectories).map(move |t| (c, t)))
@@ -131,7 +130,7 @@ pub fn run(
             trajectory: t,
             seed: trajectory_seed(settings.seed, t),
             episodes: settings.episodes,
-            wasm_baselines,
+            engine: settings.engine,
         })
         .collect();
 
@@ -369,13 +368,14 @@ pub fn work(settings: &ZenohSettings) -> Result<(), CosimError> {
             source,
         })?;
         tracing::info!(worker = %id, curve = %job.curve.id, trajectory = job.trajectory, "running");
-        let engine = if job.wasm_baselines {
-            enact_teach::baselines::Engine::Wasm
-        } else {
-            enact_teach::baselines::Engine::Native
-        };
-        let outcome = run_trajectory(&job.curve, job.trajectory, job.seed, job.episodes, engine)
-            .map_err(|e| e.to_string());
+        let outcome = run_trajectory(
+            &job.curve,
+            job.trajectory,
+            job.seed,
+            job.episodes,
+            job.engine,
+        )
+        .map_err(|e| e.to_string());
         let message = serde_json::to_vec(&JobResult {
             worker: id.clone(),
             job: job.id,

@@ -52,6 +52,17 @@ pub struct PlannerRequest<'a> {
     pub iterations: Option<u32>,
 }
 
+impl std::fmt::Display for PlannerChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PlannerChoice::Astar(c) => {
+                write!(f, "A*, at most {} expansions a step", c.max_expansions)
+            }
+            PlannerChoice::Uct(c) => write!(f, "UCT, {} simulations a step", c.iterations),
+        }
+    }
+}
+
 impl PlannerChoice {
     /// The planner for a verb in a world, the one place this is decided: A* in the
     /// deterministic 3D world, UCT in the stochastic 2D world, with the verb's discount from

@@ -9,6 +9,7 @@
 //! [`ground_truth`] verbs are data under `worlds/verbs/`.
 
 pub mod combined;
+pub mod engine;
 pub mod execute;
 pub mod ground_truth;
 pub mod sim;
@@ -16,6 +17,7 @@ pub mod verb;
 
 pub use combined::Combined;
 pub use combined::SharedCombined;
+pub use engine::Engine;
 pub use execute::{
     execute, execute_observed, plan_step, ExecConfig, Execution, PlannerChoice, PlannerComponent,
     PlannerModel, PlannerRequest, Planning, StepRecord, HORIZON,

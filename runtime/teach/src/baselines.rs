@@ -16,14 +16,7 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-/// Where a baseline runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Engine {
-    /// Linked into the binary.
-    Native,
-    /// As the built-in policy-learner component.
-    Wasm,
-}
+pub use enact_exec::Engine;
 
 /// The tasks a learner has seen, simulated natively, and the moments handed out.
 pub struct Simulators {

@@ -146,25 +146,7 @@ pub struct Settings {
     /// Worker threads.
     pub threads: usize,
     /// Where the baselines run.
-    #[serde(with = "engine_name")]
     pub engine: Engine,
-}
-
-mod engine_name {
-    use super::Engine;
-    use serde::{Deserialize, Deserializer, Serializer};
-    pub fn serialize<S: Serializer>(e: &Engine, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(match e {
-            Engine::Native => "native",
-            Engine::Wasm => "wasm",
-        })
-    }
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Engine, D::Error> {
-        match String::deserialize(d)?.as_str() {
-            "wasm" => Ok(Engine::Wasm),
-            _ => Ok(Engine::Native),
-        }
-    }
 }
 
 /// The seed of trajectory `i`.

@@ -23,11 +23,12 @@ pub mod scenarios;
 pub mod session;
 pub mod teacher;
 
+pub use enact_exec::Engine;
 pub use lexicon::{Lexicon, LexiconEntry};
 pub use method::{Method, MethodKind};
 pub use protocol::{Episode, EpisodeSource};
 pub use scenarios::Task;
-pub use session::{Judge, LearnerEngine, Person, Prompter, TeachingSession};
+pub use session::{Judge, Person, Prompter, TeachingSession};
 pub use teacher::Teacher;
 
 use thiserror::Error;

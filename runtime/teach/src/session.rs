@@ -13,6 +13,7 @@ use crate::rollout::{action_names, play_actions};
 use crate::scenarios::{self, Task};
 use crate::teacher::Teacher;
 use crate::{Episode, Lexicon, TeachError};
+use enact_exec::Engine;
 use enact_exec::Execution;
 use enact_vfsm::{Label, Signature, VerbModel};
 use enact_worlds::WorldKind;
@@ -163,15 +164,6 @@ fn end_state(execution: &Execution) -> &[f64] {
         .map_or(&execution.start_state, |s| &s.state)
 }
 
-/// Where the learner of a session runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LearnerEngine {
-    /// Linked in.
-    Native,
-    /// Inside the verb-learner component.
-    Component,
-}
-
 /// One verb of a lexicon being taught.
 pub struct TeachingSession<'l> {
     lexicon: &'l Lexicon,
@@ -197,7 +189,7 @@ impl<'l> TeachingSession<'l> {
         lexicon: &'l Lexicon,
         verb: &str,
         world: WorldKind,
-        engine: LearnerEngine,
+        engine: Engine,
         scenarios: Option<&Path>,
         seed: u64,
     ) -> Result<TeachingSession<'l>, TeachError> {
@@ -230,8 +222,8 @@ impl<'l> TeachingSession<'l> {
             None => VerbModel::new(Signature::parse(&entry.signature)?),
         };
         let method: Box<dyn Method> = match engine {
-            LearnerEngine::Component => Box::new(ComponentVfsm::new(world, &model)?),
-            LearnerEngine::Native => Box::new(Vfsm::new(world, model)),
+            Engine::Wasm => Box::new(ComponentVfsm::new(world, &model)?),
+            Engine::Native => Box::new(Vfsm::new(world, model)),
         };
         let tasks = match scenarios {
             Some(dir) => scenarios::from_dir(dir, world)?,

@@ -4,7 +4,7 @@
 use enact_exec::Execution;
 use enact_teach::lexicon::Lexicon;
 use enact_teach::session::{Demonstration, Judge};
-use enact_teach::{LearnerEngine, Person, Prompter, Task, TeachError, Teacher, TeachingSession};
+use enact_teach::{Engine, Person, Prompter, Task, TeachError, Teacher, TeachingSession};
 use enact_vfsm::Label;
 use enact_worlds::WorldKind;
 use std::collections::VecDeque;
@@ -81,15 +81,7 @@ impl Prompter for Script {
 }
 
 fn session(lexicon: &Lexicon) -> TeachingSession<'_> {
-    TeachingSession::open(
-        lexicon,
-        "go",
-        WorldKind::ThreeD,
-        LearnerEngine::Native,
-        None,
-        3,
-    )
-    .unwrap()
+    TeachingSession::open(lexicon, "go", WorldKind::ThreeD, Engine::Native, None, 3).unwrap()
 }
 
 #[test]
