@@ -76,6 +76,39 @@ pub mod policy_learner {
     });
 }
 
+/// One `From` each way between `enact_vfsm::Label` and a contract's enum of the same three cases.
+#[cfg(feature = "labels")]
+macro_rules! same_three_cases {
+    ($wit:ty) => {
+        impl From<enact_vfsm::Label> for $wit {
+            fn from(label: enact_vfsm::Label) -> Self {
+                match label {
+                    enact_vfsm::Label::Success => <$wit>::Success,
+                    enact_vfsm::Label::Incomplete => <$wit>::Incomplete,
+                    enact_vfsm::Label::Violation => <$wit>::Violation,
+                }
+            }
+        }
+
+        impl From<$wit> for enact_vfsm::Label {
+            fn from(label: $wit) -> Self {
+                match label {
+                    <$wit>::Success => enact_vfsm::Label::Success,
+                    <$wit>::Incomplete => enact_vfsm::Label::Incomplete,
+                    <$wit>::Violation => enact_vfsm::Label::Violation,
+                }
+            }
+        }
+    };
+}
+
+#[cfg(all(feature = "labels", feature = "verb-learner"))]
+same_three_cases!(verb_learner::exports::enact::plugin::verb_learner::Label);
+#[cfg(all(feature = "labels", feature = "verb-learner"))]
+same_three_cases!(verb_learner::exports::enact::plugin::verb_learner::Outcome);
+#[cfg(all(feature = "labels", feature = "policy-learner"))]
+same_three_cases!(policy_learner::exports::enact::plugin::policy_learner::Verdict);
+
 /// Index sets (`list<u64>` bitsets) as they cross the boundary.
 pub mod index_set {
     /// The set bits of a bitset, in increasing order.

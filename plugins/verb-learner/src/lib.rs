@@ -69,14 +69,6 @@ impl VerbState {
     }
 }
 
-fn outcome(o: enact_vfsm::Outcome) -> Outcome {
-    match o {
-        enact_vfsm::Outcome::Success => Outcome::Success,
-        enact_vfsm::Outcome::Incomplete => Outcome::Incomplete,
-        enact_vfsm::Outcome::Violation => Outcome::Violation,
-    }
-}
-
 impl GuestVerb for VerbState {
     fn create(signature: String) -> Result<Verb, PluginError> {
         let sig = enact_vfsm::Signature::parse(&signature).map_err(invalid)?;
@@ -117,11 +109,7 @@ impl GuestVerb for VerbState {
 
     fn update(&self, trace: Vec<Vec<u64>>, label: Label) -> Result<UpdateEffect, PluginError> {
         let trace = Trace::new(trace.iter().map(|w| self.translate(w)));
-        let label = match label {
-            Label::Success => enact_vfsm::Label::Success,
-            Label::Incomplete => enact_vfsm::Label::Incomplete,
-            Label::Violation => enact_vfsm::Label::Violation,
-        };
+        let label = enact_vfsm::Label::from(label);
         let effect = self
             .model
             .borrow_mut()
@@ -161,7 +149,7 @@ impl GuestVerb for VerbState {
     }
 
     fn outcome(&self, active: Vec<u32>) -> Outcome {
-        outcome(
+        Outcome::from(
             self.model
                 .borrow()
                 .machine()
@@ -185,14 +173,14 @@ impl GuestVerb for VerbState {
             // Word for word, the undeclared propositions dropped.
             let mut tracker = model.tracker().ignoring_from(declared.len());
             tracker.observe_stream(&states, stride);
-            outcome(tracker.outcome())
+            Outcome::from(tracker.outcome())
         } else {
             let mut tracker = model.tracker();
             if stride > 0 {
                 let chunks = states.chunks(stride);
                 chunks.for_each(|words| tracker.observe(&Self::renumbered(words, &declared)));
             }
-            outcome(tracker.outcome())
+            Outcome::from(tracker.outcome())
         }
     }
 

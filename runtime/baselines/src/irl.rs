@@ -16,7 +16,8 @@
 //! iterations, and the agent acts with the weights whose policy came closest to `μ_E`. IRL has
 //! no stop rule: it acts for the whole horizon.
 
-use crate::{Decision, Features, Moment, Simulator, Verdict};
+use crate::{Decision, Features, Label, Moment, Simulator};
+use enact_planning::seeds;
 
 const GAMMA: f64 = 0.9;
 const PLAN_HORIZON: i32 = 10;
@@ -171,12 +172,12 @@ impl Irl {
         &mut self,
         sim: &mut S,
         trace: &[Vec<u32>],
-        verdict: Verdict,
+        label: Label,
         task: u32,
         seed: u64,
         end: Option<Moment>,
     ) -> Result<(), S::Error> {
-        if verdict != Verdict::Success || trace.is_empty() {
+        if label != Label::Success || trace.is_empty() {
             return Ok(());
         }
         let mut steps = trace.to_vec();
@@ -184,7 +185,11 @@ impl Irl {
             let idle = sim.idle_action(task)?;
             let mut at = end;
             for t in trace.len() as u32..=HORIZON {
-                let next = sim.step(at, idle, step_noise(seed ^ 0x9AD, t))?;
+                let next = sim.step(
+                    at,
+                    idle,
+                    step_noise(seeds::IRL_IDLE_ROLLOUT.salted(seed), t),
+                )?;
                 if at != end {
                     sim.release(&[at]);
                 }
@@ -295,7 +300,7 @@ impl Irl {
     }
 }
 
-/// The noise seed of step `t` of a run seeded `seed` (the worlds' own `step_seed`).
+/// The noise seed of step `t` of a run seeded `seed`.
 fn step_noise(seed: u64, t: u32) -> u64 {
-    enact_planning::mix(seed ^ 0x57E9_5EED, u64::from(t))
+    seeds::BASELINE_STEP_NOISE.seed(seed, u64::from(t))
 }

@@ -16,16 +16,8 @@ use std::collections::HashMap;
 /// simulator.
 pub type Moment = u32;
 
-/// The teacher's verdict on a trace.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Verdict {
-    /// The verb was carried out.
-    Success,
-    /// Partly.
-    Incomplete,
-    /// Its meaning was violated.
-    Violation,
-}
+/// The teacher's label of a trace: the one label type of the system.
+pub use enact_vfsm::Label;
 
 /// Simulated scenarios ("tasks", numbered by the host).
 pub trait Simulator {

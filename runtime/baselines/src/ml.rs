@@ -13,8 +13,8 @@
 //! actions that do nothing would otherwise multiply the search by large factors. Every path at
 //! one depth sees the same noise (common random numbers).
 
-use crate::{Decision, Features, Moment, Simulator, Verdict};
-use enact_planning::mix;
+use crate::{Decision, Features, Label, Moment, Simulator};
+use enact_planning::seeds;
 use std::collections::HashMap;
 
 const MIN_SD: f64 = 0.01;
@@ -54,8 +54,8 @@ impl MaxLikelihood {
     }
 
     /// Learns from one labelled trace of relational states (fitted on successes only).
-    pub fn learn(&mut self, trace: &[Vec<u32>], verdict: Verdict) {
-        if verdict != Verdict::Success || trace.is_empty() {
+    pub fn learn(&mut self, trace: &[Vec<u32>], label: Label) {
+        if label != Label::Success || trace.is_empty() {
             return;
         }
         let mut counts: Vec<f64> = vec![0.0; self.features.len()];
@@ -152,7 +152,7 @@ impl MaxLikelihood {
         let mut frontier = vec![(last, counts, Vec::<u32>::new())];
         let (mut best, mut best_score, mut expanded) = (None::<Vec<u32>>, current, 0u64);
         for d in 0..self.depth {
-            let noise = mix(seed ^ 0x4D4C_0000, u64::from(t) * 64 + u64::from(d));
+            let noise = seeds::ML_NOISE.seed(seed, u64::from(t) * 64 + u64::from(d));
             let mut next: HashMap<u64, (Moment, Vec<u32>, Vec<u32>, f64)> = HashMap::new();
             let mut dropped = Vec::new();
             for (moment, counts, sequence) in &frontier {

@@ -7,7 +7,7 @@
 
 use anyhow::{anyhow, Result};
 use enact_host::learner::Declarations;
-use enact_host::learner::{Label as WLabel, Outcome as WOutcome, UpdateEffect as WEffect};
+use enact_host::learner::{Label as WLabel, UpdateEffect as WEffect};
 use enact_host::{Runtime, Sandbox, VerbHandle, VerbLearner};
 use enact_vfsm::{
     compose, dot, ActiveSet, BitSet, Definition, Label, Outcome, Proposition, Signature,
@@ -50,22 +50,6 @@ enum Store {
 /// The verb models of one command.
 pub struct Verbs {
     store: Store,
-}
-
-fn label(l: Label) -> WLabel {
-    match l {
-        Label::Success => WLabel::Success,
-        Label::Incomplete => WLabel::Incomplete,
-        Label::Violation => WLabel::Violation,
-    }
-}
-
-fn outcome(o: WOutcome) -> Outcome {
-    match o {
-        WOutcome::Success => Outcome::Success,
-        WOutcome::Incomplete => Outcome::Incomplete,
-        WOutcome::Violation => Outcome::Violation,
-    }
 }
 
 impl Verbs {
@@ -188,14 +172,16 @@ impl Verbs {
                     .iter()
                     .map(|step| Ok(Self::plugin_set(learner, verb, step)?.words().to_vec()))
                     .collect::<Result<Vec<_>>>()?;
-                Ok(match learner.update(verb.handle, &words, label(l))? {
-                    WEffect::Explained => UpdateEffect::Explained,
-                    WEffect::Added(n) => UpdateEffect::Added {
-                        replaced: n as usize,
+                Ok(
+                    match learner.update(verb.handle, &words, WLabel::from(l))? {
+                        WEffect::Explained => UpdateEffect::Explained,
+                        WEffect::Added(n) => UpdateEffect::Added {
+                            replaced: n as usize,
+                        },
+                        WEffect::StoredIncomplete => UpdateEffect::StoredIncomplete,
+                        WEffect::IgnoredEmpty => UpdateEffect::IgnoredEmpty,
                     },
-                    WEffect::StoredIncomplete => UpdateEffect::StoredIncomplete,
-                    WEffect::IgnoredEmpty => UpdateEffect::IgnoredEmpty,
-                })
+                )
             }
         }
     }
@@ -251,7 +237,7 @@ impl Verbs {
         Ok(match &mut self.store {
             Store::Native(models) => models[v].machine().outcome(active),
             Store::Plugin { learner, verbs, .. } => {
-                outcome(learner.outcome(verbs[v].handle, active)?)
+                learner.outcome(verbs[v].handle, active)?.into()
             }
         })
     }

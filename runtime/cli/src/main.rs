@@ -481,6 +481,7 @@ fn main() -> ExitCode {
     // Die quietly when the reader of our output goes away (`enact demo | head`), as Unix tools do,
     // instead of panicking on the failed write.
     #[cfg(unix)]
+    #[allow(unsafe_code)]
     // SAFETY: called first thing, before any thread exists; SIG_DFL is a valid disposition.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);

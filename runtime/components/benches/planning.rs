@@ -18,7 +18,7 @@ use enact_exec::{
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, WorldModel};
 use enact_planning::{astar, uct, AstarConfig, UctConfig};
-use enact_vfsm::{Binding, Label, Outcome, VerbModel};
+use enact_vfsm::{Binding, Outcome, VerbModel};
 use enact_worlds::Scenario;
 use std::hint::black_box;
 use std::path::Path;
@@ -272,11 +272,7 @@ fn planning(c: &mut Criterion) {
     for (i, s) in vias.iter().enumerate() {
         // The teacher's demonstration: the ground truth carried out, labelled by its outcome.
         let demo = native_run(s, &composed, via_uct, 30, 100 + i as u64);
-        let label = match demo.outcome {
-            Outcome::Success => Label::Success,
-            Outcome::Violation => Label::Violation,
-            Outcome::Incomplete => Label::Incomplete,
-        };
+        let label = demo.outcome;
         direct.learn(&demo.trace().states, label).expect("learn");
     }
     let direct = Arc::new(direct);

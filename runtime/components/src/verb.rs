@@ -3,7 +3,7 @@
 
 use crate::plugin;
 use enact_exec::{ExecError, VerbMachine};
-use enact_host::learner::{Declarations, Label as WLabel, Outcome as WOutcome};
+use enact_host::learner::{Declarations, Label as WLabel};
 use enact_host::{VerbHandle, VerbLearner};
 use enact_vfsm::{ActiveSet, BitSet, Label, Outcome, Proposition, Signature};
 use std::sync::Mutex;
@@ -50,11 +50,7 @@ impl ComponentVerb {
         let mut h = self.declared()?;
         let verb = h.verb;
         let words: Vec<Vec<u64>> = sets.iter().map(|s| s.words().to_vec()).collect();
-        let label = match label {
-            Label::Success => WLabel::Success,
-            Label::Incomplete => WLabel::Incomplete,
-            Label::Violation => WLabel::Violation,
-        };
+        let label = WLabel::from(label);
         h.learner.update(verb, &words, label).map_err(plugin)?;
         Ok(())
     }
@@ -87,14 +83,6 @@ impl ComponentVerb {
         } = &mut *h;
         declarations.sync(learner, *verb).map_err(plugin)?;
         Ok(h)
-    }
-}
-
-fn outcome(o: WOutcome) -> Outcome {
-    match o {
-        WOutcome::Success => Outcome::Success,
-        WOutcome::Incomplete => Outcome::Incomplete,
-        WOutcome::Violation => Outcome::Violation,
     }
 }
 
@@ -134,7 +122,7 @@ impl VerbMachine for ComponentVerb {
     fn outcome(&self, active: &[u32]) -> Result<Outcome, ExecError> {
         let mut h = self.declared()?;
         let verb = h.verb;
-        Ok(outcome(h.learner.outcome(verb, active).map_err(plugin)?))
+        Ok(h.learner.outcome(verb, active).map_err(plugin)?.into())
     }
     fn heuristic(&self, active: &[u32]) -> Result<Option<u32>, ExecError> {
         let mut h = self.declared()?;

@@ -9,7 +9,7 @@ use crate::combined::{Combined, Lifting, Node, SharedCombined};
 use crate::sim::{Relations, WorldSim};
 use crate::verb::VerbMachine;
 use crate::ExecError;
-use enact_planning::{astar, mix, uct, AstarConfig, Plan, UctConfig};
+use enact_planning::{astar, uct, AstarConfig, Plan, UctConfig};
 use enact_vfsm::{Binding, BitSet, Outcome, TraceRecord};
 use enact_worlds::fluents::GroundFluent;
 use enact_worlds::{Vocabulary, WorldKind};
@@ -224,7 +224,7 @@ pub fn plan_step(
     t: u32,
     remaining: u32,
 ) -> Result<Plan, ExecError> {
-    let search_seed = mix(seed ^ 0x5EED_0F91_A4A4, u64::from(t));
+    let search_seed = enact_planning::seeds::SEARCH.seed(seed, u64::from(t));
     combined
         .lock()
         .unwrap_or_else(|p| p.into_inner())

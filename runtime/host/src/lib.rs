@@ -14,6 +14,7 @@ pub mod extractor;
 pub mod host_state;
 pub mod instance;
 pub mod kind;
+pub mod labels;
 pub mod learner;
 pub mod planner;
 pub mod policy;

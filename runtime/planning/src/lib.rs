@@ -6,9 +6,11 @@
 //! relation set and every verb model, and compile to WebAssembly unchanged.
 
 pub mod astar;
+pub mod seeds;
 pub mod uct;
 
 pub use astar::{astar, AstarConfig};
+pub use seeds::mix;
 pub use uct::{uct, UctConfig};
 
 /// What one simulated step gives.
@@ -64,12 +66,4 @@ pub struct Plan {
     pub expanded: u64,
     /// Whether the plan reaches the verb's success in the model.
     pub reaches_goal: bool,
-}
-
-/// SplitMix64: the seed of the `i`-th draw of a search seeded with `seed`.
-pub fn mix(seed: u64, i: u64) -> u64 {
-    let mut z = seed ^ i.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }

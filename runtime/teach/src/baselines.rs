@@ -7,11 +7,11 @@ use crate::rollout::{Moment as SimMoment, Sim};
 use crate::scenarios::Task;
 use crate::teacher::HORIZON;
 use crate::TeachError;
-use enact_baselines::{irl::Irl, ml::MaxLikelihood, Decision, Moment, Simulator, Verdict};
+use enact_baselines::{irl::Irl, ml::MaxLikelihood, Decision, Moment, Simulator};
 use enact_exec::Execution;
 use enact_host::policy::Verdict as WitVerdict;
 use enact_host::{PolicyLearner, Sandbox, Simulate};
-use enact_vfsm::{Label, Signature};
+use enact_vfsm::Signature;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -203,14 +203,6 @@ pub struct Baseline {
     size: usize,
 }
 
-fn verdict(label: Label) -> Verdict {
-    match label {
-        Label::Success => Verdict::Success,
-        Label::Incomplete => Verdict::Incomplete,
-        Label::Violation => Verdict::Violation,
-    }
-}
-
 impl Baseline {
     /// A baseline of `kind` (ML or IRL, padded or not) for a verb.
     pub fn new(
@@ -314,7 +306,7 @@ impl Method for Baseline {
             };
             (task, trace, end)
         };
-        let v = verdict(example.label);
+        let v = example.label;
         match &mut self.learner {
             Learner::Ml(ml) => ml.learn(&trace, v),
             Learner::Irl(irl) => {
@@ -322,11 +314,7 @@ impl Method for Baseline {
                 irl.learn(&mut *sims, &trace, v, task, example.seed, end)?;
             }
             Learner::Component(c) => {
-                let w = match v {
-                    Verdict::Success => WitVerdict::Success,
-                    Verdict::Incomplete => WitVerdict::Incomplete,
-                    Verdict::Violation => WitVerdict::Violation,
-                };
+                let w = WitVerdict::from(v);
                 c.learn(&trace, w, task, example.seed, end)
                     .map_err(enact_components::plugin)?;
             }

@@ -16,7 +16,7 @@ use crate::scenarios::{builtin, Task};
 use crate::session::run_episode;
 use crate::teacher::Teacher;
 use crate::TeachError;
-use enact_planning::mix;
+use enact_planning::seeds;
 use enact_vfsm::{Label, Signature, VerbModel};
 use enact_worlds::WorldKind;
 use serde::{Deserialize, Serialize};
@@ -151,7 +151,7 @@ pub struct Settings {
 
 /// The seed of trajectory `i`.
 pub fn trajectory_seed(seed: u64, i: u32) -> u64 {
-    mix(seed ^ 0x7A1E_C708, u64::from(i))
+    seeds::TRAJECTORY.seed(seed, u64::from(i))
 }
 
 /// Runs one trajectory of one curve.
@@ -217,8 +217,12 @@ pub fn run_trajectory(
                 let model = composed(GO_VIA, &parts)?;
                 let size = model.machine().state_count();
                 let mut via = Vfsm::new(world, model);
-                let via_task = &via_tasks[scenario_index(seed ^ 0xB007, k, via_tasks.len())];
-                let via_seed = episode_seed(seed ^ 0xB007, k);
+                let via_task = &via_tasks[scenario_index(
+                    seeds::DEFINED_VERB_EPISODES.salted(seed),
+                    k,
+                    via_tasks.len(),
+                )];
+                let via_seed = episode_seed(seeds::DEFINED_VERB_EPISODES.salted(seed), k);
                 let execution = crate::method::Method::execute(&mut via, via_task, via_seed)?;
                 let label = via_teacher.label(&execution.trace().states)?;
                 record(

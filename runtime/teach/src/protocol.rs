@@ -3,7 +3,7 @@
 //! demonstrates in the same scenario and the learner updates on the demonstration.
 
 use enact_exec::Execution;
-use enact_planning::mix;
+use enact_planning::seeds;
 use enact_vfsm::Label;
 use serde::{Deserialize, Serialize};
 
@@ -69,7 +69,7 @@ pub struct EpisodeResult {
 
 /// The seed of episode `k` (0-based) of a trajectory seeded with `seed`.
 pub fn episode_seed(seed: u64, k: u32) -> u64 {
-    mix(seed ^ 0xE915_0DE5, u64::from(k))
+    seeds::EPISODE.seed(seed, u64::from(k))
 }
 
 /// The scenario of episode `k` (0-based): the set in a random order per pass, a new order for
@@ -80,7 +80,7 @@ pub fn scenario_index(seed: u64, k: u32, count: usize) -> usize {
     let mut order: Vec<usize> = (0..count).collect();
     // Fisher–Yates with SplitMix draws: the same order on every platform.
     for i in (1..count).rev() {
-        let r = mix(seed ^ 0x0DE7, (pass as u64) << 32 | i as u64);
+        let r = seeds::SCENARIO_ORDER.seed(seed, (pass as u64) << 32 | i as u64);
         order.swap(i, (r % (i as u64 + 1)) as usize);
     }
     order[k as usize % count]

@@ -10,7 +10,7 @@ use enact_exec::{
     PlannerModel, Planning, VerbMachine,
 };
 
-use enact_vfsm::{Label, Outcome, VerbModel};
+use enact_vfsm::{Label, VerbModel};
 use enact_worlds::WorldKind;
 use std::sync::Arc;
 
@@ -80,11 +80,8 @@ impl Teacher {
     /// The label of a trace of role-level relational states (repeats are compressed away).
     pub fn label<S: AsRef<str>>(&self, states: &[Vec<S>]) -> Result<Label, TeachError> {
         let trace = self.truth.observe_trace(states)?;
-        Ok(match self.truth.outcome(&trace) {
-            Outcome::Success => Label::Success,
-            Outcome::Incomplete => Label::Incomplete,
-            Outcome::Violation => Label::Violation,
-        })
+        // The outcome of the whole trace is the teacher's label.
+        Ok(self.truth.outcome(&trace))
     }
 
     /// A demonstration in the same scenario and with the same seed as the agent's attempt:

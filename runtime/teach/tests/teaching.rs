@@ -1,7 +1,7 @@
 //! The teacher, the protocol, the lexicon and the baselines, natively.
 
 use enact_baselines::ml::MaxLikelihood;
-use enact_baselines::Verdict;
+
 use enact_teach::baselines::{Baseline, Engine};
 use enact_teach::lexicon::{Lexicon, LexiconEntry, Progress};
 use enact_teach::method::{Example, Method, MethodKind, Vfsm};
@@ -125,9 +125,9 @@ fn the_lexicon_round_trips_and_reports_bad_files() {
 fn ml_prefers_traces_like_its_positives() {
     let mut ml = MaxLikelihood::new(4);
     // Proposition 0: InFrontOf, 1: Contact. Negative traces are ignored.
-    ml.learn(&[vec![0], vec![1]], Verdict::Violation);
+    ml.learn(&[vec![0], vec![1]], Label::Violation);
     assert_eq!(ml.size(), 0);
-    ml.learn(&[vec![0], vec![1]], Verdict::Success);
+    ml.learn(&[vec![0], vec![1]], Label::Success);
     assert_eq!(ml.size(), 4);
     // Half the steps each, like the positive, scores higher than neither.
     let like = ml.score(&[1, 1], 2);

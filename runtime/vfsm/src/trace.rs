@@ -7,7 +7,10 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
 
-/// What the teacher says of a whole trace.
+/// The three-valued judgement of a trace: what the teacher says of a whole trace, and what the
+/// tracker says of a trace so far ([`crate::Outcome`] is the same type). The one label type of
+/// the system; the WIT contracts' copies convert to and from it at the host's and the plugins'
+/// edges (`From`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
 #[serde(rename_all = "lowercase")]
 pub enum Label {

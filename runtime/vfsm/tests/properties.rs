@@ -65,7 +65,7 @@ fn outcome(m: &Machine, t: &Trace, mode: MatchMode) -> Outcome {
 
 fn combine(a: Outcome, b: Outcome) -> Outcome {
     // Violation > success > incomplete, the tracker's tie rule.
-    use Outcome::*;
+    use enact_vfsm::Label::*;
     match (a, b) {
         (Violation, _) | (_, Violation) => Violation,
         (Success, _) | (_, Success) => Success,

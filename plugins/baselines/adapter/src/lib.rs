@@ -2,7 +2,7 @@
 //! policy-learner components share. Host failures trap the call (the imports are trappable on
 //! the host side), so this simulator never fails on its own.
 
-use enact_baselines::{Decision, Moment, Simulator, Verdict};
+use enact_baselines::{Decision, Moment, Simulator};
 use enact_plugin_sdk::policy_learner::enact::plugin::simulator;
 use enact_plugin_sdk::policy_learner::exports::enact::plugin::policy_learner as wit;
 
@@ -31,15 +31,6 @@ impl Simulator for HostSim {
     }
     fn release(&mut self, moments: &[Moment]) {
         simulator::release(moments);
-    }
-}
-
-/// A WIT verdict as the baselines' own.
-pub fn verdict(v: wit::Verdict) -> Verdict {
-    match v {
-        wit::Verdict::Success => Verdict::Success,
-        wit::Verdict::Incomplete => Verdict::Incomplete,
-        wit::Verdict::Violation => Verdict::Violation,
     }
 }
 

@@ -7,7 +7,7 @@ use enact_plugin_sdk::policy_learner::enact::plugin::types::PluginError;
 use enact_plugin_sdk::policy_learner::exports::enact::plugin::policy_learner::{
     Decision, Guest, GuestLearner, Learner, Verdict,
 };
-use enact_policy_adapter::{decision, verb_name, verdict, HostSim};
+use enact_policy_adapter::{decision, verb_name, HostSim};
 use std::cell::{Cell, RefCell};
 
 thread_local! {
@@ -44,7 +44,7 @@ impl GuestLearner for IrlLearner {
         let Ok(()) = self
             .0
             .borrow_mut()
-            .learn(&mut HostSim, &trace, verdict(v), task, seed, end);
+            .learn(&mut HostSim, &trace, v.into(), task, seed, end);
         Ok(())
     }
     fn decide(

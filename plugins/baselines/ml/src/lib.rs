@@ -7,7 +7,7 @@ use enact_plugin_sdk::policy_learner::enact::plugin::types::PluginError;
 use enact_plugin_sdk::policy_learner::exports::enact::plugin::policy_learner::{
     Decision, Guest, GuestLearner, Learner, Verdict,
 };
-use enact_policy_adapter::{decision, verb_name, verdict, HostSim};
+use enact_policy_adapter::{decision, verb_name, HostSim};
 use std::cell::{Cell, RefCell};
 
 thread_local! {
@@ -47,7 +47,7 @@ impl GuestLearner for MlLearner {
         _seed: u64,
         _end: Option<u32>,
     ) -> Result<(), PluginError> {
-        self.0.borrow_mut().learn(&trace, verdict(v));
+        self.0.borrow_mut().learn(&trace, v.into());
         Ok(())
     }
     fn decide(

@@ -31,10 +31,15 @@ impl Guest for NearExtractor {
         let threshold: f64 =
             config::get(&settings, "threshold", 1.0).map_err(PluginError::InvalidConfig)?;
         if !(threshold > 0.0) {
-            return Err(PluginError::InvalidConfig("`threshold` must be positive".into()));
+            return Err(PluginError::InvalidConfig(
+                "`threshold` must be positive".into(),
+            ));
         }
         THRESHOLD.set(threshold);
-        log(Level::Info, &format!("near-extractor: threshold {threshold} m"));
+        log(
+            Level::Info,
+            &format!("near-extractor: threshold {threshold} m"),
+        );
         Ok(())
     }
 
@@ -44,7 +49,9 @@ impl Guest for NearExtractor {
                 .attributes
                 .iter()
                 .position(|a| a == name)
-                .ok_or_else(|| PluginError::InvalidInput(format!("the world has no `{name}` attribute")))
+                .ok_or_else(|| {
+                    PluginError::InvalidInput(format!("the world has no `{name}` attribute"))
+                })
         };
         let layout = Layout {
             objects: vocabulary.objects.len(),
@@ -66,7 +73,9 @@ impl Guest for NearExtractor {
 
     fn extract(_previous: Option<Vec<f64>>, current: Vec<f64>) -> Result<Vec<u64>, PluginError> {
         let Some(l) = LAYOUT.get() else {
-            return Err(PluginError::Failed("`extract` called before `declare`".into()));
+            return Err(PluginError::Failed(
+                "`extract` called before `declare`".into(),
+            ));
         };
         if current.len() != l.objects * l.stride {
             return Err(PluginError::InvalidInput(format!(

@@ -96,27 +96,11 @@ pub enum MatchMode {
     MostSpecific,
 }
 
-/// The outcome of a trace so far.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
-#[serde(rename_all = "lowercase")]
-pub enum Outcome {
-    /// An accepting state of the verb is active and no violation state is.
-    Success,
-    /// Neither accepted nor violated.
-    Incomplete,
-    /// A violation state is active (violation wins a tie).
-    Violation,
-}
-
-impl std::fmt::Display for Outcome {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Outcome::Success => "success",
-            Outcome::Incomplete => "incomplete",
-            Outcome::Violation => "violation",
-        })
-    }
-}
+/// The outcome of a trace so far: the same three values as the teacher's [`Label`] of a whole
+/// trace. [`Outcome::Success`]: an accepting state of the verb is active and no violation state
+/// is; [`Outcome::Violation`]: a violation state is active (violation wins a tie);
+/// [`Outcome::Incomplete`]: neither.
+pub type Outcome = crate::trace::Label;
 
 /// The value of the heuristic Φ.
 pub type Heuristic = Option<u32>;
