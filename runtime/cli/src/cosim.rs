@@ -1,36 +1,48 @@
 //! `enact run` (a graph on a transport) and `enact node` (one node of a graph in this process).
 
+use crate::args::RerunArgs;
 use crate::files;
 use anyhow::{anyhow, Context, Result};
+use clap::Args;
 use enact_cosim::transport::{Iceoryx2Bus, ZenohBus};
 use enact_cosim::{Graph, RunOptions, TransportKind, ZenohSettings};
-use std::path::Path;
+use std::path::PathBuf;
 
-/// The options of `enact run`.
-pub struct RunArgs<'a> {
-    /// The graph file.
-    pub graph: &'a Path,
-    /// The transport.
+/// `enact run`: a graph of nodes (environment, extractor, tracker, planner, teacher, viewer)
+/// in lockstep over a transport.
+#[derive(Args)]
+pub struct RunArgs {
+    /// The graph file (TOML).
+    pub graph: PathBuf,
+    /// `inproc` (threads of this process), `iceoryx2` (processes, shared memory) or
+    /// `zenoh` (processes, TCP).
+    #[arg(long, default_value = "inproc")]
     pub transport: TransportKind,
-    /// Replaces the graph's seed.
+    /// Replace the graph's seed.
+    #[arg(long)]
     pub seed: Option<u64>,
-    /// zenoh: the coordinator's endpoint.
+    /// zenoh: the endpoint this coordinator listens on (default: a free loopback port).
+    #[arg(long, value_name = "tcp/HOST:PORT")]
     pub listen: Option<String>,
-    /// Nodes started by hand.
+    /// Do not start this node: it is started by hand with `enact node` (repeatable).
+    #[arg(long, value_name = "NODE")]
     pub external: Vec<String>,
-    /// The run's id.
+    /// The run's id, which hand-started nodes need (default: a fresh one, logged with -v).
+    #[arg(long, value_name = "ID")]
     pub run_id: Option<String>,
-    /// Print the execution as JSON.
+    /// Print the whole execution as JSON.
+    #[arg(long)]
     pub json: bool,
-    /// Save the execution (JSON) here.
-    pub save: Option<&'a Path>,
-    /// Stream to Rerun.
-    pub rerun: Option<enact_viewer::Sink>,
+    /// Save the execution as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub save: Option<PathBuf>,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
 }
 
 /// `enact run`.
 pub fn run(args: &RunArgs) -> Result<()> {
-    let mut graph = Graph::load(args.graph)?;
+    let mut graph = Graph::load(&args.graph)?;
     if let Some(seed) = args.seed {
         graph.run.seed = seed;
     }
@@ -56,12 +68,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
             run_id: args.run_id.clone(),
             zenoh_listen: args.listen.clone(),
             external: args.external.clone(),
-            rerun: args.rerun.clone(),
+            rerun: args.rerun.sink()?,
         },
     )
     .with_context(|| format!("running {} over {}", args.graph.display(), args.transport))?;
     let execution = &result.execution;
-    if let Some(path) = args.save {
+    if let Some(path) = &args.save {
         files::write_atomic(path, &(serde_json::to_string_pretty(execution)? + "\n"))?;
     }
     if args.json {
@@ -91,29 +103,82 @@ pub fn run(args: &RunArgs) -> Result<()> {
     Ok(())
 }
 
-/// The options of `enact node`.
-pub struct NodeArgs<'a> {
-    /// The graph file.
-    pub graph: &'a Path,
+/// `enact node`: one node of a graph in this process, joining a run started by `enact run`.
+#[derive(Args)]
+pub struct NodeArgs {
+    /// The graph file (TOML).
+    pub graph: PathBuf,
     /// The node to run.
-    pub name: &'a str,
-    /// The run to join.
-    pub run: &'a str,
-    /// The transport.
+    #[arg(long)]
+    pub name: String,
+    /// The run's id (printed by the coordinator).
+    #[arg(long)]
+    pub run: String,
+    /// `iceoryx2` or `zenoh`.
+    #[arg(long)]
     pub transport: TransportKind,
     /// zenoh: the coordinator's endpoint.
+    #[arg(long, value_name = "tcp/HOST:PORT")]
     pub connect: Option<String>,
-    /// zenoh: credentials.
-    pub credentials: Option<(String, String)>,
-    /// Exit when stdin closes (the coordinator went away).
-    pub watch_stdin: bool,
-    /// Replaces the graph's seed.
+    #[command(flatten)]
+    pub credentials: CredentialArgs,
+    /// Replace the graph's seed (must match the coordinator's).
+    #[arg(long)]
     pub seed: Option<u64>,
+    /// Exit when stdin closes (set by `enact run` for the nodes it starts).
+    #[arg(long, hide = true)]
+    pub watch_stdin: bool,
+}
+
+/// zenoh credentials, when the coordinator asks for them.
+#[derive(Args)]
+pub struct CredentialArgs {
+    /// zenoh: user name, when the coordinator asks for credentials.
+    #[arg(long)]
+    pub user: Option<String>,
+    /// zenoh: password (or `ENACT_ZENOH_PASSWORD`).
+    #[arg(long, env = "ENACT_ZENOH_PASSWORD", hide_env_values = true)]
+    pub password: Option<String>,
+}
+
+impl CredentialArgs {
+    /// The user and password, when a user is given.
+    pub fn pair(&self) -> Option<(String, String)> {
+        self.user
+            .clone()
+            .map(|u| (u, self.password.clone().unwrap_or_default()))
+    }
+}
+
+/// `enact worker`: joins a distributed experiment and runs its learning trajectories until it
+/// is done.
+#[derive(Args)]
+pub struct WorkerArgs {
+    /// The coordinator's endpoint.
+    #[arg(long, value_name = "tcp/HOST:PORT")]
+    pub connect: String,
+    #[command(flatten)]
+    pub credentials: CredentialArgs,
+    /// Exit when stdin closes (set by the coordinator for the workers it starts).
+    #[arg(long, hide = true)]
+    pub watch_stdin: bool,
+}
+
+/// `enact worker`.
+pub fn worker(args: &WorkerArgs) -> Result<()> {
+    if args.watch_stdin {
+        watch_stdin();
+    }
+    Ok(enact_cosim::distributed::work(&ZenohSettings {
+        connect: vec![args.connect.clone()],
+        credentials: args.credentials.pair(),
+        ..ZenohSettings::default()
+    })?)
 }
 
 /// `enact node`.
 pub fn node(args: &NodeArgs) -> Result<()> {
-    let mut graph = Graph::load(args.graph)?;
+    let mut graph = Graph::load(&args.graph)?;
     if let Some(seed) = args.seed {
         graph.run.seed = seed;
     }
@@ -129,11 +194,11 @@ pub fn node(args: &NodeArgs) -> Result<()> {
             // A node started by hand cleans up after crashed processes; the nodes `enact run`
             // starts leave that to it (it cleaned up before creating the run's services).
             let mut bus = Iceoryx2Bus::open(
-                args.run,
+                &args.run,
                 &format!("{}-{}", args.run, args.name),
                 !args.watch_stdin,
             )?;
-            enact_cosim::nodes::run_node(&graph, args.name, &mut bus).with_context(context)
+            enact_cosim::nodes::run_node(&graph, &args.name, &mut bus).with_context(context)
         }
         TransportKind::Zenoh => {
             let connect = args.connect.clone().ok_or_else(|| {
@@ -141,12 +206,12 @@ pub fn node(args: &NodeArgs) -> Result<()> {
             })?;
             let session = ZenohSettings {
                 connect: vec![connect],
-                credentials: args.credentials.clone(),
+                credentials: args.credentials.pair(),
                 ..ZenohSettings::default()
             }
             .open()?;
-            let mut bus = ZenohBus::new(args.run, session);
-            enact_cosim::nodes::run_node(&graph, args.name, &mut bus).with_context(context)
+            let mut bus = ZenohBus::new(&args.run, session);
+            enact_cosim::nodes::run_node(&graph, &args.name, &mut bus).with_context(context)
         }
     }
 }

@@ -3,15 +3,17 @@
 //! (`worlds/traces/demo.toml`); everything it reads is built into the binary, so it runs from
 //! any folder.
 
+use crate::args::EngineArgs;
 use crate::backend::{EngineChoice, Verbs};
 use crate::files;
 use crate::verb;
 use anyhow::{anyhow, Context, Result};
+use clap::Args;
 use enact_exec::{ExecConfig, PlannerChoice};
 use enact_vfsm::Binding;
 use enact_vfsm::{Outcome, Signature, VerbModel};
 use serde::Deserialize;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The demo's description.
 const DEMO: (&str, &str) = (
@@ -76,8 +78,20 @@ fn file(name: &str) -> Result<(String, &'static str)> {
     Ok((path.display().to_string(), text))
 }
 
-/// Runs the demo; with `out`, also saves the models and their DOT drawings there.
-pub fn run(engine: &EngineChoice, out: Option<&Path>) -> Result<()> {
+/// `enact demo`.
+#[derive(Args)]
+pub struct DemoArgs {
+    /// Also save the learned models and their DOT drawings in this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+/// Runs the demo; with `--out`, also saves the models and their DOT drawings there.
+pub fn run(args: &DemoArgs) -> Result<()> {
+    let engine = &args.engine.choice();
+    let out = args.out.as_deref();
     let demo: Demo = toml::from_str(DEMO.1).with_context(|| format!("{} is invalid", DEMO.0))?;
     let mut verbs = Verbs::open(engine)?;
     let where_ = match engine {

@@ -1,11 +1,12 @@
 //! `enact plugins list` and `enact plugins check`.
 
 use anyhow::Result;
+use clap::Subcommand;
 use enact_host::{
     FluentExtractor, Kind, Loaded, ObjectDecl, Runtime, Sandbox, VerbLearner, WorldVocabulary,
     WIT_PACKAGE,
 };
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// `enact plugins list`.
 pub fn list() -> Result<()> {
@@ -111,4 +112,33 @@ pub fn check(path: &Path, config: &[(String, String)]) -> Result<()> {
         );
     }
     Ok(())
+}
+
+#[derive(Subcommand)]
+pub enum PluginsCommand {
+    /// The plugins built into this binary: name, kind, WIT version.
+    List,
+    /// Load a component, say which plugin kind it implements (or exactly why it implements
+    /// none), and exercise it once.
+    Check {
+        /// The component.
+        file: PathBuf,
+        /// A setting passed to the plugin's `init` (repeatable).
+        #[arg(long = "config", value_name = "KEY=VALUE", value_parser = parse_setting)]
+        config: Vec<(String, String)>,
+    },
+}
+
+fn parse_setting(s: &str) -> Result<(String, String), String> {
+    s.split_once('=')
+        .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+        .ok_or_else(|| format!("`{s}` is not KEY=VALUE"))
+}
+
+/// `enact plugins`.
+pub fn run(command: &PluginsCommand) -> Result<()> {
+    match command {
+        PluginsCommand::List => list(),
+        PluginsCommand::Check { file, config } => check(file, config),
+    }
 }

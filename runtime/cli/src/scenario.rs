@@ -2,11 +2,12 @@
 //! by step, before anything is taught. The world and the relations run in their components.
 
 use anyhow::{anyhow, bail, Context, Result};
+use clap::Subcommand;
 use enact_components::{ComponentRelations, ComponentWorld};
 use enact_exec::{Relations, WorldSim};
 use enact_host::{FluentExtractor, Runtime, Sandbox, WorldModel};
 use enact_worlds::Vocabulary;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 fn builtin(runtime: &Runtime, name: &str) -> Result<enact_host::Loaded> {
     let b = enact_builtin_plugins::builtin(name)
@@ -118,4 +119,30 @@ pub fn show(file: &Path, seed: u64, actions: &[String]) -> Result<()> {
         bail!("no actions");
     }
     Ok(())
+}
+
+#[derive(Subcommand)]
+pub enum ScenarioCommand {
+    /// Print the start state, then each action's next state and true fluents.
+    Show {
+        /// The scenario file (TOML).
+        file: PathBuf,
+        /// Seed for sampled attributes and the world's noise.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Actions to take, by name, comma-separated.
+        #[arg(long, value_delimiter = ',')]
+        actions: Vec<String>,
+    },
+}
+
+/// `enact scenario`.
+pub fn run(command: &ScenarioCommand) -> Result<()> {
+    match command {
+        ScenarioCommand::Show {
+            file,
+            seed,
+            actions,
+        } => show(file, *seed, actions),
+    }
 }

@@ -2,8 +2,8 @@
 
 use crate::args::RerunArgs;
 use anyhow::{anyhow, Context, Result};
+use clap::{Args, Subcommand};
 use enact_exec::Execution;
-use enact_teach::experiment::{self, Curve, Settings};
 use enact_teach::lexicon::parse_world;
 use enact_teach::Engine;
 use enact_teach::{Episode, Lexicon, Person, Prompter, Task, Teacher, TeachingSession};
@@ -267,9 +267,9 @@ fn read_line(prompt: &str) -> Result<Option<String>> {
 }
 
 /// `enact define`.
-pub fn define(definition: &str, lexicon: &Path) -> Result<()> {
-    let lexicon = Lexicon::open(lexicon)?;
-    let entry = lexicon.define(definition)?;
+pub fn define(args: &DefineArgs) -> Result<()> {
+    let lexicon = Lexicon::open(&args.lexicon)?;
+    let entry = lexicon.define(&args.definition)?;
     let name = entry.name()?;
     let model = lexicon.model(&name)?;
     println!(
@@ -310,168 +310,29 @@ pub fn list(lexicon: &Path) -> Result<()> {
     Ok(())
 }
 
-/// The options of `enact experiment figure2`.
-pub struct ExperimentArgs<'a> {
-    /// Trajectories per curve.
-    pub trajectories: u32,
-    /// Output folder.
-    pub out: &'a Path,
-    /// The run's seed.
-    pub seed: u64,
-    /// Curve ids to run (default: all of Figure 2, or the quick set).
-    pub curves: Option<&'a str>,
-    /// Only VFSM and ML on go.
-    pub quick: bool,
-    /// Episodes per trajectory (default: the scenario set's size).
-    pub episodes: Option<u32>,
-    /// Worker threads (default: the machine's cores).
-    pub threads: Option<usize>,
-    /// Where the baselines run.
-    pub engine: Engine,
-    /// Stream each finished trajectory and the curves to Rerun.
-    pub rerun: Option<enact_viewer::Sink>,
-    /// Run the trajectories on worker processes over zenoh instead of threads.
-    pub distributed: Option<enact_cosim::distributed::CoordinatorOptions>,
+#[derive(Subcommand)]
+pub enum LexiconCommand {
+    /// Every verb: signature, world, machine size, episodes, traces, definition.
+    List {
+        /// The lexicon folder.
+        #[arg(long, default_value = "lexicon")]
+        lexicon: PathBuf,
+    },
 }
 
-/// `enact experiment figure2`.
-pub fn figure2(args: &ExperimentArgs) -> Result<()> {
-    let figure = experiment::figure2_curves();
-    let mut all = figure.clone();
-    all.extend(experiment::extra_curves());
-    let curves: Vec<Curve> = match (args.curves, args.quick) {
-        (Some(list), _) => list
-            .split(',')
-            .map(|id| {
-                all.iter()
-                    .find(|c| c.id == id.trim())
-                    .cloned()
-                    .ok_or_else(|| {
-                        let ids: Vec<&str> = all.iter().map(|c| c.id.as_str()).collect();
-                        anyhow!("unknown curve `{id}`; the curves are: {}", ids.join(", "))
-                    })
-            })
-            .collect::<Result<_>>()?,
-        (None, true) => experiment::quick_curves(),
-        (None, false) => figure,
-    };
-    let settings = Settings {
-        trajectories: args.trajectories,
-        seed: args.seed,
-        episodes: args.episodes,
-        threads: args
-            .threads
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
-        engine: args.engine,
-    };
-    std::fs::create_dir_all(args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let total = curves.len() as u64 * u64::from(args.trajectories);
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:30} {pos}/{len} trajectories, {elapsed} ({eta} left) {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let recorder = match &args.rerun {
-        Some(sink) => Some(
-            enact_viewer::Recorder::open(sink, "experiment", enact_viewer::Layout::Experiment)
-                .context("cannot start the Rerun recording")?,
-        ),
-        None => None,
-    };
-    let logging_failed = std::sync::Mutex::new(None);
-    let clock = std::time::Instant::now();
-    let progress = |_: usize, _: usize, records: &[experiment::Record]| {
-        if let (Some(r), Some(first)) = (&recorder, records.first()) {
-            let successes: Vec<(u32, bool)> = records
-                .iter()
-                .map(|x| (x.episode, x.label == Label::Success))
-                .collect();
-            if let Err(e) = r.log_trajectory(&first.curve, first.trajectory, &successes) {
-                *logging_failed.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
-            }
-        }
-        if let Some(first) = records.first() {
-            let ok = records.iter().filter(|r| r.label == Label::Success).count();
-            bar.set_message(format!(
-                "{} #{}: {ok}/{} successful",
-                first.curve,
-                first.trajectory,
-                records.len()
-            ));
-        }
-        bar.inc(1);
-    };
-    let records = match &args.distributed {
-        None => experiment::run(&curves, &settings, &progress)?,
-        Some(options) => enact_cosim::distributed::run(&curves, &settings, options, &progress)
-            .context("running the experiment on workers")?,
-    };
-    bar.finish_and_clear();
-    let wall = clock.elapsed().as_secs_f64();
-    let points = experiment::summarise(&curves, &records);
-    if let Some(r) = recorder {
-        if let Some(e) = logging_failed
-            .into_inner()
-            .unwrap_or_else(|p| p.into_inner())
-        {
-            return Err(e).context("recording to Rerun");
-        }
-        for c in &curves {
-            let mine: Vec<(u32, f64, f64)> = points
-                .iter()
-                .filter(|p| p.curve == c.id)
-                .map(|p| (p.episode, p.success, p.planning_ms))
-                .collect();
-            r.log_curve(&c.id, &mine)?;
-        }
-        r.finish().context("finishing the Rerun recording")?;
+/// `enact define`.
+#[derive(Args)]
+pub struct DefineArgs {
+    /// The definition.
+    pub definition: String,
+    /// The lexicon folder.
+    #[arg(long, default_value = "lexicon")]
+    pub lexicon: PathBuf,
+}
+
+/// `enact lexicon`.
+pub fn lexicon(command: &LexiconCommand) -> Result<()> {
+    match command {
+        LexiconCommand::List { lexicon } => list(lexicon),
     }
-    let write = |name: &str, text: &str| -> Result<()> {
-        let path = args.out.join(name);
-        crate::files::write_atomic(&path, text)
-    };
-    write("figure2.csv", &experiment::to_csv(&records))?;
-    write("figure2-curves.csv", &experiment::points_csv(&points))?;
-    let json = serde_json::json!({
-        "settings": settings,
-        "wall_seconds": wall,
-        "curves": curves,
-        "points": points,
-        "records": records,
-    });
-    write("figure2.json", &serde_json::to_string_pretty(&json)?)?;
-    let table = experiment::planning_table(&curves, &points);
-    write(
-        "planning-time.md",
-        &format!(
-            "Mean planning time per episode (s), {} trajectories, seed {}.\n\n{table}",
-            args.trajectories, args.seed
-        ),
-    )?;
-    enact_teach::figure::write(
-        &curves,
-        &points,
-        &args.out.join("figure2.png"),
-        &args.out.join("figure2.svg"),
-    )?;
-    for c in &curves {
-        let mine: Vec<_> = points.iter().filter(|p| p.curve == c.id).collect();
-        let curve: Vec<String> = mine.iter().map(|p| format!("{:.2}", p.success)).collect();
-        println!("{:<30} {}", c.id, curve.join(" "));
-    }
-    println!("{table}");
-    println!(
-        "{} trajectories in {wall:.1} s on {}; wrote figure2.csv, figure2-curves.csv, figure2.json, figure2.png, figure2.svg and planning-time.md in {}",
-        total,
-        match &args.distributed {
-            Some(d) if d.local_workers > 0 => format!("{} worker processes", d.local_workers),
-            Some(_) => "remote workers".to_string(),
-            None => format!("{} threads", settings.threads),
-        },
-        args.out.display()
-    );
-    Ok(())
 }

@@ -1,8 +1,10 @@
 //! `enact verb ...` and `enact recognize`: learn, show, check, compose and recognise verbs.
 
+use crate::args::EngineArgs;
 use crate::backend::{self, EngineChoice, VerbId, Verbs};
 use crate::files::{self, Located, TraceRecord};
 use anyhow::{anyhow, bail, Context, Result};
+use clap::{Args, Subcommand, ValueEnum};
 use enact_vfsm::recognize::{candidate_bindings, objects_of, track_ground, VerbTracking};
 use enact_vfsm::{
     Binding, Label, MatchMode, Outcome, Proposition, Recognition, Signature, StateKind,
@@ -452,4 +454,132 @@ pub fn recognize_cmd(
         }
     }
     Ok(())
+}
+
+/// `enact verb`.
+#[derive(Args)]
+pub struct VerbArgs {
+    #[command(subcommand)]
+    pub command: VerbCommand,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+#[derive(Subcommand)]
+pub enum VerbCommand {
+    /// Learn a verb from labelled traces (JSON Lines: {"label": ..., "states": [[...], ...]}).
+    Learn {
+        /// The traces, one JSON object per line.
+        traces: PathBuf,
+        /// The verb's signature, e.g. 'go(Robot,Target)'.
+        #[arg(long)]
+        signature: Option<String>,
+        /// Continue learning from an existing model instead of starting afresh.
+        #[arg(long)]
+        from: Option<PathBuf>,
+        /// How the tracker matches edges.
+        #[arg(long, value_enum)]
+        match_mode: Option<Mode>,
+        /// Where to save the model.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Print a model's states, edges and core paths.
+    Show {
+        /// The model.
+        model: PathBuf,
+        /// Print Graphviz DOT instead.
+        #[arg(long)]
+        dot: bool,
+    },
+    /// Track one trace; the last line is its outcome.
+    Check {
+        /// The model.
+        model: PathBuf,
+        /// The trace: {"states": [[...], ...]} in the verb's role names.
+        trace: PathBuf,
+        /// Print active states and the heuristic per step as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Define a verb from others: 'go-via(R,W,T) = go(R,W) then go(R,T)' (also `or`, `while`,
+    /// `and avoid`).
+    Compose {
+        /// The definition.
+        definition: String,
+        /// The models it uses.
+        #[arg(long = "with", required = true)]
+        with: Vec<PathBuf>,
+        /// Where to save the composed model.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Mode {
+    /// Follow every matching edge (the paper's definition).
+    All,
+    /// Follow only the most specific matching edges (the original implementation).
+    MostSpecific,
+}
+
+/// `enact verb`.
+pub fn run(args: &VerbArgs) -> Result<()> {
+    let engine = args.engine.choice();
+    match &args.command {
+        VerbCommand::Learn {
+            traces,
+            signature,
+            from,
+            match_mode,
+            output,
+        } => learn(
+            &engine,
+            traces,
+            signature.as_deref(),
+            from.as_deref(),
+            match_mode.map(|m| match m {
+                Mode::All => MatchMode::AllMatching,
+                Mode::MostSpecific => MatchMode::MostSpecific,
+            }),
+            output,
+        ),
+        VerbCommand::Show { model, dot } => show(&engine, model, *dot),
+        VerbCommand::Check { model, trace, json } => check(&engine, model, trace, *json),
+        VerbCommand::Compose {
+            definition,
+            with,
+            output,
+        } => compose_cmd(&engine, definition, with, output),
+    }
+}
+
+/// `enact recognize`.
+#[derive(Args)]
+pub struct RecognizeArgs {
+    /// A folder of verb models (*.json).
+    #[arg(long)]
+    pub models: PathBuf,
+    /// The trace: {"states": [["At(robot,goal)", ...], ...]}.
+    pub trace: PathBuf,
+    /// Bind roles to objects (`Robot=robot,Target=goal`) instead of trying every binding.
+    #[arg(long)]
+    pub bind: Option<String>,
+    /// Print every binding that completes or violates a verb, not only the best.
+    #[arg(long)]
+    pub all: bool,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+/// `enact recognize`.
+pub fn recognize(args: &RecognizeArgs) -> Result<()> {
+    recognize_cmd(
+        &args.engine.choice(),
+        &args.models,
+        &args.trace,
+        args.bind.as_deref(),
+        args.all,
+    )
 }

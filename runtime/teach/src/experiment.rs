@@ -149,6 +149,31 @@ pub struct Settings {
     pub engine: Engine,
 }
 
+/// The curves a run asks for: the comma-separated `ids` (of Figure 2 or the extra curves), else
+/// the quick set when `quick`, else every curve of Figure 2.
+pub fn select_curves(ids: Option<&str>, quick: bool) -> Result<Vec<Curve>, TeachError> {
+    let figure = figure2_curves();
+    match (ids, quick) {
+        (Some(list), _) => {
+            let mut all = figure;
+            all.extend(extra_curves());
+            list.split(',')
+                .map(|id| {
+                    all.iter()
+                        .find(|c| c.id == id.trim())
+                        .cloned()
+                        .ok_or_else(|| TeachError::UnknownCurve {
+                            id: id.trim().to_string(),
+                            known: all.iter().map(|c| c.id.clone()).collect(),
+                        })
+                })
+                .collect()
+        }
+        (None, true) => Ok(quick_curves()),
+        (None, false) => Ok(figure),
+    }
+}
+
 /// The seed of trajectory `i`.
 pub fn trajectory_seed(seed: u64, i: u32) -> u64 {
     seeds::TRAJECTORY.seed(seed, u64::from(i))

@@ -64,6 +64,14 @@ pub enum TeachError {
         /// What is wrong.
         reason: String,
     },
+    /// An experiment's curve that does not exist.
+    #[error("unknown curve `{id}`; the curves are: {}", known.join(", "))]
+    UnknownCurve {
+        /// The id asked for.
+        id: String,
+        /// Every curve's id.
+        known: Vec<String>,
+    },
     /// The request does not make sense (an unknown method, a verb in the wrong world).
     #[error("{0}")]
     Invalid(String),

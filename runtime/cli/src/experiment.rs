@@ -1,0 +1,204 @@
+//! `enact experiment`: the paper's experiments, with their figures and tables.
+
+use crate::args::RerunArgs;
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+use enact_teach::experiment::{self, Settings};
+
+use enact_vfsm::Label;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+
+#[derive(Subcommand)]
+pub enum ExperimentCommand {
+    /// Figure 2: learning curves of VFSM, ML and IRL (CSV, JSON, PNG, SVG, a planning-time table).
+    Figure2(Figure2Args),
+}
+
+/// `enact experiment figure2`.
+#[derive(Args)]
+pub struct Figure2Args {
+    /// Learning trajectories per curve.
+    #[arg(long, default_value_t = 15)]
+    pub trajectories: u32,
+    /// Output folder.
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    /// The run's seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Comma-separated curve ids (e.g. `go-2d-vfsm,go-3d-ml`; also `go-2d-irl-unpadded`,
+    /// `go-3d-irl-unpadded`); default: every curve of Figure 2.
+    #[arg(long)]
+    pub curves: Option<String>,
+    /// Only VFSM and ML on go (a quick look).
+    #[arg(long)]
+    pub quick: bool,
+    /// Episodes per trajectory (default: the size of the verb's scenario set).
+    #[arg(long)]
+    pub episodes: Option<u32>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// `native`: the ML and IRL baselines linked in (the default, for speed); `wasm`: as
+    /// their policy-learner components (the same results, tested).
+    #[arg(long, value_name = "native|wasm", default_value_t = enact_teach::Engine::Native)]
+    pub engine: enact_teach::Engine,
+    /// Run the trajectories on N local worker processes over zenoh (0: only workers that
+    /// join with `enact worker --connect`).
+    #[arg(long, value_name = "N")]
+    pub workers: Option<usize>,
+    /// Where workers connect (zenoh endpoint; loopback unless told otherwise).
+    #[arg(
+        long,
+        value_name = "tcp/HOST:PORT",
+        default_value = "tcp/127.0.0.1:7447"
+    )]
+    pub listen: String,
+    /// Accept only workers with these credentials (`user:password` lines).
+    #[arg(long, value_name = "FILE")]
+    pub users: Option<PathBuf>,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
+}
+
+/// `enact experiment`.
+pub fn run(command: &ExperimentCommand) -> Result<()> {
+    match command {
+        ExperimentCommand::Figure2(args) => figure2(args),
+    }
+}
+
+/// `enact experiment figure2`.
+pub fn figure2(args: &Figure2Args) -> Result<()> {
+    let distributed = match args.workers {
+        Some(n) => Some(enact_cosim::distributed::CoordinatorOptions {
+            listen: args.listen.clone(),
+            local_workers: n,
+            program: std::env::current_exe().context("cannot find the enact binary")?,
+            users: args.users.clone(),
+            idle_limit: std::time::Duration::from_secs(120),
+        }),
+        None => None,
+    };
+    let curves = experiment::select_curves(args.curves.as_deref(), args.quick)?;
+    let settings = Settings {
+        trajectories: args.trajectories,
+        seed: args.seed,
+        episodes: args.episodes,
+        threads: args
+            .threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        engine: args.engine,
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let total = curves.len() as u64 * u64::from(args.trajectories);
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} trajectories, {elapsed} ({eta} left) {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let recorder = match &args.rerun.sink()? {
+        Some(sink) => Some(
+            enact_viewer::Recorder::open(sink, "experiment", enact_viewer::Layout::Experiment)
+                .context("cannot start the Rerun recording")?,
+        ),
+        None => None,
+    };
+    let logging_failed = std::sync::Mutex::new(None);
+    let clock = std::time::Instant::now();
+    let progress = |_: usize, _: usize, records: &[experiment::Record]| {
+        if let (Some(r), Some(first)) = (&recorder, records.first()) {
+            let successes: Vec<(u32, bool)> = records
+                .iter()
+                .map(|x| (x.episode, x.label == Label::Success))
+                .collect();
+            if let Err(e) = r.log_trajectory(&first.curve, first.trajectory, &successes) {
+                *logging_failed.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+            }
+        }
+        if let Some(first) = records.first() {
+            let ok = records.iter().filter(|r| r.label == Label::Success).count();
+            bar.set_message(format!(
+                "{} #{}: {ok}/{} successful",
+                first.curve,
+                first.trajectory,
+                records.len()
+            ));
+        }
+        bar.inc(1);
+    };
+    let records = match &distributed {
+        None => experiment::run(&curves, &settings, &progress)?,
+        Some(options) => enact_cosim::distributed::run(&curves, &settings, options, &progress)
+            .context("running the experiment on workers")?,
+    };
+    bar.finish_and_clear();
+    let wall = clock.elapsed().as_secs_f64();
+    let points = experiment::summarise(&curves, &records);
+    if let Some(r) = recorder {
+        if let Some(e) = logging_failed
+            .into_inner()
+            .unwrap_or_else(|p| p.into_inner())
+        {
+            return Err(e).context("recording to Rerun");
+        }
+        for c in &curves {
+            let mine: Vec<(u32, f64, f64)> = points
+                .iter()
+                .filter(|p| p.curve == c.id)
+                .map(|p| (p.episode, p.success, p.planning_ms))
+                .collect();
+            r.log_curve(&c.id, &mine)?;
+        }
+        r.finish().context("finishing the Rerun recording")?;
+    }
+    let write = |name: &str, text: &str| -> Result<()> {
+        let path = args.out.join(name);
+        crate::files::write_atomic(&path, text)
+    };
+    write("figure2.csv", &experiment::to_csv(&records))?;
+    write("figure2-curves.csv", &experiment::points_csv(&points))?;
+    let json = serde_json::json!({
+        "settings": settings,
+        "wall_seconds": wall,
+        "curves": curves,
+        "points": points,
+        "records": records,
+    });
+    write("figure2.json", &serde_json::to_string_pretty(&json)?)?;
+    let table = experiment::planning_table(&curves, &points);
+    write(
+        "planning-time.md",
+        &format!(
+            "Mean planning time per episode (s), {} trajectories, seed {}.\n\n{table}",
+            args.trajectories, args.seed
+        ),
+    )?;
+    enact_teach::figure::write(
+        &curves,
+        &points,
+        &args.out.join("figure2.png"),
+        &args.out.join("figure2.svg"),
+    )?;
+    for c in &curves {
+        let mine: Vec<_> = points.iter().filter(|p| p.curve == c.id).collect();
+        let curve: Vec<String> = mine.iter().map(|p| format!("{:.2}", p.success)).collect();
+        println!("{:<30} {}", c.id, curve.join(" "));
+    }
+    println!("{table}");
+    println!(
+        "{} trajectories in {wall:.1} s on {}; wrote figure2.csv, figure2-curves.csv, figure2.json, figure2.png, figure2.svg and planning-time.md in {}",
+        total,
+        match &distributed {
+            Some(d) if d.local_workers > 0 => format!("{} worker processes", d.local_workers),
+            Some(_) => "remote workers".to_string(),
+            None => format!("{} threads", settings.threads),
+        },
+        args.out.display()
+    );
+    Ok(())
+}
