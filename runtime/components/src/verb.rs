@@ -25,8 +25,7 @@ impl ComponentVerb {
     /// Loads a saved verb model into a verb-learner component.
     pub fn load(mut learner: VerbLearner, saved: &str) -> Result<ComponentVerb, ExecError> {
         let verb = learner.load(saved).map_err(plugin)?;
-        let signature = Signature::parse(&learner.signature(verb).map_err(plugin)?)
-            .map_err(|e| ExecError::Binding(e.to_string()))?;
+        let signature = Signature::parse(&learner.signature(verb).map_err(plugin)?)?;
         Ok(ComponentVerb {
             signature,
             held: Mutex::new(Held {
@@ -44,8 +43,7 @@ impl ComponentVerb {
         let sets = states
             .iter()
             .map(|s| h.declarations.parse_state(s, &self.signature))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| ExecError::Binding(e.to_string()))?;
+            .collect::<Result<Vec<_>, _>>()?;
         drop(h);
         let mut h = self.declared()?;
         let verb = h.verb;

@@ -272,9 +272,9 @@ impl Combined {
     }
 
     fn get(&self, id: u32) -> Result<&Node, ExecError> {
-        self.nodes.get(id as usize).ok_or_else(|| {
-            ExecError::Binding(format!("node {id} is not held by the combined model"))
-        })
+        self.nodes
+            .get(id as usize)
+            .ok_or(ExecError::NodeNotHeld(id))
     }
 }
 
@@ -292,10 +292,10 @@ impl Mdp for Combined {
 
     fn step(&mut self, origin: u32, action: u32, seed: u64) -> Result<Transition<u32>, ExecError> {
         if action >= self.actions {
-            return Err(ExecError::Binding(format!(
-                "action {action} is not one of the {} actions",
-                self.actions
-            )));
+            return Err(ExecError::NoSuchAction {
+                action,
+                actions: self.actions,
+            });
         }
         let Combined {
             world,
@@ -306,9 +306,9 @@ impl Mdp for Combined {
             steps,
             ..
         } = self;
-        let from = nodes.get(origin as usize).ok_or_else(|| {
-            ExecError::Binding(format!("node {origin} is not held by the combined model"))
-        })?;
+        let from = nodes
+            .get(origin as usize)
+            .ok_or(ExecError::NodeNotHeld(origin))?;
         let key = step_key(&from.state, action, seed);
         let (state, fluents) = match steps.get(&key) {
             Some((origin_state, state, fluents)) if *origin_state == from.state => {

@@ -104,9 +104,7 @@ impl PlannerChoice {
                 }
                 Ok(PlannerChoice::Uct(config))
             }
-            other => Err(ExecError::Binding(format!(
-                "unknown planner `{other}` (astar or uct)"
-            ))),
+            other => Err(ExecError::UnknownPlanner(other.to_string())),
         }
     }
 }
@@ -292,22 +290,16 @@ pub fn execute_observed(
 ) -> Result<Execution, ExecError> {
     let vocabulary = env.vocabulary()?;
     if model.world.vocabulary()? != vocabulary {
-        return Err(ExecError::Binding(
-            "the planner's world model does not match the environment".into(),
-        ));
+        return Err(ExecError::ModelMismatch("world model"));
     }
     for o in &binding.objects {
         if !vocabulary.objects.iter().any(|(n, _)| n == o) {
-            return Err(ExecError::Binding(format!(
-                "the binding names `{o}`, which is not an object of the scenario"
-            )));
+            return Err(ExecError::UnknownObject(o.clone()));
         }
     }
     let fluents = relations.declare(&vocabulary)?;
     if model.relations.declare(&vocabulary)? != fluents {
-        return Err(ExecError::Binding(
-            "the planner's relations differ from the environment's".into(),
-        ));
+        return Err(ExecError::ModelMismatch("set of relations"));
     }
     let lifting = Arc::new(Lifting::new(&fluents, &vocabulary, verb.as_ref(), binding));
     let actions = vocabulary.actions.len() as u32;
@@ -365,9 +357,7 @@ pub fn execute_observed(
         )?;
         let observed = relations.extract(Some(&node.state), &state)?;
         if action >= actions {
-            return Err(ExecError::Binding(format!(
-                "the planner chose action {action}, which does not exist"
-            )));
+            return Err(ExecError::NoSuchAction { action, actions });
         }
         node = node.then(verb.as_ref(), &lifting, state, observed)?;
         tracing::debug!(step = t + 1, action = %vocabulary.actions[action as usize], outcome = %node.outcome, ?node.heuristic, "step");

@@ -36,9 +36,35 @@ pub enum ExecError {
     /// The world refused a state or an action.
     #[error(transparent)]
     World(#[from] enact_worlds::WorldError),
-    /// The verb model or its binding does not fit the scenario.
-    #[error("{0}")]
-    Binding(String),
+    /// The verb model refused a trace, a signature or a proposition.
+    #[error(transparent)]
+    Vfsm(#[from] enact_vfsm::VfsmError),
+    /// The binding names an object the scenario does not have.
+    #[error("the binding names `{0}`, which is not an object of the scenario")]
+    UnknownObject(String),
+    /// The planner's model of the world is not the environment's.
+    #[error("the planner's {0} differs from the environment's")]
+    ModelMismatch(&'static str),
+    /// A planner chose an action the world does not have.
+    #[error("the planner chose action {action}, which does not exist (the world has {actions})")]
+    NoSuchAction {
+        /// The action chosen.
+        action: u32,
+        /// How many the world has.
+        actions: u32,
+    },
+    /// A planner named a search node the combined model does not hold.
+    #[error("node {0} is not held by the combined model")]
+    NodeNotHeld(u32),
+    /// A planner that is not one of ours.
+    #[error("unknown planner `{0}` (astar or uct)")]
+    UnknownPlanner(String),
+    /// The native relations could not be computed.
+    #[error("relations: {0}")]
+    Relations(String),
+    /// Relations were extracted before they were declared.
+    #[error("relations used before `declare`")]
+    RelationsNotDeclared,
     /// A ground-truth definition is broken.
     #[error("ground truth: {0}")]
     GroundTruth(String),

@@ -51,7 +51,7 @@ pub struct NativeRelations {
 
 impl Relations for NativeRelations {
     fn declare(&mut self, vocabulary: &Vocabulary) -> Result<Vec<GroundFluent>, ExecError> {
-        let x = Extractor::new(vocabulary).map_err(ExecError::Binding)?;
+        let x = Extractor::new(vocabulary).map_err(ExecError::Relations)?;
         let fluents = x.fluents().to_vec();
         self.extractor = Some(x);
         Ok(fluents)
@@ -60,8 +60,8 @@ impl Relations for NativeRelations {
         let x = self
             .extractor
             .as_ref()
-            .ok_or_else(|| ExecError::Binding("relations used before `declare`".into()))?;
-        let indices = x.extract(previous, current).map_err(ExecError::Binding)?;
+            .ok_or(ExecError::RelationsNotDeclared)?;
+        let indices = x.extract(previous, current).map_err(ExecError::Relations)?;
         Ok(indices.into_iter().collect())
     }
 }

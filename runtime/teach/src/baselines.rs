@@ -228,9 +228,8 @@ impl Baseline {
                         vec![("pad".to_string(), "false".to_string())],
                     ),
                 };
-                let builtin = enact_builtin_plugins::builtin(name).ok_or_else(|| {
-                    TeachError::Invalid(format!("built-in plugin `{name}` is missing"))
-                })?;
+                let builtin = enact_builtin_plugins::builtin(name)
+                    .ok_or_else(|| TeachError::MissingBuiltin(name.to_string()))?;
                 let loaded = runtime()?
                     .load_bytes(builtin.name, builtin.wasm)
                     .map_err(enact_components::plugin)?;
@@ -349,10 +348,10 @@ impl Method for Baseline {
             let from = sims.get(last)?.1.clone();
             let sim = sims.sim(id)?;
             if action >= sim.actions {
-                return Err(TeachError::Invalid(format!(
-                    "the {} learner chose action {action}, which does not exist",
-                    self.kind.name()
-                )));
+                return Err(TeachError::NoSuchAction {
+                    learner: self.kind.name().to_string(),
+                    action,
+                });
             }
             let next = sim.step(&from, action, enact_worlds::step_seed(seed, u64::from(t)))?;
             execution.steps.push(sim.record(

@@ -95,9 +95,7 @@ pub fn parse_world(text: &str) -> Result<WorldKind, TeachError> {
     match text {
         "2d" => Ok(WorldKind::TwoD),
         "3d" => Ok(WorldKind::ThreeD),
-        other => Err(TeachError::Invalid(format!(
-            "unknown world `{other}` (2d or 3d)"
-        ))),
+        other => Err(TeachError::UnknownWorld(other.to_string())),
     }
 }
 

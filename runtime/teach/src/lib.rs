@@ -72,6 +72,34 @@ pub enum TeachError {
         /// Every curve's id.
         known: Vec<String>,
     },
+    /// The plugin runtime could not start (shared by every use in the process).
+    #[error("cannot start the plugin runtime: {0}")]
+    Runtime(#[source] std::sync::Arc<enact_host::HostError>),
+    /// A built-in plugin this binary should embed is not there.
+    #[error("built-in plugin `{0}` is missing")]
+    MissingBuiltin(String),
+    /// A world name that is not one of ours.
+    #[error("unknown world `{0}` (2d or 3d)")]
+    UnknownWorld(String),
+    /// A teaching method that is not one of ours.
+    #[error("unknown method `{0}` (vfsm, ml, irl or irl-unpadded)")]
+    UnknownMethod(String),
+    /// A demonstration names an action the world does not have.
+    #[error("unknown action `{action}`; the actions are: {}", known.join(", "))]
+    UnknownAction {
+        /// The action named.
+        action: String,
+        /// The world's actions.
+        known: Vec<String>,
+    },
+    /// A learner chose an action the world does not have.
+    #[error("the {learner} learner chose action {action}, which does not exist")]
+    NoSuchAction {
+        /// The learner.
+        learner: String,
+        /// The action chosen.
+        action: u32,
+    },
     /// The request does not make sense (an unknown method, a verb in the wrong world).
     #[error("{0}")]
     Invalid(String),

@@ -48,9 +48,7 @@ impl MethodKind {
             "ml" => Ok(MethodKind::Ml),
             "irl" => Ok(MethodKind::Irl),
             "irl-unpadded" => Ok(MethodKind::IrlUnpadded),
-            other => Err(TeachError::Invalid(format!(
-                "unknown method `{other}` (vfsm, ml, irl or irl-unpadded)"
-            ))),
+            other => Err(TeachError::UnknownMethod(other.to_string())),
         }
     }
 }
@@ -58,12 +56,12 @@ impl MethodKind {
 /// The process's one plugin runtime, shared by every component learner (the VFSM's and the
 /// baselines').
 pub(crate) fn runtime() -> Result<&'static enact_host::Runtime, TeachError> {
-    static RUNTIME: std::sync::OnceLock<Result<enact_host::Runtime, String>> =
-        std::sync::OnceLock::new();
+    type Shared = Result<enact_host::Runtime, std::sync::Arc<enact_host::HostError>>;
+    static RUNTIME: std::sync::OnceLock<Shared> = std::sync::OnceLock::new();
     RUNTIME
-        .get_or_init(|| enact_host::Runtime::new().map_err(|e| e.to_string()))
+        .get_or_init(|| enact_host::Runtime::new().map_err(std::sync::Arc::new))
         .as_ref()
-        .map_err(|e| TeachError::Invalid(format!("cannot start the plugin runtime: {e}")))
+        .map_err(|e| TeachError::Runtime(e.clone()))
 }
 
 /// One labelled trace and where it came from.
@@ -162,9 +160,8 @@ pub struct ComponentVfsm {
 impl ComponentVfsm {
     /// Loads a model (empty or from the lexicon) into a fresh verb-learner component.
     pub fn new(world: WorldKind, model: &VerbModel) -> Result<ComponentVfsm, TeachError> {
-        let builtin = enact_builtin_plugins::builtin("vfsm-learner").ok_or_else(|| {
-            TeachError::Invalid("built-in plugin `vfsm-learner` is missing".into())
-        })?;
+        let builtin = enact_builtin_plugins::builtin("vfsm-learner")
+            .ok_or_else(|| TeachError::MissingBuiltin("vfsm-learner".into()))?;
         let loaded = runtime()?
             .load_bytes(builtin.name, builtin.wasm)
             .map_err(enact_components::plugin)?;

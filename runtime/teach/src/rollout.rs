@@ -233,11 +233,9 @@ pub fn play_actions(
             .actions
             .iter()
             .position(|x| x == a)
-            .ok_or_else(|| {
-                TeachError::Invalid(format!(
-                    "unknown action `{a}`; the actions are: {}",
-                    sim.vocabulary.actions.join(", ")
-                ))
+            .ok_or_else(|| TeachError::UnknownAction {
+                action: a.to_string(),
+                known: sim.vocabulary.actions.clone(),
             })?;
         ids.push(id as u32);
     }
