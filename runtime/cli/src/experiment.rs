@@ -13,6 +13,27 @@ use std::path::PathBuf;
 pub enum ExperimentCommand {
     /// Figure 2: learning curves of VFSM, ML and IRL (CSV, JSON, PNG, SVG, a planning-time table).
     Figure2(Figure2Args),
+    /// How often the teacher's demonstrations succeed: per verb and scenario, the fraction of
+    /// episode seeds whose demonstration the ground truth labels `success` (a Markdown table).
+    Demonstrations(DemonstrationsArgs),
+}
+
+/// `enact experiment demonstrations`.
+#[derive(Args)]
+pub struct DemonstrationsArgs {
+    /// Verbs as VERB-WORLD, comma-separated (e.g. `go-2d,deliver-3d`); default: every verb with
+    /// a built-in scenario set.
+    #[arg(long)]
+    pub verbs: Option<String>,
+    /// Episode seeds per scenario.
+    #[arg(long, default_value_t = 5)]
+    pub episodes: u32,
+    /// The teaching run's seed (the episode seeds are drawn from it).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 /// `enact experiment figure2`.
@@ -66,7 +87,77 @@ pub struct Figure2Args {
 pub fn run(command: &ExperimentCommand) -> Result<()> {
     match command {
         ExperimentCommand::Figure2(args) => figure2(args),
+        ExperimentCommand::Demonstrations(args) => demonstrations(args),
     }
+}
+
+/// `enact experiment demonstrations`.
+pub fn demonstrations(args: &DemonstrationsArgs) -> Result<()> {
+    use enact_teach::teacher::{self, Teacher, DEMONSTRATION_ATTEMPTS};
+    let verbs: Vec<(enact_worlds::WorldKind, String)> = match &args.verbs {
+        None => teacher::demonstrable()?,
+        Some(list) => list
+            .split(',')
+            .map(|v| {
+                let v = v.trim();
+                let (name, world) = v
+                    .rsplit_once('-')
+                    .ok_or_else(|| anyhow::anyhow!("`{v}` is not VERB-WORLD (e.g. go-2d)"))?;
+                Ok((enact_teach::lexicon::parse_world(world)?, name.to_string()))
+            })
+            .collect::<Result<_>>()?,
+    };
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    println!(
+        "Demonstrations the ground truth labels `success`, {} episode seeds per scenario (run \
+         seed {}), at most {DEMONSTRATION_ATTEMPTS} attempts each.\n",
+        args.episodes, args.seed
+    );
+    println!("| verb | world | scenario | succeeded | first attempt | attempts |");
+    println!("|---|---|---|---|---|---|");
+    for (world, verb) in verbs {
+        let teacher = Teacher::builtin(world, &verb)?;
+        let tasks = enact_teach::scenarios::builtin(world, &verb)?;
+        let rows = teacher::survey(&teacher, &tasks, args.seed, args.episodes, threads)
+            .with_context(|| format!("demonstrating {verb} in the {} world", world_name(world)))?;
+        let mut total = (0, 0, 0, 0);
+        for r in &rows {
+            println!(
+                "| {verb} | {} | {} | {}/{} | {}/{} | {} |",
+                world_name(world),
+                r.scenario,
+                r.succeeded,
+                r.asked,
+                r.first_attempt,
+                r.asked,
+                r.attempts
+            );
+            total = (
+                total.0 + r.succeeded,
+                total.1 + r.asked,
+                total.2 + r.first_attempt,
+                total.3 + r.attempts,
+            );
+        }
+        println!(
+            "| **{verb}** | {} | all | **{}/{} ({:.0}%)** | {}/{} ({:.0}%) | {} |",
+            world_name(world),
+            total.0,
+            total.1,
+            100.0 * f64::from(total.0) / f64::from(total.1.max(1)),
+            total.2,
+            total.1,
+            100.0 * f64::from(total.2) / f64::from(total.1.max(1)),
+            total.3
+        );
+    }
+    Ok(())
+}
+
+fn world_name(world: enact_worlds::WorldKind) -> &'static str {
+    enact_worlds::world_name(world)
 }
 
 /// `enact experiment figure2`.

@@ -84,10 +84,10 @@ fn exercise(loaded: &Loaded, kind: Kind, config: &[(String, String)]) -> Result<
         }
         Kind::VerbLearner => {
             let mut l = VerbLearner::new(loaded, Sandbox::default(), config.to_vec())?;
-            let v = l.create("go(Robot,Target)")?;
+            let v = l.create("probe(A,B)")?;
             let s = l.summary(v)?;
             Ok(format!(
-                "created verb go(Robot,Target): machine of {} state(s)",
+                "created the sample verb probe(A,B): machine of {} state(s)",
                 s.states
             ))
         }

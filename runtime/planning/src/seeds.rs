@@ -74,8 +74,15 @@ pub const SCENARIO_ORDER: Stream = Stream {
     salt: 0x0DE7,
 };
 
+/// The teacher's further attempts at a demonstration, after its first (with the episode's seed)
+/// failed.
+pub const DEMONSTRATION_RETRY: Stream = Stream {
+    name: "demonstration retry",
+    salt: 0xDE40_0A77,
+};
+
 /// Every stream.
-pub const STREAMS: [Stream; 8] = [
+pub const STREAMS: [Stream; 9] = [
     SEARCH,
     BASELINE_STEP_NOISE,
     IRL_IDLE_ROLLOUT,
@@ -84,6 +91,7 @@ pub const STREAMS: [Stream; 8] = [
     DEFINED_VERB_EPISODES,
     EPISODE,
     SCENARIO_ORDER,
+    DEMONSTRATION_RETRY,
 ];
 
 #[cfg(test)]

@@ -68,10 +68,18 @@ impl Judge for &Teacher {
         seed: u64,
         _label: Label,
     ) -> Result<Option<Demonstration>, TeachError> {
-        let (execution, label) = Teacher::demonstrate(self, task, seed)?;
+        let demo = Teacher::demonstrate(self, task, seed)?;
+        if demo.label != Label::Success {
+            tracing::warn!(
+                verb = %self.truth().signature().name,
+                scenario = %task.name,
+                attempts = demo.attempts,
+                "the teacher could not demonstrate; nothing is learned from its attempt"
+            );
+        }
         Ok(Some(Demonstration {
-            execution,
-            label,
+            execution: demo.execution,
+            label: demo.label,
             source: EpisodeSource::Demonstration,
         }))
     }

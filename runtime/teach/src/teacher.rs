@@ -10,6 +10,7 @@ use enact_exec::{
     PlannerModel, Planning, VerbMachine,
 };
 
+use enact_planning::seeds;
 use enact_vfsm::{Label, VerbModel};
 use enact_worlds::WorldKind;
 use std::sync::Arc;
@@ -84,15 +85,148 @@ impl Teacher {
         Ok(self.truth.outcome(&trace))
     }
 
-    /// A demonstration in the same scenario and with the same seed as the agent's attempt:
-    /// the world's planner searching against the ground truth. Its label is the teacher's own
-    /// (a demonstration can fail where the planner does; the protocol then learns nothing
-    /// from it).
-    pub fn demonstrate(&self, task: &Task, seed: u64) -> Result<(Execution, Label), TeachError> {
+    /// A demonstration in the same scenario as the agent's attempt: the world's planner
+    /// searching against the ground truth, first with the episode's seed and the paper's budget,
+    /// then (after a trace the ground truth does not label `success`) with fresh seeds and twice
+    /// the budget each time, up to [`DEMONSTRATION_ATTEMPTS`] attempts. It returns the first
+    /// successful attempt, or the last failed one (the protocol learns nothing from a failed
+    /// demonstration, and the survey reports it).
+    pub fn demonstrate(&self, task: &Task, seed: u64) -> Result<Demonstration, TeachError> {
         let truth: Arc<dyn VerbMachine> = self.truth.clone();
-        let planner = planner_for(self.world, &self.truth.signature().name);
-        let demo = execute_native(task, truth, planner, seed)?;
-        let label = self.label(&demo.trace().states)?;
-        Ok((demo, label))
+        let base = planner_for(self.world, &self.truth.signature().name);
+        let mut attempt = 0;
+        loop {
+            let (planner, attempt_seed) = if attempt == 0 {
+                (base, seed)
+            } else {
+                (
+                    with_budget_times(base, 1 << attempt),
+                    seeds::DEMONSTRATION_RETRY.seed(seed, u64::from(attempt)),
+                )
+            };
+            let execution = execute_native(task, truth.clone(), planner, attempt_seed)?;
+            let label = self.label(&execution.trace().states)?;
+            attempt += 1;
+            if label == Label::Success || attempt == DEMONSTRATION_ATTEMPTS {
+                return Ok(Demonstration {
+                    execution,
+                    label,
+                    attempts: attempt,
+                });
+            }
+        }
     }
+}
+
+/// How many times the teacher tries to demonstrate before it gives up on a scenario.
+pub const DEMONSTRATION_ATTEMPTS: u32 = 4;
+
+/// The teacher's demonstration of a verb in one scenario.
+pub struct Demonstration {
+    /// The execution shown.
+    pub execution: Execution,
+    /// Its label under the ground truth (`success` unless every attempt failed).
+    pub label: Label,
+    /// The attempts it took (1: the first).
+    pub attempts: u32,
+}
+
+/// The planner with `factor` times its search budget (UCT's simulations, A*'s expansions).
+fn with_budget_times(planner: PlannerChoice, factor: u32) -> PlannerChoice {
+    match planner {
+        PlannerChoice::Uct(c) => PlannerChoice::Uct(enact_planning::UctConfig {
+            iterations: c.iterations.saturating_mul(factor),
+            ..c
+        }),
+        PlannerChoice::Astar(c) => PlannerChoice::Astar(enact_planning::AstarConfig {
+            max_expansions: c.max_expansions.saturating_mul(u64::from(factor)),
+            ..c
+        }),
+    }
+}
+
+/// What the survey of the teacher's demonstrations found in one scenario.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SurveyRow {
+    /// The verb's name.
+    pub verb: String,
+    /// The scenario.
+    pub scenario: String,
+    /// Demonstrations asked for (one per episode seed).
+    pub asked: u32,
+    /// Those whose first attempt succeeded.
+    pub first_attempt: u32,
+    /// Those that succeeded within [`DEMONSTRATION_ATTEMPTS`] attempts.
+    pub succeeded: u32,
+    /// Attempts made in all.
+    pub attempts: u32,
+}
+
+/// Asks the teacher for a demonstration in every task with each of the first `episodes`
+/// episode seeds of the teaching run seeded `seed`, on `threads` threads.
+pub fn survey(
+    teacher: &Teacher,
+    tasks: &[Task],
+    seed: u64,
+    episodes: u32,
+    threads: usize,
+) -> Result<Vec<SurveyRow>, TeachError> {
+    let verb = teacher.truth.signature().name.clone();
+    let jobs: Vec<(usize, u32)> = (0..tasks.len())
+        .flat_map(|t| (0..episodes).map(move |k| (t, k)))
+        .collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..threads.max(1) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(&(t, k)) = jobs.get(i) else { break };
+                let outcome =
+                    teacher.demonstrate(&tasks[t], crate::protocol::episode_seed(seed, k));
+                results
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .push((t, outcome));
+            });
+        }
+    });
+    let mut rows: Vec<SurveyRow> = tasks
+        .iter()
+        .map(|task| SurveyRow {
+            verb: verb.clone(),
+            scenario: task.name.clone(),
+            asked: 0,
+            first_attempt: 0,
+            succeeded: 0,
+            attempts: 0,
+        })
+        .collect();
+    for (t, outcome) in results.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        let demo = outcome?;
+        let row = &mut rows[t];
+        row.asked += 1;
+        row.attempts += demo.attempts;
+        if demo.label == Label::Success {
+            row.succeeded += 1;
+            if demo.attempts == 1 {
+                row.first_attempt += 1;
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// Every verb the teacher can be asked to demonstrate: a ground truth with a built-in scenario
+/// set, per world.
+pub fn demonstrable() -> Result<Vec<(WorldKind, String)>, TeachError> {
+    let mut out = Vec::new();
+    for world in [WorldKind::TwoD, WorldKind::ThreeD] {
+        for name in ground_truth::names(world)? {
+            if crate::scenarios::builtin(world, &name).is_ok() {
+                out.push((world, name));
+            }
+        }
+    }
+    Ok(out)
 }

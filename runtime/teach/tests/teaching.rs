@@ -141,7 +141,8 @@ fn ml_prefers_traces_like_its_positives() {
 fn baselines_learn_from_demonstrations_and_act() {
     let tasks = scenarios::builtin(WorldKind::ThreeD, "go").unwrap();
     let teacher = Teacher::builtin(WorldKind::ThreeD, "go").unwrap();
-    let (demo, label) = teacher.demonstrate(&tasks[0], 0).unwrap();
+    let shown = teacher.demonstrate(&tasks[0], 0).unwrap();
+    let (demo, label) = (shown.execution, shown.label);
     assert_eq!(label, Label::Success);
     let signature = teacher.truth().signature().clone();
     let end = demo.steps.last().map(|s| s.state.clone());
