@@ -412,3 +412,32 @@ fn teaching_through_the_verb_learner_component_matches_native() {
         std::fs::remove_dir_all(&wasm).unwrap();
     }
 }
+
+#[test]
+fn the_demonstration_survey_reports_every_scenario() {
+    let text = ok(enact(&[
+        "experiment",
+        "demonstrations",
+        "--verbs",
+        "go-via-2d,deliver-3d",
+        "--episodes",
+        "2",
+    ]));
+    for n in 1..=6 {
+        assert!(
+            text.contains(&format!("| go-via | 2d | go-via/0{n} | 2/2 |")),
+            "{text}"
+        );
+    }
+    assert!(
+        text.contains("| **go-via** | 2d | all | **12/12 (100%)** |"),
+        "{text}"
+    );
+    assert!(
+        text.contains("| **deliver** | 3d | all | **12/12 (100%)** |"),
+        "{text}"
+    );
+    let bad = enact(&["experiment", "demonstrations", "--verbs", "go"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("`go` is not VERB-WORLD"));
+}

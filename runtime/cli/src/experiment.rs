@@ -112,7 +112,8 @@ pub fn demonstrations(args: &DemonstrationsArgs) -> Result<()> {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     println!(
         "Demonstrations the ground truth labels `success`, {} episode seeds per scenario (run \
-         seed {}), at most {DEMONSTRATION_ATTEMPTS} attempts each.\n",
+         seed {}): the verb's script first where it has one, then at most \
+         {DEMONSTRATION_ATTEMPTS} planned attempts.\n",
         args.episodes, args.seed
     );
     println!("| verb | world | scenario | succeeded | first attempt | attempts |");

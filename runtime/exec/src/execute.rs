@@ -116,6 +116,16 @@ pub enum Planning<'a> {
     Native(PlannerChoice),
     /// A planner component.
     Component(&'a mut dyn PlannerComponent),
+    /// A controller that picks each action from the world's true state, without a search (the
+    /// teacher's scripted demonstrations).
+    Controller(&'a mut dyn Controller),
+}
+
+/// A policy that picks each action itself from the world's true state: no model, no search.
+/// The teacher demonstrates with one where a script of the verb exists.
+pub trait Controller {
+    /// The action at step `t` (0-based) in `state`.
+    fn act(&mut self, state: &[f64], t: u32) -> Result<u32, ExecError>;
 }
 
 /// An execution's settings.
@@ -249,6 +259,11 @@ pub fn plan_step(
             }
         }
         Planning::Component(p) => p.recommend(search_seed, remaining)?,
+        Planning::Controller(c) => Plan {
+            actions: vec![c.act(&node.state, t)?],
+            expanded: 0,
+            reaches_goal: false,
+        },
     })
 }
 

@@ -57,6 +57,10 @@ struct Entry {
     /// UCT's discount for this verb (2D world).
     #[serde(default)]
     uct_gamma: Option<f64>,
+    /// The teacher's script: the roles the agent approaches in turn, facing each until it
+    /// touches it.
+    #[serde(default)]
+    demonstration: Option<Vec<String>>,
 }
 
 /// The ground-truth table, parsed once per process: the planner choice and every teacher read
@@ -93,6 +97,19 @@ pub fn uct_gamma(world: WorldKind, verb: &str) -> Result<Option<f64>, ExecError>
                 && Signature::parse(&e.signature).is_ok_and(|s| s.name == verb)
         })
         .and_then(|e| e.uct_gamma))
+}
+
+/// The teacher's script for `verb` in `world` when `worlds/verbs/verbs.toml` gives one: the
+/// roles the agent approaches in turn, facing each until it touches it.
+pub fn demonstration(world: WorldKind, verb: &str) -> Result<Option<Vec<String>>, ExecError> {
+    Ok(index()?
+        .verb
+        .iter()
+        .find(|e| {
+            e.world == world_key(world)
+                && Signature::parse(&e.signature).is_ok_and(|s| s.name == verb)
+        })
+        .and_then(|e| e.demonstration.clone()))
 }
 
 /// The ground truth of `verb` in `world`.

@@ -19,8 +19,8 @@ pub use combined::Combined;
 pub use combined::SharedCombined;
 pub use engine::Engine;
 pub use execute::{
-    execute, execute_observed, plan_step, ExecConfig, Execution, PlannerChoice, PlannerComponent,
-    PlannerModel, PlannerRequest, Planning, StepRecord, HORIZON,
+    execute, execute_observed, plan_step, Controller, ExecConfig, Execution, PlannerChoice,
+    PlannerComponent, PlannerModel, PlannerRequest, Planning, StepRecord, HORIZON,
 };
 pub use sim::{intern, NativeRelations, NativeWorld, Relations, WorldSim};
 pub use verb::VerbMachine;

@@ -20,6 +20,7 @@ pub mod method;
 pub mod protocol;
 pub mod rollout;
 pub mod scenarios;
+pub mod script;
 pub mod session;
 pub mod teacher;
 

@@ -4,6 +4,7 @@
 //! The learner never sees the ground truth, only the labelled traces the teacher hands over.
 
 use crate::scenarios::Task;
+use crate::script::Approach;
 use crate::TeachError;
 use enact_exec::{
     execute, ground_truth, ExecConfig, Execution, NativeRelations, NativeWorld, PlannerChoice,
@@ -31,6 +32,16 @@ pub fn execute_native(
     planner: PlannerChoice,
     seed: u64,
 ) -> Result<Execution, TeachError> {
+    execute_with(task, verb, &mut Planning::Native(planner), seed)
+}
+
+/// Executes a verb machine natively in a task, choosing actions with `planning`.
+pub fn execute_with(
+    task: &Task,
+    verb: Arc<dyn VerbMachine>,
+    planning: &mut Planning<'_>,
+    seed: u64,
+) -> Result<Execution, TeachError> {
     let binding = task.binding(verb.signature())?;
     let world = || NativeWorld {
         scenario: task.scenario.clone(),
@@ -49,7 +60,7 @@ pub fn execute_native(
             horizon: HORIZON,
             seed,
         },
-        &mut Planning::Native(planner),
+        planning,
     )?)
 }
 
@@ -85,29 +96,55 @@ impl Teacher {
         Ok(self.truth.outcome(&trace))
     }
 
-    /// A demonstration in the same scenario as the agent's attempt: the world's planner
-    /// searching against the ground truth, first with the episode's seed and the paper's budget,
-    /// then (after a trace the ground truth does not label `success`) with fresh seeds and twice
-    /// the budget each time, up to [`DEMONSTRATION_ATTEMPTS`] attempts. It returns the first
-    /// successful attempt, or the last failed one (the protocol learns nothing from a failed
-    /// demonstration, and the survey reports it).
+    /// A demonstration in the same scenario as the agent's attempt. Where the verb has a script
+    /// (`demonstration` in `worlds/verbs/verbs.toml`), the teacher first acts it out
+    /// ([`Approach`]), as the authors replayed their scripted action lists. Then, or without a
+    /// script, the world's planner searches against the ground truth: with the episode's seed
+    /// and the paper's budget, then with fresh seeds and twice the budget each time, up to
+    /// [`DEMONSTRATION_ATTEMPTS`] planned attempts. Every attempt is checked against the ground
+    /// truth; the first labelled `success` is returned, else the last failure (the protocol
+    /// learns nothing from a failed demonstration, and the survey reports it).
     pub fn demonstrate(&self, task: &Task, seed: u64) -> Result<Demonstration, TeachError> {
         let truth: Arc<dyn VerbMachine> = self.truth.clone();
-        let base = planner_for(self.world, &self.truth.signature().name);
+        let name = &self.truth.signature().name;
         let mut attempt = 0;
+        // The verb's script first, where it has one (the authors' way).
+        if let Some(script) = ground_truth::demonstration(self.world, name)? {
+            if let Some(mut controller) =
+                Approach::new(task, self.truth.signature(), &script, seed)?
+            {
+                let execution = execute_with(
+                    task,
+                    truth.clone(),
+                    &mut Planning::Controller(&mut controller),
+                    seed,
+                )?;
+                let label = self.label(&execution.trace().states)?;
+                attempt += 1;
+                if label == Label::Success {
+                    return Ok(Demonstration {
+                        execution,
+                        label,
+                        attempts: attempt,
+                    });
+                }
+            }
+        }
+        let base = planner_for(self.world, name);
+        let first_planned = attempt;
         loop {
-            let (planner, attempt_seed) = if attempt == 0 {
+            let (planner, attempt_seed) = if attempt == first_planned {
                 (base, seed)
             } else {
                 (
-                    with_budget_times(base, 1 << attempt),
+                    with_budget_times(base, 1 << (attempt - first_planned)),
                     seeds::DEMONSTRATION_RETRY.seed(seed, u64::from(attempt)),
                 )
             };
             let execution = execute_native(task, truth.clone(), planner, attempt_seed)?;
             let label = self.label(&execution.trace().states)?;
             attempt += 1;
-            if label == Label::Success || attempt == DEMONSTRATION_ATTEMPTS {
+            if label == Label::Success || attempt >= DEMONSTRATION_ATTEMPTS + first_planned {
                 return Ok(Demonstration {
                     execution,
                     label,
@@ -118,7 +155,8 @@ impl Teacher {
     }
 }
 
-/// How many times the teacher tries to demonstrate before it gives up on a scenario.
+/// How many times the teacher plans a demonstration (after its script, where the verb has one)
+/// before it gives up on a scenario.
 pub const DEMONSTRATION_ATTEMPTS: u32 = 4;
 
 /// The teacher's demonstration of a verb in one scenario.
