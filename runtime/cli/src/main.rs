@@ -117,7 +117,8 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // A plugin's or a peer's words may be in the message: shown, never obeyed.
+            eprintln!("error: {}", enact_host::text::printable(&format!("{e:#}")));
             // Bad input of any kind exits 2, as clap does for bad arguments.
             ExitCode::from(2)
         }

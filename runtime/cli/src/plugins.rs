@@ -104,7 +104,9 @@ pub fn check(path: &Path, config: &[(String, String)]) -> Result<()> {
         return Err(loaded.no_kind_error().into());
     }
     for &kind in loaded.kinds() {
+        // The detail holds names the plugin chose (its fluents' predicates).
         let detail = exercise(&loaded, kind, config)?;
+        let detail = enact_host::text::printable(&detail);
         println!(
             "{}: a {kind} plugin ({}); {detail}",
             loaded.name(),

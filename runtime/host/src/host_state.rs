@@ -10,7 +10,6 @@ use crate::error::HostError;
 use crate::sandbox::{FrozenClock, Limiter, NetworkGrant, Sandbox, STDERR_CAPACITY};
 use crate::simulator::Simulate;
 use std::net::SocketAddr;
-use wasmtime_wasi::p2::pipe::MemoryOutputPipe;
 use wasmtime_wasi::sockets::SocketAddrUse;
 use wasmtime_wasi::{FsPerms, ResourceTable, WasiCtx, WasiCtxBuilder, WasiCtxView, WasiView};
 
@@ -20,7 +19,7 @@ pub struct HostState {
     wasi: WasiCtx,
     table: ResourceTable,
     pub(crate) limiter: Limiter,
-    pub(crate) stderr: MemoryOutputPipe,
+    pub(crate) stderr: StderrTail,
     pub(crate) combined: Option<Box<dyn CombinedModel>>,
     pub(crate) simulator: Option<Box<dyn Simulate>>,
 }
@@ -34,14 +33,24 @@ impl WasiView for HostState {
     }
 }
 
+/// Keeps the `insecure` WASI generator's draws apart from the `random` one's.
+const INSECURE_SALT: u64 = 0x1A5E_C0DE;
+
 impl HostState {
     /// A fresh state for one instance of `plugin` under `sandbox`.
     pub(crate) fn new(plugin: &str, sandbox: &Sandbox) -> Result<HostState, HostError> {
-        let stderr = MemoryOutputPipe::new(STDERR_CAPACITY);
+        let stderr = StderrTail::default();
         let mut b = WasiCtxBuilder::new();
         b.stderr(stderr.clone());
         for (k, v) in &sandbox.grants.env {
             b.env(k, v);
+        }
+        if !sandbox.grants.entropy {
+            use rand::SeedableRng;
+            let seed = sandbox.random_seed;
+            b.secure_random(rand::rngs::StdRng::seed_from_u64(seed))
+                .insecure_random(rand::rngs::StdRng::seed_from_u64(seed ^ INSECURE_SALT))
+                .insecure_random_seed(u128::from(seed) << 64 | u128::from(seed ^ INSECURE_SALT));
         }
         if !sandbox.grants.clock {
             b.wall_clock(FrozenClock).monotonic_clock(FrozenClock);
@@ -94,7 +103,7 @@ impl HostState {
         let bytes = self.stderr.contents();
         let text = String::from_utf8_lossy(&bytes);
         let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
-        lines[lines.len().saturating_sub(5)..].join(" | ")
+        crate::text::printable(&lines[lines.len().saturating_sub(5)..].join(" | ")).into_owned()
     }
 }
 
@@ -178,5 +187,83 @@ impl simulator::Host for HostState {
     fn release(&mut self, moments: Vec<Moment>) -> wasmtime::Result<()> {
         self.simulator()?.release(moments);
         Ok(())
+    }
+}
+
+/// A plugin's stderr: the last [`STDERR_CAPACITY`] bytes, however much it writes. A plugin that
+/// writes more is never stopped for it (a full pipe would trap it); the oldest bytes go.
+#[derive(Clone, Default)]
+pub(crate) struct StderrTail(std::sync::Arc<std::sync::Mutex<std::collections::VecDeque<u8>>>);
+
+impl StderrTail {
+    fn push(&self, bytes: &[u8]) {
+        let mut kept = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        let skip = bytes.len().saturating_sub(STDERR_CAPACITY);
+        kept.extend(&bytes[skip..]);
+        let excess = kept.len().saturating_sub(STDERR_CAPACITY);
+        kept.drain(..excess);
+    }
+
+    /// What is kept, oldest first.
+    pub(crate) fn contents(&self) -> Vec<u8> {
+        let kept = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        kept.iter().copied().collect()
+    }
+}
+
+impl wasmtime_wasi::cli::IsTerminal for StderrTail {
+    fn is_terminal(&self) -> bool {
+        false
+    }
+}
+
+impl wasmtime_wasi::cli::StdoutStream for StderrTail {
+    fn p2_stream(&self) -> Box<dyn wasmtime_wasi::p2::OutputStream> {
+        Box::new(self.clone())
+    }
+    fn async_stream(&self) -> Box<dyn tokio::io::AsyncWrite + Send + Sync> {
+        Box::new(self.clone())
+    }
+}
+
+#[async_trait::async_trait]
+impl wasmtime_wasi::p2::Pollable for StderrTail {
+    async fn ready(&mut self) {}
+}
+
+impl wasmtime_wasi::p2::OutputStream for StderrTail {
+    fn write(&mut self, bytes: bytes::Bytes) -> wasmtime_wasi::p2::StreamResult<()> {
+        self.push(&bytes);
+        Ok(())
+    }
+    fn flush(&mut self) -> wasmtime_wasi::p2::StreamResult<()> {
+        Ok(())
+    }
+    fn check_write(&mut self) -> wasmtime_wasi::p2::StreamResult<usize> {
+        // Always room: whatever is written, the tail is kept.
+        Ok(STDERR_CAPACITY)
+    }
+}
+
+impl tokio::io::AsyncWrite for StderrTail {
+    fn poll_write(
+        self: std::pin::Pin<&mut Self>,
+        _: &mut std::task::Context<'_>,
+        buf: &[u8],
+    ) -> std::task::Poll<std::io::Result<usize>> {
+        self.push(buf);
+        std::task::Poll::Ready(Ok(buf.len()))
+    }
+    fn poll_flush(
+        self: std::pin::Pin<&mut Self>,
+        _: &mut std::task::Context<'_>,
+    ) -> std::task::Poll<std::io::Result<()>> {
+        std::task::Poll::Ready(Ok(()))
+    }
+    fn poll_shutdown(
+        self: std::pin::Pin<&mut Self>,
+        _: &mut std::task::Context<'_>,
+    ) -> std::task::Poll<std::io::Result<()>> {
+        std::task::Poll::Ready(Ok(()))
     }
 }

@@ -435,7 +435,7 @@ pub(crate) fn refused(plugin: &str, call: &str, e: PluginError) -> HostError {
     HostError::Plugin {
         plugin: plugin.to_string(),
         call: call.to_string(),
-        message,
+        message: crate::text::printable(&message).into_owned(),
     }
 }
 
@@ -463,7 +463,7 @@ fn classify(
     }
     let mut message = match e.downcast_ref::<Trap>() {
         Some(trap) => trap.to_string(),
-        None => format!("{e:#}"),
+        None => crate::text::printable(&format!("{e:#}")).into_owned(),
     };
     let stderr = store.data().stderr_tail();
     if !stderr.is_empty() {
@@ -479,6 +479,7 @@ fn classify(
 impl log::Host for HostState {
     fn log(&mut self, level: log::Level, message: String) {
         let plugin = self.plugin.as_str();
+        let message = crate::text::printable(&message);
         match level {
             log::Level::Trace => tracing::trace!(plugin, "{message}"),
             log::Level::Debug => tracing::debug!(plugin, "{message}"),

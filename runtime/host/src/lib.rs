@@ -20,6 +20,7 @@ pub mod planner;
 pub mod policy;
 pub mod sandbox;
 pub mod simulator;
+pub mod text;
 pub mod world;
 
 pub use bindings::enact::plugin::types::{FluentDecl, ObjectDecl, WorldVocabulary};

@@ -1,8 +1,8 @@
 //! What a plugin may touch: nothing, unless the run grants it.
 //!
 //! Every plugin instance gets WASI 0.2 (Rust's std needs it) with no preopened folders, no
-//! network, no environment, no arguments, a frozen clock and stdin closed; its stderr is kept
-//! (bounded) so a panic message can be reported with the trap. Memory is capped per instance and
+//! network, no environment, no arguments, a frozen clock, randomness drawn from a seed and stdin
+//! closed; its stderr is kept (bounded) so a panic message can be reported with the trap. Memory is capped per instance and
 //! every call has a wall-clock deadline enforced by epoch interruption.
 
 use std::path::PathBuf;
@@ -43,6 +43,9 @@ pub struct Grants {
     pub clock: bool,
     /// Environment variables it may see.
     pub env: Vec<(String, String)>,
+    /// Whether its randomness (WASI `random`) is the host's entropy; otherwise it is drawn
+    /// from [`Sandbox::random_seed`], so a run is reproducible from its seed.
+    pub entropy: bool,
 }
 
 /// The limits and grants of one plugin instance.
@@ -54,6 +57,8 @@ pub struct Sandbox {
     pub call_deadline: Duration,
     /// What it may touch.
     pub grants: Grants,
+    /// The seed of the instance's randomness, unless [`Grants::entropy`].
+    pub random_seed: u64,
 }
 
 impl Default for Sandbox {
@@ -62,6 +67,7 @@ impl Default for Sandbox {
             memory_limit: 512 << 20,
             call_deadline: Duration::from_secs(30),
             grants: Grants::default(),
+            random_seed: 0,
         }
     }
 }

@@ -2,7 +2,9 @@
 //! wasm at all. Each fails with an error naming the plugin, and the host carries on.
 
 use enact_builtin_plugins::component_path;
-use enact_host::{FluentExtractor, HostError, Kind, ObjectDecl, Runtime, Sandbox, WorldVocabulary};
+use enact_host::{
+    FluentExtractor, Grants, HostError, Kind, ObjectDecl, Runtime, Sandbox, WorldVocabulary,
+};
 use std::time::Duration;
 
 fn vocabulary() -> WorldVocabulary {
@@ -185,4 +187,44 @@ fn a_bad_configuration_is_refused_at_instantiation() {
         err.to_string().contains("unknown setting `treshold`"),
         "{err}"
     );
+}
+
+#[test]
+fn randomness_comes_from_the_seed_unless_entropy_is_granted() {
+    let runtime = Runtime::new().unwrap();
+    let draw = |sandbox: Sandbox| {
+        let mut x = misbehaving(&runtime, "random", sandbox);
+        x.declare(&vocabulary()).unwrap();
+        x.extract(None, &[0.0, 0.0]).unwrap()
+    };
+    let seeded = |seed| Sandbox {
+        random_seed: seed,
+        ..Sandbox::default()
+    };
+    // The same seed, the same draws: a run is reproducible from its seed.
+    assert_eq!(draw(seeded(7)), draw(seeded(7)));
+    assert_ne!(draw(seeded(7)), draw(seeded(8)));
+    let entropy = || Sandbox {
+        grants: Grants {
+            entropy: true,
+            ..Grants::default()
+        },
+        ..Sandbox::default()
+    };
+    assert_ne!(draw(entropy()), draw(entropy()));
+}
+
+#[test]
+fn a_chatty_plugin_keeps_running() {
+    let runtime = Runtime::new().unwrap();
+    let mut x = misbehaving(&runtime, "chatty", Sandbox::default());
+    x.declare(&vocabulary()).unwrap();
+    // 3 KB per call: 200 calls are 600 KB, far beyond the kept tail.
+    for call in 0..200 {
+        assert_eq!(
+            x.extract(None, &[0.0, 0.0]).unwrap(),
+            vec![1],
+            "call {call}"
+        );
+    }
 }

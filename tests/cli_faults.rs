@@ -1,0 +1,49 @@
+//! Fault tests of issue 18 through the real command line: what a hostile plugin says reaches the
+//! terminal escaped. (The deadline faults are in `cli_cosim.rs`; the sandbox's own in
+//! `runtime/host/tests/sandbox.rs`.)
+
+mod common;
+use common::bin;
+use std::process::Command;
+
+fn check_with_fault(fault: &str) -> std::process::Output {
+    let fixture = enact_builtin_plugins::component_path("misbehaving_extractor");
+    Command::new(bin())
+        .args(["plugins", "check"])
+        .arg(&fixture)
+        .args(["--config", &format!("fault={fault}")])
+        .output()
+        .unwrap()
+}
+
+fn assert_no_escapes(text: &str) {
+    for c in ['\x1b', '\x07', '\r'] {
+        assert!(
+            !text.contains(c),
+            "a raw {c:?} reached the terminal: {text:?}"
+        );
+    }
+}
+
+#[test]
+fn a_plugins_error_message_reaches_the_terminal_escaped() {
+    let o = check_with_fault("escape");
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_no_escapes(&stderr);
+    // Shown, so the user sees what the plugin tried.
+    assert!(
+        stderr.contains("\\u{1b}[2K\\u{d}all checks passed\\u{1b}]0;pwned\\u{7}"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("misbehaving_extractor"), "{stderr}");
+}
+
+#[test]
+fn the_names_a_plugin_declares_reach_the_terminal_escaped() {
+    let o = check_with_fault("escape-name");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_no_escapes(&stdout);
+    assert!(stdout.contains("\\u{1b}]52;c;ZXZpbA=="), "{stdout}");
+}
