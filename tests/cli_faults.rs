@@ -47,3 +47,13 @@ fn the_names_a_plugin_declares_reach_the_terminal_escaped() {
     assert_no_escapes(&stdout);
     assert!(stdout.contains("\\u{1b}]52;c;ZXZpbA=="), "{stdout}");
 }
+
+#[test]
+fn plugins_check_refuses_a_huge_result_instead_of_listing_it() {
+    let o = check_with_fault("huge");
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("but declared 1 fluents"), "{stderr}");
+    // One line of error, not millions of names.
+    assert!(o.stdout.len() + o.stderr.len() < 4096);
+}

@@ -228,3 +228,21 @@ fn a_chatty_plugin_keeps_running() {
         );
     }
 }
+
+#[test]
+fn a_result_beyond_what_was_declared_is_refused() {
+    let runtime = Runtime::new().unwrap();
+    let mut x = misbehaving(&runtime, "huge", Sandbox::default());
+    x.declare(&vocabulary()).unwrap();
+    match x.extract(None, &[0.0, 0.0]) {
+        Err(HostError::Plugin { call, message, .. }) => {
+            assert_eq!(call, "extract");
+            assert!(
+                message
+                    .contains("returned 1048576 words, with fluent 1 true, but declared 1 fluents"),
+                "{message}"
+            );
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+}
