@@ -441,3 +441,55 @@ fn the_demonstration_survey_reports_every_scenario() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("`go` is not VERB-WORLD"));
 }
+
+/// The signature learner teaches intercept where the core-path learner cannot (issue 17), in
+/// the verb-learner component exactly as natively; a stored verb keeps its learner.
+#[test]
+fn the_signature_learner_teaches_intercept_natively_and_in_its_component() {
+    let dir = tempfile::tempdir().unwrap();
+    let teach = |lexicon: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "teach",
+            "intercept",
+            "--world",
+            "2d",
+            "--episodes",
+            "6",
+            "--lexicon",
+            s(lexicon),
+            "--learner",
+            "signature",
+        ];
+        args.extend_from_slice(extra);
+        ok(enact(&args))
+    };
+    let (native, wasm) = (dir.path().join("native"), dir.path().join("wasm"));
+    teach(&native, &[]);
+    teach(&wasm, &["--engine", "wasm"]);
+    let (a, b) = (entry(&native, "intercept"), entry(&wasm, "intercept"));
+    assert_eq!(a["model"], b["model"]);
+    assert_eq!(replayable(&a), replayable(&b));
+    assert_eq!(a["model"]["learner"]["kind"], "signature");
+    // In the run of the tests' seed, the verb is carried out in unseen scenarios once three
+    // demonstrations are in (the core-path learner: none of the six episodes).
+    let successes = a["episodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["label"] == "success")
+        .count();
+    assert!(successes >= 2, "{}", a["episodes"]);
+    let refused = enact(&[
+        "teach",
+        "intercept",
+        "--world",
+        "2d",
+        "--lexicon",
+        s(&native),
+        "--learner",
+        "corepath",
+    ]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr)
+        .contains("learns with signature:0.8, not corepath"));
+}

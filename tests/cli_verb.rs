@@ -600,7 +600,7 @@ fn a_users_own_learner_component_is_used_and_a_wrong_one_refused() {
             "go(Robot,Target)",
             "-o",
             "go.json",
-            "--learner",
+            "--learner-plugin",
             own.to_str().unwrap(),
         ],
         d,
@@ -616,7 +616,7 @@ fn a_users_own_learner_component_is_used_and_a_wrong_one_refused() {
             "go(Robot,Target)",
             "-o",
             "go2.json",
-            "--learner",
+            "--learner-plugin",
             wrong.to_str().unwrap(),
         ],
         d,
@@ -686,4 +686,58 @@ fn plugins_list_and_check() {
         d,
     );
     fails_with(&o, "setting `threshold` = `zero`");
+}
+
+/// `verb learn --learner signature` gives the same bytes in the verb-learner component as
+/// natively, and the model says how it learns.
+#[test]
+fn the_signature_learner_gives_identical_models_natively_and_in_its_component() {
+    let d = workspace();
+    let traces = repo().join("worlds/traces/go.jsonl");
+    let learn = |out: &str, engine: &str| {
+        let o = enact(
+            &[
+                "verb",
+                "learn",
+                traces.to_str().unwrap(),
+                "--signature",
+                "go(Robot,Target)",
+                "--learner",
+                "signature",
+                "--engine",
+                engine,
+                "-o",
+                out,
+            ],
+            d.path(),
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        fs::read(d.path().join(out)).unwrap()
+    };
+    let native = learn("native.json", "native");
+    let wasm = learn("wasm.json", "wasm");
+    assert_eq!(native, wasm);
+    let model: serde_json::Value = serde_json::from_slice(&native).unwrap();
+    assert_eq!(model["learner"]["kind"], "signature");
+    assert_eq!(model["learner"]["threshold"], 0.8);
+    let bad = enact(
+        &[
+            "verb",
+            "learn",
+            "x.jsonl",
+            "--signature",
+            "go(R,T)",
+            "--learner",
+            "cave",
+            "-o",
+            "x.json",
+        ],
+        d.path(),
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        stderr(&bad).contains("unknown learner `cave`"),
+        "{}",
+        stderr(&bad)
+    );
 }

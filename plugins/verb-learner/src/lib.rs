@@ -11,10 +11,16 @@ use enact_plugin_sdk::{config, index_set};
 use enact_vfsm::{
     compose, dot, ActiveSet, BitSet, Definition, Trace, UpdateEffect as Effect, VerbModel,
 };
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 
 struct Learner;
+
+thread_local! {
+    /// How the verbs this instance creates learn (the `learner` setting: `corepath`,
+    /// `signature` or `signature:THRESHOLD`).
+    static LEARNING: Cell<enact_vfsm::Learner> = const { Cell::new(enact_vfsm::Learner::Corepath) };
+}
 
 /// One verb: its model and the declared-proposition map.
 struct VerbState {
@@ -72,7 +78,10 @@ impl VerbState {
 impl GuestVerb for VerbState {
     fn create(signature: String) -> Result<Verb, PluginError> {
         let sig = enact_vfsm::Signature::parse(&signature).map_err(invalid)?;
-        Ok(Verb::new(VerbState::new(VerbModel::new(sig))))
+        Ok(Verb::new(VerbState::new(VerbModel::with_learner(
+            sig,
+            LEARNING.get(),
+        ))))
     }
 
     fn load(saved: String) -> Result<Verb, PluginError> {
@@ -193,7 +202,12 @@ impl Guest for Learner {
     type Verb = VerbState;
 
     fn init(settings: Vec<(String, String)>) -> Result<(), PluginError> {
-        config::only(&settings, &[]).map_err(PluginError::InvalidConfig)
+        config::only(&settings, &["learner"]).map_err(PluginError::InvalidConfig)?;
+        if let Some((_, text)) = settings.iter().find(|(k, _)| k == "learner") {
+            let learner = enact_vfsm::Learner::parse(text).map_err(PluginError::InvalidConfig)?;
+            LEARNING.set(learner);
+        }
+        Ok(())
     }
 
     fn compose(definition: String, parts: Vec<VerbBorrow<'_>>) -> Result<Verb, PluginError> {

@@ -13,13 +13,13 @@ pub struct EngineArgs {
     pub engine: Engine,
     /// Use this verb-learner component instead of the built-in one.
     #[arg(long, value_name = "FILE.wasm", global = true)]
-    pub learner: Option<PathBuf>,
+    pub learner_plugin: Option<PathBuf>,
 }
 
 impl EngineArgs {
     /// The verb learner these arguments name.
     pub fn choice(&self) -> EngineChoice {
-        match (self.engine, &self.learner) {
+        match (self.engine, &self.learner_plugin) {
             (Engine::Native, _) => EngineChoice::Native,
             (Engine::Wasm, Some(path)) => EngineChoice::File(path.clone()),
             (Engine::Wasm, None) => EngineChoice::Builtin,

@@ -10,7 +10,7 @@ use enact_host::learner::Declarations;
 use enact_host::learner::{Label as WLabel, UpdateEffect as WEffect};
 use enact_host::{Runtime, Sandbox, VerbHandle, VerbLearner};
 use enact_vfsm::{
-    compose, dot, ActiveSet, BitSet, Definition, Label, Outcome, Proposition, Signature,
+    compose, dot, ActiveSet, BitSet, Definition, Label, Learner, Outcome, Proposition, Signature,
     UpdateEffect, VerbModel,
 };
 use std::collections::HashMap;
@@ -38,7 +38,11 @@ struct PluginVerb {
 }
 
 enum Store {
-    Native(Vec<VerbModel>),
+    Native {
+        models: Vec<VerbModel>,
+        /// How the verbs created here learn.
+        learning: Learner,
+    },
     Plugin {
         // The runtime must outlive the learner's instance.
         learner: Box<VerbLearner>,
@@ -53,10 +57,18 @@ pub struct Verbs {
 }
 
 impl Verbs {
-    /// Opens the chosen engine.
+    /// Opens the chosen engine; new verbs learn with core paths.
     pub fn open(choice: &EngineChoice) -> Result<Verbs> {
+        Verbs::open_learning(choice, Learner::Corepath)
+    }
+
+    /// Opens the chosen engine; the verbs it creates learn with `learning`.
+    pub fn open_learning(choice: &EngineChoice, learning: Learner) -> Result<Verbs> {
         let store = match choice {
-            EngineChoice::Native => Store::Native(Vec::new()),
+            EngineChoice::Native => Store::Native {
+                models: Vec::new(),
+                learning,
+            },
             EngineChoice::Builtin | EngineChoice::File(_) => {
                 let runtime = Box::new(Runtime::new()?);
                 let loaded = match choice {
@@ -67,7 +79,8 @@ impl Verbs {
                         runtime.load_bytes(b.name, b.wasm)?
                     }
                 };
-                let learner = Box::new(VerbLearner::new(&loaded, Sandbox::default(), Vec::new())?);
+                let settings = vec![("learner".to_string(), learning.to_string())];
+                let learner = Box::new(VerbLearner::new(&loaded, Sandbox::default(), settings)?);
                 Store::Plugin {
                     learner,
                     _runtime: runtime,
@@ -94,8 +107,8 @@ impl Verbs {
     /// A new verb.
     pub fn create(&mut self, signature: &Signature) -> Result<VerbId> {
         match &mut self.store {
-            Store::Native(models) => {
-                models.push(VerbModel::new(signature.clone()));
+            Store::Native { models, learning } => {
+                models.push(VerbModel::with_learner(signature.clone(), *learning));
                 Ok(models.len() - 1)
             }
             Store::Plugin { learner, .. } => {
@@ -108,7 +121,7 @@ impl Verbs {
     /// A verb from its saved form.
     pub fn load(&mut self, saved: &str) -> Result<VerbId> {
         match &mut self.store {
-            Store::Native(models) => {
+            Store::Native { models, .. } => {
                 models.push(VerbModel::from_json(saved)?);
                 Ok(models.len() - 1)
             }
@@ -122,7 +135,7 @@ impl Verbs {
     /// The saved form.
     pub fn save(&mut self, v: VerbId) -> Result<String> {
         Ok(match &mut self.store {
-            Store::Native(models) => models[v].to_json(),
+            Store::Native { models, .. } => models[v].to_json(),
             Store::Plugin { learner, verbs, .. } => learner.save(verbs[v].handle)?,
         })
     }
@@ -130,7 +143,7 @@ impl Verbs {
     /// The verb's signature.
     pub fn signature(&self, v: VerbId) -> &Signature {
         match &self.store {
-            Store::Native(models) => models[v].signature(),
+            Store::Native { models, .. } => models[v].signature(),
             Store::Plugin { verbs, .. } => &verbs[v].signature,
         }
     }
@@ -154,7 +167,7 @@ impl Verbs {
         l: Label,
     ) -> Result<UpdateEffect> {
         match &mut self.store {
-            Store::Native(models) => {
+            Store::Native { models, .. } => {
                 let model = &mut models[v];
                 let sets = trace
                     .iter()
@@ -189,7 +202,7 @@ impl Verbs {
     /// The machine's number of states.
     pub fn state_count(&mut self, v: VerbId) -> Result<usize> {
         Ok(match &mut self.store {
-            Store::Native(models) => models[v].machine().state_count(),
+            Store::Native { models, .. } => models[v].machine().state_count(),
             Store::Plugin { learner, verbs, .. } => {
                 learner.summary(verbs[v].handle)?.states as usize
             }
@@ -199,7 +212,7 @@ impl Verbs {
     /// The active set before any observation.
     pub fn initial(&mut self, v: VerbId) -> Result<Vec<u32>> {
         Ok(match &mut self.store {
-            Store::Native(models) => models[v].machine().initial().to_vec(),
+            Store::Native { models, .. } => models[v].machine().initial().to_vec(),
             Store::Plugin { learner, verbs, .. } => learner.initial(verbs[v].handle)?,
         })
     }
@@ -212,7 +225,7 @@ impl Verbs {
         observed: &[Proposition],
     ) -> Result<Vec<u32>> {
         match &mut self.store {
-            Store::Native(models) => {
+            Store::Native { models, .. } => {
                 let model = &models[v];
                 let set: BitSet = observed
                     .iter()
@@ -235,7 +248,7 @@ impl Verbs {
     /// The outcome of an active set.
     pub fn outcome(&mut self, v: VerbId, active: &[u32]) -> Result<Outcome> {
         Ok(match &mut self.store {
-            Store::Native(models) => models[v].machine().outcome(active),
+            Store::Native { models, .. } => models[v].machine().outcome(active),
             Store::Plugin { learner, verbs, .. } => {
                 learner.outcome(verbs[v].handle, active)?.into()
             }
@@ -245,7 +258,7 @@ impl Verbs {
     /// Φ of an active set.
     pub fn heuristic(&mut self, v: VerbId, active: &[u32]) -> Result<Option<u32>> {
         Ok(match &mut self.store {
-            Store::Native(models) => models[v].machine().heuristic(active),
+            Store::Native { models, .. } => models[v].machine().heuristic(active),
             Store::Plugin { learner, verbs, .. } => learner.heuristic(verbs[v].handle, active)?,
         })
     }
@@ -253,7 +266,7 @@ impl Verbs {
     /// A verb defined from others.
     pub fn compose(&mut self, definition: &str, parts: &[VerbId]) -> Result<VerbId> {
         match &mut self.store {
-            Store::Native(models) => {
+            Store::Native { models, .. } => {
                 let def = Definition::parse(definition)?;
                 let by_name: HashMap<String, VerbModel> = parts
                     .iter()
@@ -273,7 +286,7 @@ impl Verbs {
     /// The machine in DOT.
     pub fn dot(&mut self, v: VerbId) -> Result<String> {
         Ok(match &mut self.store {
-            Store::Native(models) => dot::to_dot(&models[v]),
+            Store::Native { models, .. } => dot::to_dot(&models[v]),
             Store::Plugin { learner, verbs, .. } => learner.dot(verbs[v].handle)?,
         })
     }

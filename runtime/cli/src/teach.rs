@@ -41,6 +41,11 @@ pub struct TeachArgs {
     /// verb-learner component (the same episodes, tested).
     #[arg(long, value_name = "native|wasm", default_value_t = Engine::Native)]
     pub engine: Engine,
+    /// How a new verb learns: `corepath` (Algorithm 1, the default), `signature` (the
+    /// original's second learner, pruning at 0.8) or `signature:THRESHOLD`. A verb already in
+    /// the lexicon keeps its own.
+    #[arg(long, value_name = "LEARNER", value_parser = enact_vfsm::Learner::parse)]
+    pub learner: Option<enact_vfsm::Learner>,
     #[command(flatten)]
     pub rerun: RerunArgs,
 }
@@ -124,13 +129,14 @@ pub fn teach(args: &TeachArgs) -> Result<()> {
     let world = parse_world(&args.world)?;
     let lexicon = Lexicon::open(&args.lexicon)?;
     let engine = args.engine;
-    let mut session = TeachingSession::open(
+    let mut session = TeachingSession::open_learning(
         &lexicon,
         &args.verb,
         world,
         engine,
         args.scenarios.as_deref(),
         args.seed,
+        args.learner,
     )?;
     let mut recording = TeachingRecording::open(&args.rerun.sink()?, world)?;
     let keep_model = recording.is_some();

@@ -7,7 +7,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use enact_vfsm::recognize::{candidate_bindings, objects_of, track_ground, VerbTracking};
 use enact_vfsm::{
-    Binding, Label, MatchMode, Outcome, Proposition, Recognition, Signature, StateKind,
+    Binding, Label, Learner, MatchMode, Outcome, Proposition, Recognition, Signature, StateKind,
     UpdateEffect, VerbModel,
 };
 use serde::Serialize;
@@ -82,15 +82,17 @@ pub fn describe(effect: UpdateEffect) -> String {
 }
 
 /// `enact verb learn`.
+#[allow(clippy::too_many_arguments)]
 pub fn learn(
     engine: &EngineChoice,
+    learner: Learner,
     traces: &Path,
     signature: Option<&str>,
     from: Option<&Path>,
     mode: Option<MatchMode>,
     out: &Path,
 ) -> Result<()> {
-    let mut verbs = Verbs::open(engine)?;
+    let mut verbs = Verbs::open_learning(engine, learner)?;
     let v = match (from, signature) {
         (Some(path), _) => backend::load_file(&mut verbs, path)?,
         (None, Some(sig)) => {
@@ -480,6 +482,11 @@ pub enum VerbCommand {
         /// How the tracker matches edges.
         #[arg(long, value_enum)]
         match_mode: Option<Mode>,
+        /// How a new verb learns: `corepath` (Algorithm 1, the default), `signature` (the
+        /// original's second learner, pruning at 0.8) or `signature:THRESHOLD`. A model given
+        /// with --from keeps its own.
+        #[arg(long, value_name = "LEARNER", default_value = "corepath", value_parser = Learner::parse)]
+        learner: Learner,
         /// Where to save the model.
         #[arg(short, long)]
         output: PathBuf,
@@ -533,9 +540,11 @@ pub fn run(args: &VerbArgs) -> Result<()> {
             signature,
             from,
             match_mode,
+            learner,
             output,
         } => learn(
             &engine,
+            *learner,
             traces,
             signature.as_deref(),
             from.as_deref(),

@@ -239,7 +239,7 @@ impl Baseline {
                 component.set_simulator(Box::new(Shared(sims.clone())));
                 Learner::Component(Box::new(component))
             }
-            (_, MethodKind::Vfsm) => {
+            (_, MethodKind::Vfsm | MethodKind::VfsmSignature) => {
                 return Err(TeachError::Invalid("the VFSM is not a baseline".into()))
             }
         };

@@ -69,11 +69,22 @@ pub fn figure2_curves() -> Vec<Curve> {
         ("deliver", "3d"),
         ("intercept", "2d"),
     ] {
-        for m in [MethodKind::Vfsm, MethodKind::Ml, MethodKind::Irl] {
+        for m in [
+            MethodKind::Vfsm,
+            MethodKind::VfsmSignature,
+            MethodKind::Ml,
+            MethodKind::Irl,
+        ] {
             out.push(Curve::new(verb, world, m));
         }
     }
     out.push(Curve::new("go-via", "2d", MethodKind::Vfsm));
+    out.push(Curve::new("go-via", "2d", MethodKind::VfsmSignature));
+    out.push(Curve {
+        id: "go-via-2d-vfsm-signature-bootstrapped".into(),
+        taught: Some("go".into()),
+        ..Curve::new("go-via", "2d", MethodKind::VfsmSignature)
+    });
     out.push(Curve {
         id: "go-via-2d-vfsm-bootstrapped".into(),
         taught: Some("go".into()),
@@ -496,6 +507,10 @@ pub fn learner(
 ) -> Result<Box<dyn Method>, TeachError> {
     Ok(match kind {
         MethodKind::Vfsm => Box::new(Vfsm::new(world, VerbModel::new(signature))),
+        MethodKind::VfsmSignature => Box::new(Vfsm::new(
+            world,
+            VerbModel::with_learner(signature, enact_vfsm::Learner::signature()),
+        )),
         kind => Box::new(Baseline::new(kind, signature, engine)?),
     })
 }

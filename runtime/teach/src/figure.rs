@@ -15,6 +15,8 @@ fn colour(curve: &Curve) -> RGBColor {
     match (curve.method, curve.taught.is_some()) {
         (MethodKind::Vfsm, false) => RGBColor(31, 119, 180),
         (MethodKind::Vfsm, true) => RGBColor(44, 160, 44),
+        (MethodKind::VfsmSignature, false) => RGBColor(23, 190, 207),
+        (MethodKind::VfsmSignature, true) => RGBColor(188, 189, 34),
         (MethodKind::Ml, _) => RGBColor(214, 39, 40),
         (MethodKind::Irl, _) => RGBColor(148, 103, 189),
         (MethodKind::IrlUnpadded, _) => RGBColor(255, 127, 14),
@@ -23,9 +25,13 @@ fn colour(curve: &Curve) -> RGBColor {
 
 fn legend(curve: &Curve) -> String {
     match &curve.taught {
+        Some(t) if curve.method == MethodKind::VfsmSignature => {
+            format!("VFSM (signature), bootstrapped from {t}")
+        }
         Some(t) => format!("VFSM, bootstrapped from {t}"),
         None => match curve.method {
             MethodKind::Vfsm => "VFSM".into(),
+            MethodKind::VfsmSignature => "VFSM (signature)".into(),
             MethodKind::Ml => "ML".into(),
             MethodKind::Irl => "IRL".into(),
             MethodKind::IrlUnpadded => "IRL, unpadded".into(),

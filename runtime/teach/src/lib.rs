@@ -83,7 +83,7 @@ pub enum TeachError {
     #[error("unknown world `{0}` (2d or 3d)")]
     UnknownWorld(String),
     /// A teaching method that is not one of ours.
-    #[error("unknown method `{0}` (vfsm, ml, irl or irl-unpadded)")]
+    #[error("unknown method `{0}` (vfsm, vfsm-signature, ml, irl or irl-unpadded)")]
     UnknownMethod(String),
     /// A demonstration names an action the world does not have.
     #[error("unknown action `{action}`; the actions are: {}", known.join(", "))]

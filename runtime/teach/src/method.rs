@@ -20,6 +20,10 @@ use std::sync::Arc;
 pub enum MethodKind {
     /// The verb finite state machine (Algorithm 1), planned with A* or UCT.
     Vfsm,
+    /// The same machine learned by the original's `signature` learner
+    /// ([`enact_vfsm::signature`], pruning at 0.8).
+    #[serde(rename = "vfsm-signature")]
+    VfsmSignature,
     /// The maximum-likelihood model after Kollar et al. 2010.
     Ml,
     /// Apprenticeship learning by inverse RL (Abbeel & Ng 2004), demonstrations padded with
@@ -35,16 +39,18 @@ impl MethodKind {
     pub fn name(self) -> &'static str {
         match self {
             MethodKind::Vfsm => "vfsm",
+            MethodKind::VfsmSignature => "vfsm-signature",
             MethodKind::Ml => "ml",
             MethodKind::Irl => "irl",
             MethodKind::IrlUnpadded => "irl-unpadded",
         }
     }
 
-    /// Parses `vfsm`, `ml` or `irl`.
+    /// Parses `vfsm`, `vfsm-signature`, `ml`, `irl` or `irl-unpadded`.
     pub fn parse(text: &str) -> Result<MethodKind, TeachError> {
         match text {
             "vfsm" => Ok(MethodKind::Vfsm),
+            "vfsm-signature" => Ok(MethodKind::VfsmSignature),
             "ml" => Ok(MethodKind::Ml),
             "irl" => Ok(MethodKind::Irl),
             "irl-unpadded" => Ok(MethodKind::IrlUnpadded),
@@ -125,7 +131,10 @@ impl Vfsm {
 
 impl Method for Vfsm {
     fn kind(&self) -> MethodKind {
-        MethodKind::Vfsm
+        match self.model.learner() {
+            enact_vfsm::Learner::Corepath => MethodKind::Vfsm,
+            enact_vfsm::Learner::Signature { .. } => MethodKind::VfsmSignature,
+        }
     }
     fn signature(&self) -> &Signature {
         self.model.signature()

@@ -15,7 +15,7 @@ use crate::teacher::Teacher;
 use crate::{Episode, Lexicon, TeachError};
 use enact_exec::Engine;
 use enact_exec::Execution;
-use enact_vfsm::{Label, Signature, VerbModel};
+use enact_vfsm::{Label, Learner, Signature, VerbModel};
 use enact_worlds::WorldKind;
 use std::path::Path;
 
@@ -201,6 +201,21 @@ impl<'l> TeachingSession<'l> {
         scenarios: Option<&Path>,
         seed: u64,
     ) -> Result<TeachingSession<'l>, TeachError> {
+        Self::open_learning(lexicon, verb, world, engine, scenarios, seed, None)
+    }
+
+    /// [`TeachingSession::open`], with the learner of a new verb (`None`: core paths). A verb
+    /// already in the lexicon keeps the learner it was taught with; asking for another is
+    /// refused.
+    pub fn open_learning(
+        lexicon: &'l Lexicon,
+        verb: &str,
+        world: WorldKind,
+        engine: Engine,
+        scenarios: Option<&Path>,
+        seed: u64,
+        learner: Option<Learner>,
+    ) -> Result<TeachingSession<'l>, TeachError> {
         let world_name = enact_worlds::world_name(world);
         let stored = lexicon.get(verb)?;
         let entry = match &stored {
@@ -226,8 +241,21 @@ impl<'l> TeachingSession<'l> {
             )));
         }
         let model = match stored {
-            Some(_) => lexicon.model(verb)?,
-            None => VerbModel::new(Signature::parse(&entry.signature)?),
+            Some(_) => {
+                let model = lexicon.model(verb)?;
+                if let Some(asked) = learner.filter(|&l| l != model.learner()) {
+                    return Err(TeachError::Invalid(format!(
+                        "the lexicon's `{verb}` learns with {}, not {asked}; teach it with its own \
+                         learner or under another lexicon",
+                        model.learner()
+                    )));
+                }
+                model
+            }
+            None => VerbModel::with_learner(
+                Signature::parse(&entry.signature)?,
+                learner.unwrap_or_default(),
+            ),
         };
         let method: Box<dyn Method> = match engine {
             Engine::Wasm => Box::new(ComponentVfsm::new(world, &model)?),

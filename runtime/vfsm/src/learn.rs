@@ -1,6 +1,64 @@
-//! Algorithm 1 (UpdateVerb): core paths by containment.
+//! Algorithm 1 (UpdateVerb): core paths by containment; and the choice of learner.
 
 use crate::trace::{Label, Trace};
+use serde::{Deserialize, Serialize};
+
+/// How a verb learns from its labelled traces.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Learner {
+    /// Algorithm 1: the minimal traces of each label, by containment (the default).
+    #[default]
+    Corepath,
+    /// The original's second learner ([`crate::signature`]): every trace is kept, and the
+    /// machine is built from what the examples of a label share.
+    Signature {
+        /// The pruning threshold: a symbol survives when its weight is above
+        /// `⌊threshold·n⌋` of the `n` examples (0.8 by default; 0 keeps everything).
+        threshold: f64,
+    },
+}
+
+impl Learner {
+    /// The signature learner with the original's threshold.
+    pub fn signature() -> Learner {
+        Learner::Signature {
+            threshold: crate::signature::DEFAULT_THRESHOLD,
+        }
+    }
+
+    /// Parses `corepath`, `signature` or `signature:THRESHOLD` (a threshold in [0, 1]).
+    pub fn parse(text: &str) -> Result<Learner, String> {
+        let bad = || {
+            format!(
+                "unknown learner `{text}` (corepath, signature or signature:THRESHOLD with a \
+                 threshold from 0 to 1)"
+            )
+        };
+        match text.split_once(':') {
+            None if text == "corepath" => Ok(Learner::Corepath),
+            None if text == "signature" => Ok(Learner::signature()),
+            Some(("signature", t)) => {
+                let threshold: f64 = t.parse().map_err(|_| bad())?;
+                if (0.0..=1.0).contains(&threshold) {
+                    Ok(Learner::Signature { threshold })
+                } else {
+                    Err(bad())
+                }
+            }
+            _ => Err(bad()),
+        }
+    }
+}
+
+impl std::fmt::Display for Learner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Learner::Corepath => f.write_str("corepath"),
+            Learner::Signature { threshold } => write!(f, "signature:{threshold}"),
+        }
+    }
+}
 
 /// What one update did to the example sets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -68,6 +126,23 @@ impl ExampleSets {
         let replaced = before - set.len();
         set.push(trace);
         UpdateEffect::Added { replaced }
+    }
+
+    /// The signature learner's update: every non-empty trace of a label is kept.
+    pub fn keep(&mut self, trace: Trace, label: Label) -> UpdateEffect {
+        let set = match label {
+            Label::Success => &mut self.positive,
+            Label::Violation => &mut self.negative,
+            Label::Incomplete => {
+                self.incomplete.push(trace);
+                return UpdateEffect::StoredIncomplete;
+            }
+        };
+        if trace.is_empty() {
+            return UpdateEffect::IgnoredEmpty;
+        }
+        set.push(trace);
+        UpdateEffect::Added { replaced: 0 }
     }
 
     /// Total number of core paths.

@@ -27,13 +27,14 @@ pub mod learn;
 pub mod machine;
 pub mod model;
 pub mod recognize;
+pub mod signature;
 pub mod trace;
 pub mod vocab;
 
 pub use bitset::BitSet;
 pub use compose::{compose, Definition, Expr};
 pub use error::VfsmError;
-pub use learn::{ExampleSets, UpdateEffect};
+pub use learn::{ExampleSets, Learner, UpdateEffect};
 pub use machine::{
     ActiveSet, Heuristic, Machine, MachineBuilder, MatchMode, Outcome, StateId, StateInfo,
     StateKind, Tracker,

@@ -2,7 +2,7 @@
 
 use crate::bitset::BitSet;
 use crate::error::VfsmError;
-use crate::learn::{ExampleSets, UpdateEffect};
+use crate::learn::{ExampleSets, Learner, UpdateEffect};
 use crate::machine::{Machine, MachineBuilder, MatchMode, Outcome, StateInfo, Tracker};
 use crate::trace::{Label, Trace};
 use crate::vocab::{PropositionTable, Signature};
@@ -22,6 +22,7 @@ pub struct VerbModel {
     examples: ExampleSets,
     definition: Option<String>,
     mode: MatchMode,
+    learner: Learner,
     machine: Machine,
 }
 
@@ -34,8 +35,22 @@ impl VerbModel {
             examples: ExampleSets::new(),
             definition: None,
             mode: MatchMode::default(),
+            learner: Learner::Corepath,
             machine: Machine::from_core_paths([], []),
         }
+    }
+
+    /// A verb with no examples yet that learns with `learner`.
+    pub fn with_learner(signature: Signature, learner: Learner) -> Self {
+        VerbModel {
+            learner,
+            ..VerbModel::new(signature)
+        }
+    }
+
+    /// How the verb learns.
+    pub fn learner(&self) -> Learner {
+        self.learner
     }
 
     /// A composed verb (see [`crate::compose`]).
@@ -51,6 +66,7 @@ impl VerbModel {
             examples: ExampleSets::new(),
             definition: Some(definition),
             mode: MatchMode::default(),
+            learner: Learner::Corepath,
             machine,
         }
     }
@@ -133,7 +149,10 @@ impl VerbModel {
                 reason: "a composed verb is taught through the verbs it is defined from".into(),
             });
         }
-        let effect = self.examples.update(trace, label);
+        let effect = match self.learner {
+            Learner::Corepath => self.examples.update(trace, label),
+            Learner::Signature { .. } => self.examples.keep(trace, label),
+        };
         if effect.changed_machine() {
             self.rebuild();
         }
@@ -151,10 +170,29 @@ impl VerbModel {
     }
 
     fn rebuild(&mut self) {
-        self.machine = Machine::from_core_paths(
-            self.examples.positive.iter().map(Trace::states),
-            self.examples.negative.iter().map(Trace::states),
-        );
+        self.machine = match self.learner {
+            Learner::Corepath => Machine::from_core_paths(
+                self.examples.positive.iter().map(Trace::states),
+                self.examples.negative.iter().map(Trace::states),
+            ),
+            Learner::Signature { threshold } => {
+                // Ties broken by the propositions' order, not their numbers (which a reload
+                // changes).
+                let mut by_name: Vec<u32> = (0..self.table.len() as u32).collect();
+                by_name.sort_by(|&a, &b| self.table.get(a).cmp(&self.table.get(b)));
+                let mut rank = vec![0u32; by_name.len()];
+                for (r, &p) in by_name.iter().enumerate() {
+                    rank[p as usize] = r as u32;
+                }
+                let rank = |p: u32| rank.get(p as usize).copied().unwrap_or(p);
+                crate::signature::machine(
+                    &self.examples.positive,
+                    &self.examples.negative,
+                    threshold,
+                    &rank,
+                )
+            }
+        };
     }
 
     /// The outcome of a whole trace.
@@ -183,6 +221,7 @@ impl VerbModel {
             signature: self.signature.to_string(),
             definition: self.definition.clone(),
             match_mode: self.mode,
+            learner: self.learner,
             examples: SavedExamples {
                 positive: self
                     .examples
@@ -205,18 +244,24 @@ impl VerbModel {
             },
             machine: SavedMachine {
                 states: m.states().to_vec(),
-                edges: (0..m.state_count() as u32)
-                    .flat_map(|from| {
-                        m.edges_from(from)
-                            .iter()
-                            .map(move |(label, to)| (from, label, *to))
-                    })
-                    .map(|(from, label, to)| SavedEdge {
-                        from,
-                        to,
-                        label: self.table.render_set(label, &self.signature),
-                    })
-                    .collect(),
+                edges: {
+                    let mut edges: Vec<SavedEdge> = (0..m.state_count() as u32)
+                        .flat_map(|from| {
+                            m.edges_from(from)
+                                .iter()
+                                .map(move |(label, to)| (from, label, *to))
+                        })
+                        .map(|(from, label, to)| SavedEdge {
+                            from,
+                            to,
+                            label: self.table.render_set(label, &self.signature),
+                        })
+                        .collect();
+                    // In an order of their own, not of how the table numbers propositions (a
+                    // component numbers them as the host declares them).
+                    edges.sort_by(|a, b| (a.from, &a.label, a.to).cmp(&(b.from, &b.label, b.to)));
+                    edges
+                },
             },
         }
     }
@@ -255,7 +300,7 @@ impl VerbModel {
     /// composed verb's machine is read as saved.
     pub fn from_saved(saved: SavedVerbModel) -> Result<VerbModel, VfsmError> {
         let signature = Signature::parse(&saved.signature)?;
-        let mut model = VerbModel::new(signature);
+        let mut model = VerbModel::with_learner(signature, saved.learner);
         model.mode = saved.match_mode;
         let mut read = |paths: &[Vec<Vec<String>>]| -> Result<Vec<Trace>, VfsmError> {
             paths.iter().map(|p| model.intern_trace(p)).collect()
@@ -301,19 +346,27 @@ pub struct SavedVerbModel {
     /// The tracker's edge-matching rule.
     #[serde(default)]
     pub match_mode: MatchMode,
+    /// How the verb learns (core paths unless the file says otherwise).
+    #[serde(default, skip_serializing_if = "is_corepath")]
+    pub learner: Learner,
     /// The example sets.
     pub examples: SavedExamples,
     /// The machine.
     pub machine: SavedMachine,
 }
 
-/// Example sets as lists of traces of role-level proposition strings.
+fn is_corepath(learner: &Learner) -> bool {
+    *learner == Learner::Corepath
+}
+
+/// Example sets as lists of traces of role-level proposition strings (for the signature
+/// learner, every trace of each label).
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SavedExamples {
-    /// Positive core paths.
+    /// Positive core paths (the signature learner: every positive trace).
     pub positive: Vec<Vec<Vec<String>>>,
-    /// Negative core paths.
+    /// Negative core paths (the signature learner: every negative trace).
     pub negative: Vec<Vec<Vec<String>>>,
     /// Incomplete traces.
     pub incomplete: Vec<Vec<Vec<String>>>,

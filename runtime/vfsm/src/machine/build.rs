@@ -185,6 +185,68 @@ impl Machine {
             .unwrap_or_else(|e| unreachable!("trie construction: {e}"))
     }
 
+    /// The pattern graph of chains of bit patterns (the `signature` learner's machine): under a
+    /// shared start, one stage per distinct pattern of each label's chains, an edge for each
+    /// pattern that follows another in some chain (and a self-loop, so a stage may last), and
+    /// each chain's last pattern leading to acceptance (violation for the negative chains).
+    pub fn from_pattern_chains<'a>(
+        positive: impl IntoIterator<Item = &'a [BitSet]>,
+        negative: impl IntoIterator<Item = &'a [BitSet]>,
+    ) -> Machine {
+        let mut b = MachineBuilder::new();
+        let info = |kind| StateInfo {
+            kind,
+            track: 0,
+            phase: 0,
+            entry: false,
+        };
+        let start = b.add_state(info(StateKind::Start));
+        let accept = b.add_state(info(StateKind::Accepting));
+        let violate = b.add_state(info(StateKind::Violation));
+        // Edges in the order the chains first show them (not by label, whose order depends on
+        // how the propositions are numbered).
+        let mut edges: Vec<(StateId, BitSet, StateId)> = Vec::new();
+        let mut seen: std::collections::HashSet<(StateId, BitSet, StateId)> =
+            std::collections::HashSet::new();
+        let mut edge = |e: (StateId, BitSet, StateId)| {
+            if seen.insert(e.clone()) {
+                edges.push(e);
+            }
+        };
+        for (chains, leaf) in [
+            (positive.into_iter().collect::<Vec<_>>(), accept),
+            (negative.into_iter().collect::<Vec<_>>(), violate),
+        ] {
+            // The stages of one label, by pattern.
+            let mut stage_of: std::collections::HashMap<&BitSet, StateId> =
+                std::collections::HashMap::new();
+            for chain in chains {
+                let Some((last, stages)) = chain.split_last() else {
+                    continue;
+                };
+                let mut node = start;
+                for pattern in stages {
+                    let stage = *stage_of.entry(pattern).or_insert_with(|| {
+                        let stage = b.add_state(info(StateKind::Stage));
+                        edge((stage, pattern.clone(), stage));
+                        stage
+                    });
+                    edge((node, pattern.clone(), stage));
+                    node = stage;
+                }
+                edge((node, last.clone(), leaf));
+            }
+        }
+        for (from, label, to) in edges {
+            b.add_edge(from, label, to);
+        }
+        // The builder's invariants hold by construction: one start, edges within track 0. Not
+        // minimised: a stage per distinct pattern is already small, and minimisation would
+        // number the states in an order that depends on how the propositions are numbered.
+        b.finish()
+            .unwrap_or_else(|e| unreachable!("pattern graph construction: {e}"))
+    }
+
     /// Rewrites every label through `f` (used for role renaming under composition).
     pub fn map_labels(&self, mut f: impl FnMut(&BitSet) -> BitSet) -> Machine {
         let mut b = self.to_builder();
