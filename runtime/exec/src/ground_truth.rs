@@ -87,29 +87,22 @@ pub fn names(world: WorldKind) -> Result<Vec<String>, ExecError> {
         .collect())
 }
 
+/// The entry of `verb` in `world`, if the table has one.
+fn entry(world: WorldKind, verb: &str) -> Result<Option<&'static Entry>, ExecError> {
+    Ok(index()?.verb.iter().find(|e| {
+        e.world == world_key(world) && Signature::parse(&e.signature).is_ok_and(|s| s.name == verb)
+    }))
+}
+
 /// UCT's discount for `verb` in `world` when `worlds/verbs/verbs.toml` sets one.
 pub fn uct_gamma(world: WorldKind, verb: &str) -> Result<Option<f64>, ExecError> {
-    Ok(index()?
-        .verb
-        .iter()
-        .find(|e| {
-            e.world == world_key(world)
-                && Signature::parse(&e.signature).is_ok_and(|s| s.name == verb)
-        })
-        .and_then(|e| e.uct_gamma))
+    Ok(entry(world, verb)?.and_then(|e| e.uct_gamma))
 }
 
 /// The teacher's script for `verb` in `world` when `worlds/verbs/verbs.toml` gives one: the
 /// roles the agent approaches in turn, facing each until it touches it.
 pub fn demonstration(world: WorldKind, verb: &str) -> Result<Option<Vec<String>>, ExecError> {
-    Ok(index()?
-        .verb
-        .iter()
-        .find(|e| {
-            e.world == world_key(world)
-                && Signature::parse(&e.signature).is_ok_and(|s| s.name == verb)
-        })
-        .and_then(|e| e.demonstration.clone()))
+    Ok(entry(world, verb)?.and_then(|e| e.demonstration.clone()))
 }
 
 /// The ground truth of `verb` in `world`.

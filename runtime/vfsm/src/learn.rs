@@ -104,20 +104,30 @@ impl ExampleSets {
         Self::default()
     }
 
-    /// Algorithm 1 on one labelled trace (without the rebuild).
-    pub fn update(&mut self, trace: Trace, label: Label) -> UpdateEffect {
+    /// The set a success or violation trace goes to; an incomplete trace is stored here and
+    /// an empty one ignored (an empty trace is contained in every trace and would wipe out all
+    /// stages), with what was done.
+    fn set_for(&mut self, trace: &Trace, label: Label) -> Result<&mut Vec<Trace>, UpdateEffect> {
         let set = match label {
             Label::Success => &mut self.positive,
             Label::Violation => &mut self.negative,
             Label::Incomplete => {
-                self.incomplete.push(trace);
-                return UpdateEffect::StoredIncomplete;
+                self.incomplete.push(trace.clone());
+                return Err(UpdateEffect::StoredIncomplete);
             }
         };
-        // An empty trace is contained in every trace and would wipe out all stages.
         if trace.is_empty() {
-            return UpdateEffect::IgnoredEmpty;
+            return Err(UpdateEffect::IgnoredEmpty);
         }
+        Ok(set)
+    }
+
+    /// Algorithm 1 on one labelled trace (without the rebuild).
+    pub fn update(&mut self, trace: Trace, label: Label) -> UpdateEffect {
+        let set = match self.set_for(&trace, label) {
+            Ok(set) => set,
+            Err(effect) => return effect,
+        };
         if set.iter().any(|core| trace.is_explained_by(core)) {
             return UpdateEffect::Explained;
         }
@@ -130,17 +140,10 @@ impl ExampleSets {
 
     /// The signature learner's update: every non-empty trace of a label is kept.
     pub fn keep(&mut self, trace: Trace, label: Label) -> UpdateEffect {
-        let set = match label {
-            Label::Success => &mut self.positive,
-            Label::Violation => &mut self.negative,
-            Label::Incomplete => {
-                self.incomplete.push(trace);
-                return UpdateEffect::StoredIncomplete;
-            }
+        let set = match self.set_for(&trace, label) {
+            Ok(set) => set,
+            Err(effect) => return effect,
         };
-        if trace.is_empty() {
-            return UpdateEffect::IgnoredEmpty;
-        }
         set.push(trace);
         UpdateEffect::Added { replaced: 0 }
     }

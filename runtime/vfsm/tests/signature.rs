@@ -22,6 +22,15 @@ fn threshold() -> impl Strategy<Value = f64> {
     prop_oneof![Just(0.0), Just(0.5), Just(0.8), Just(1.0), 0.0..=1.0]
 }
 
+/// A trace as role-level proposition strings of `v(A,B)`.
+fn named(trace: &Trace) -> Vec<Vec<String>> {
+    trace
+        .states()
+        .iter()
+        .map(|s| s.iter().map(|p| format!("P{p}(A,B)")).collect())
+        .collect()
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(CASES))]
 
@@ -110,12 +119,7 @@ proptest! {
             Learner::signature(),
         );
         for e in &examples {
-            let states: Vec<Vec<String>> = e
-                .states()
-                .iter()
-                .map(|s| s.iter().map(|p| format!("P{p}(A,B)")).collect())
-                .collect();
-            model.learn(&states, Label::Success).unwrap();
+            model.learn(&named(e), Label::Success).unwrap();
         }
         let saved = model.to_json();
         let back = VerbModel::from_json(&saved).unwrap();
@@ -134,12 +138,7 @@ proptest! {
                 .unwrap();
         }
         for e in &examples {
-            let states: Vec<Vec<String>> = e
-                .states()
-                .iter()
-                .map(|s| s.iter().map(|p| format!("P{p}(A,B)")).collect())
-                .collect();
-            renumbered.learn(&states, Label::Success).unwrap();
+            renumbered.learn(&named(e), Label::Success).unwrap();
         }
         prop_assert_eq!(renumbered.to_json(), saved);
     }

@@ -17,6 +17,25 @@ impl MachineBuilder {
         Self::default()
     }
 
+    /// A state of a learned verb (track 0, phase 0).
+    pub(super) fn in_verb(kind: StateKind) -> StateInfo {
+        StateInfo {
+            kind,
+            track: 0,
+            phase: 0,
+            entry: false,
+        }
+    }
+
+    /// A learned verb's builder with its start, accepting and violation states.
+    pub(super) fn verb_skeleton() -> (MachineBuilder, StateId, StateId, StateId) {
+        let mut b = MachineBuilder::new();
+        let start = b.add_state(Self::in_verb(StateKind::Start));
+        let accept = b.add_state(Self::in_verb(StateKind::Accepting));
+        let violate = b.add_state(Self::in_verb(StateKind::Violation));
+        (b, start, accept, violate)
+    }
+
     /// Adds a state and returns its id.
     pub fn add_state(&mut self, info: StateInfo) -> StateId {
         self.states.push(info);
@@ -136,16 +155,7 @@ impl Machine {
         positive: impl IntoIterator<Item = &'a [BitSet]>,
         negative: impl IntoIterator<Item = &'a [BitSet]>,
     ) -> Machine {
-        let mut b = MachineBuilder::new();
-        let info = |kind| StateInfo {
-            kind,
-            track: 0,
-            phase: 0,
-            entry: false,
-        };
-        let start = b.add_state(info(StateKind::Start));
-        let accept = b.add_state(info(StateKind::Accepting));
-        let violate = b.add_state(info(StateKind::Violation));
+        let (mut b, start, accept, violate) = MachineBuilder::verb_skeleton();
         // The children of each trie node by label, indexed by node: a long path then costs no
         // hashing, and its nodes sit next to each other in memory.
         let mut children: Vec<SmallVec<[(&BitSet, StateId); 1]>> = vec![SmallVec::new(); 3];
@@ -168,7 +178,7 @@ impl Machine {
                     node = match known {
                         Some(child) => child,
                         None => {
-                            let stage = b.add_state(info(StateKind::Stage));
+                            let stage = b.add_state(MachineBuilder::in_verb(StateKind::Stage));
                             b.add_edge(node, label.clone(), stage);
                             b.add_edge(stage, label.clone(), stage);
                             children[node as usize].push((label, stage));
@@ -193,16 +203,7 @@ impl Machine {
         positive: impl IntoIterator<Item = &'a [BitSet]>,
         negative: impl IntoIterator<Item = &'a [BitSet]>,
     ) -> Machine {
-        let mut b = MachineBuilder::new();
-        let info = |kind| StateInfo {
-            kind,
-            track: 0,
-            phase: 0,
-            entry: false,
-        };
-        let start = b.add_state(info(StateKind::Start));
-        let accept = b.add_state(info(StateKind::Accepting));
-        let violate = b.add_state(info(StateKind::Violation));
+        let (mut b, start, accept, violate) = MachineBuilder::verb_skeleton();
         // Edges in the order the chains first show them (not by label, whose order depends on
         // how the propositions are numbered).
         let mut edges: Vec<(StateId, BitSet, StateId)> = Vec::new();
@@ -227,7 +228,7 @@ impl Machine {
                 let mut node = start;
                 for pattern in stages {
                     let stage = *stage_of.entry(pattern).or_insert_with(|| {
-                        let stage = b.add_state(info(StateKind::Stage));
+                        let stage = b.add_state(MachineBuilder::in_verb(StateKind::Stage));
                         edge((stage, pattern.clone(), stage));
                         stage
                     });
