@@ -218,11 +218,23 @@ fn carry_out(engine: &EngineChoice, plan: &CarryOut, saved: &str, traces: usize)
         );
     }
     println!(
-        "\n  {} in {} steps ({:.0} ms of planning). The agent learned {go_name} from {traces} labelled traces and",
+        "\n  {} in {} steps ({:.0} ms of planning). The agent learned {go_name} from {} labelled traces and",
         execution.outcome,
         execution.steps.len(),
-        execution.planning_ms()
+        execution.planning_ms(),
+        in_words(traces)
     );
     println!("  no demonstration in this world; the machine's stages guide the search.");
     Ok(())
+}
+
+/// A small count as a word, as the sentence reads ("nine labelled traces"); digits beyond.
+fn in_words(n: usize) -> String {
+    const WORDS: [&str; 13] = [
+        "no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
+        "eleven", "twelve",
+    ];
+    WORDS
+        .get(n)
+        .map_or_else(|| n.to_string(), |w| (*w).to_string())
 }
