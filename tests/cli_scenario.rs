@@ -82,3 +82,41 @@ fn show_refuses_bad_files_and_actions_clearly() {
         "{err}"
     );
 }
+
+/// Numbers a world cannot run (issue 18, item 14) are refused when the file is read, naming the
+/// file, the object and what is allowed, on every command that reads scenarios.
+#[test]
+fn impossible_numbers_are_refused_at_the_edge() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("nan.toml");
+    std::fs::write(
+        &bad,
+        "world = \"2d\"\n[command]\nverb = \"go\"\nbinding = { Robot = \"agent\", Target = \"t\" }\n\
+         [[object]]\nname = \"agent\"\nclass = \"agent\"\nx = nan\n\
+         [[object]]\nname = \"t\"\nclass = \"place\"\nx = 1.0\n",
+    )
+    .unwrap();
+    for args in [
+        vec!["scenario", "show", bad.to_str().unwrap()],
+        vec![
+            "execute",
+            "--scenario",
+            bad.to_str().unwrap(),
+            "--engine",
+            "native",
+        ],
+    ] {
+        let o = enact(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("nan.toml"), "{err}");
+        assert!(
+            err.contains("object `agent`: x = NaN is out of range; x must be a finite number of metres within 1000 of the origin"),
+            "{err}"
+        );
+        assert!(
+            !err.contains("trapped") && !err.contains("panicked"),
+            "{err}"
+        );
+    }
+}

@@ -133,6 +133,51 @@ pub struct Scenario {
     pub enemy: Option<EnemySpec>,
 }
 
+/// The most objects a scenario may have: every step relates every pair of them.
+pub const MAX_OBJECTS: usize = 256;
+
+/// How far from the origin a position may be (m).
+pub const WORLD_EXTENT: f64 = 1000.0;
+
+/// The values an attribute may take, and how to say so.
+struct Allowed {
+    holds: fn(f64) -> bool,
+    text: &'static str,
+}
+
+impl Allowed {
+    fn holds(&self, x: f64) -> bool {
+        (self.holds)(x)
+    }
+}
+
+/// What a scenario may give an attribute (any finite number unless said otherwise), or, for
+/// `held_by`, nothing: the world sets it when a block is picked up.
+fn allowed(attribute: &str) -> Allowed {
+    match attribute {
+        "x" | "y" | "z" | "goal_x" | "goal_y" => Allowed {
+            holds: |x| x.is_finite() && x.abs() <= WORLD_EXTENT,
+            text: "a finite number of metres within 1000 of the origin",
+        },
+        "radius" | "half_x" | "half_y" | "half_z" => Allowed {
+            holds: |x| x.is_finite() && x > 0.0 && x <= 100.0,
+            text: "more than 0 and at most 100 metres",
+        },
+        "speed" => Allowed {
+            holds: |x| x.is_finite() && (0.0..=100.0).contains(&x),
+            text: "from 0 to 100 metres per second",
+        },
+        "held_by" => Allowed {
+            holds: |_| false,
+            text: "left out: the world sets it when a block is picked up",
+        },
+        _ => Allowed {
+            holds: f64::is_finite,
+            text: "a finite number",
+        },
+    }
+}
+
 impl Scenario {
     /// Parses and checks a scenario. Syntax and type errors carry the line and column.
     pub fn parse(text: &str) -> Result<Scenario, WorldError> {
@@ -171,15 +216,32 @@ impl Scenario {
                 ));
             }
             for (a, v) in &o.attributes {
-                if let Value::Range([lo, hi]) = v {
-                    if lo > hi || !lo.is_finite() || !hi.is_finite() {
+                let (lo, hi) = match v {
+                    Value::Exact(x) => (*x, *x),
+                    Value::Range([lo, hi]) => (*lo, *hi),
+                };
+                let allowed = allowed(a);
+                for x in [lo, hi] {
+                    if !allowed.holds(x) {
                         return bad(format!(
-                            "object `{}`: range {a} = [{lo}, {hi}] is empty",
-                            o.name
+                            "object `{}`: {a} = {x} is out of range; {a} must be {}",
+                            o.name, allowed.text
                         ));
                     }
                 }
+                if lo > hi {
+                    return bad(format!(
+                        "object `{}`: range {a} = [{lo}, {hi}] is empty",
+                        o.name
+                    ));
+                }
             }
+        }
+        if self.objects.len() > MAX_OBJECTS {
+            return bad(format!(
+                "{} objects are more than a scenario may have ({MAX_OBJECTS})",
+                self.objects.len()
+            ));
         }
         for (role, object) in &self.command.binding {
             if self.index_of(object).is_none() {
@@ -196,8 +258,20 @@ impl Scenario {
                 }
                 _ => {}
             }
-            if e.speed.is_nan() || e.speed < 0.0 {
-                return bad("the enemy's speed must be zero or more".into());
+            if !(0.0..=100.0).contains(&e.speed) {
+                return bad(format!(
+                    "the enemy's speed {} is out of range; it must be from 0 to 100 metres per second",
+                    e.speed
+                ));
+            }
+            if e.goal
+                .iter()
+                .any(|g| !g.is_finite() || g.abs() > WORLD_EXTENT)
+            {
+                return bad(format!(
+                    "the enemy's goal {:?} is out of range; it must be finite, within 1000 m of the origin",
+                    e.goal
+                ));
             }
         }
         Ok(())

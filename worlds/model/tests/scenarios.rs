@@ -122,3 +122,73 @@ fn a_broken_scenario_names_line_and_column() {
         .to_string();
     assert!(err.contains("binds Robot to `ghost`"), "{err}");
 }
+
+/// A scenario whose agent has `attribute = value` (TOML), in `world`.
+fn with_agent_attribute(world: &str, class: &str, attribute: &str, value: &str) -> String {
+    format!(
+        "world = \"{world}\"\n[command]\nverb = \"go\"\nbinding = {{ Robot = \"a\" }}\n\
+         [[object]]\nname = \"a\"\nclass = \"{class}\"\n{attribute} = {value}\n"
+    )
+}
+
+#[test]
+fn numbers_out_of_range_are_refused_with_what_is_allowed() {
+    for (world, class, attribute, value, allowed) in [
+        ("2d", "agent", "x", "nan", "within 1000 of the origin"),
+        ("2d", "agent", "y", "inf", "within 1000 of the origin"),
+        ("2d", "agent", "x", "1e308", "within 1000 of the origin"),
+        ("2d", "agent", "heading", "nan", "a finite number"),
+        (
+            "2d",
+            "agent",
+            "radius",
+            "-0.5",
+            "more than 0 and at most 100 metres",
+        ),
+        (
+            "2d",
+            "agent",
+            "radius",
+            "1e308",
+            "more than 0 and at most 100 metres",
+        ),
+        (
+            "2d",
+            "agent",
+            "x",
+            "[0.0, inf]",
+            "within 1000 of the origin",
+        ),
+        ("2d", "agent", "x", "[2.0, 1.0]", "is empty"),
+        (
+            "3d",
+            "robot",
+            "half_x",
+            "-1.0",
+            "more than 0 and at most 100 metres",
+        ),
+        ("3d", "robot", "held_by", "1", "the world sets it"),
+    ] {
+        let text = with_agent_attribute(world, class, attribute, value);
+        let err = Scenario::parse(&text).unwrap_err().to_string();
+        assert!(
+            err.contains(&format!("object `a`: {attribute}"))
+                || err.contains(&format!("object `a`: range {attribute}")),
+            "{attribute} = {value}: {err}"
+        );
+        assert!(err.contains(allowed), "{attribute} = {value}: {err}");
+    }
+    // In range is fine.
+    Scenario::parse(&with_agent_attribute("2d", "agent", "x", "[-2.0, 2.0]")).unwrap();
+
+    let mut many =
+        String::from("world = \"2d\"\n[command]\nverb = \"go\"\nbinding = { Robot = \"o0\" }\n");
+    for i in 0..=enact_worlds::scenario::MAX_OBJECTS {
+        many.push_str(&format!("[[object]]\nname = \"o{i}\"\nclass = \"place\"\n"));
+    }
+    let err = Scenario::parse(&many).unwrap_err().to_string();
+    assert!(
+        err.contains("257 objects are more than a scenario may have (256)"),
+        "{err}"
+    );
+}
