@@ -558,3 +558,25 @@ fn a_plugin_that_loops_in_a_graph_run_is_stopped_by_its_deadline_on_every_transp
         );
     }
 }
+
+/// A second experiment on a port already taken says so in one line (issue 18, item 12).
+#[test]
+fn a_port_in_use_is_reported_as_such() {
+    let dir = tempfile::tempdir().unwrap();
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let endpoint = format!("tcp/{}", taken.local_addr().unwrap());
+    let out = dir.path().join("out");
+    let mut args = EXPERIMENT.to_vec();
+    args.push(out.to_str().unwrap());
+    args.extend(["--workers", "0", "--listen", &endpoint]);
+    let o = enact().args(&args).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains(&format!(
+            "{endpoint} is in use: another run or experiment listens there (give another with --listen)"
+        )),
+        "{stderr}"
+    );
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+}

@@ -38,6 +38,9 @@ pub enum BusError {
         #[source]
         source: zenoh::Error,
     },
+    /// An endpoint to listen on is taken.
+    #[error("{0} is in use: another run or experiment listens there (give another with --listen)")]
+    PortInUse(String),
     /// A message could not be encoded.
     #[error("encoding a message: {0}")]
     Encode(#[source] postcard::Error),

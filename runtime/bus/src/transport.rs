@@ -386,6 +386,17 @@ impl ZenohSettings {
         } else {
             format!("cannot open a session to {}", self.connect.join(", "))
         };
+        // A port already taken is said in one line, not in zenoh's words.
+        for endpoint in &self.listen {
+            let Some(address) = endpoint.strip_prefix("tcp/") else {
+                continue;
+            };
+            if let Err(e) = std::net::TcpListener::bind(address) {
+                if e.kind() == std::io::ErrorKind::AddrInUse {
+                    return Err(BusError::PortInUse(endpoint.clone()));
+                }
+            }
+        }
         zenoh::open(self.config()?)
             .wait()
             .map_err(BusError::zenoh(what))
