@@ -376,6 +376,10 @@ pub struct Point {
     pub success: f64,
     /// Standard deviation of success (0/1) across trajectories.
     pub success_sd: f64,
+    /// The 95% Wilson score interval of the success fraction: low end.
+    pub success_ci_low: f64,
+    /// Its high end.
+    pub success_ci_high: f64,
     /// Mean planning time (ms).
     pub planning_ms: f64,
     /// Standard deviation of planning time (ms).
@@ -403,12 +407,15 @@ pub fn summarise(curves: &[Curve], records: &[Record]) -> Vec<Point> {
             let succ = |r: &Record| f64::from(u8::from(r.label == Label::Success));
             let plan = |r: &Record| r.planning_ms;
             let (s, p) = (mean(&succ), mean(&plan));
+            let (ci_low, ci_high) = wilson(s, n);
             out.push(Point {
                 curve: c.id.clone(),
                 episode: k,
                 trajectories: at.len() as u32,
                 success: s,
                 success_sd: sd(&succ, s),
+                success_ci_low: ci_low,
+                success_ci_high: ci_high,
                 planning_ms: p,
                 planning_sd: sd(&plan, p),
                 machine_size: mean(&|r: &Record| r.machine_size as f64),
@@ -416,6 +423,21 @@ pub fn summarise(curves: &[Curve], records: &[Record]) -> Vec<Point> {
         }
     }
     out
+}
+
+/// The 95% Wilson score interval of a success fraction `p` over `n` trials: unlike
+/// `p ± 1.96·sd`, it stays inside [0, 1] and is not empty at 0% or 100% (with 15 trajectories
+/// and no success, the rate may still be up to 20%).
+pub fn wilson(p: f64, n: f64) -> (f64, f64) {
+    if n <= 0.0 {
+        return (0.0, 1.0);
+    }
+    const Z: f64 = 1.959_963_984_540_054;
+    let z2 = Z * Z;
+    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = Z * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt() / (1.0 + z2 / n);
+    // The interval holds p; rounding may put an end a hair past it.
+    ((centre - half).clamp(0.0, p), (centre + half).clamp(p, 1.0))
 }
 
 /// The CSV of the records (one row per trajectory and episode).
@@ -449,16 +471,18 @@ pub fn to_csv(records: &[Record]) -> String {
 /// The CSV of the curves' points (one row per curve and episode).
 pub fn points_csv(points: &[Point]) -> String {
     let mut out = String::from(
-        "curve,episode,trajectories,success,success_sd,planning_ms,planning_sd,machine_size\n",
+        "curve,episode,trajectories,success,success_sd,success_ci95_low,success_ci95_high,planning_ms,planning_sd,machine_size\n",
     );
     for p in points {
         out.push_str(&format!(
-            "{},{},{},{:.4},{:.4},{:.3},{:.3},{:.2}\n",
+            "{},{},{},{:.4},{:.4},{:.4},{:.4},{:.3},{:.3},{:.2}\n",
             p.curve,
             p.episode,
             p.trajectories,
             p.success,
             p.success_sd,
+            p.success_ci_low,
+            p.success_ci_high,
             p.planning_ms,
             p.planning_sd,
             p.machine_size

@@ -175,3 +175,21 @@ fn baselines_learn_from_demonstrations_and_act() {
     assert_eq!(MethodKind::parse("irl").unwrap(), MethodKind::Irl);
     assert!(MethodKind::parse("svm").is_err());
 }
+
+#[test]
+fn wilson_intervals_hold_the_fraction_and_stay_in_bounds() {
+    use enact_teach::experiment::wilson;
+    // Known values: 0 of 15 is [0, 0.204]; 15 of 15 is [0.796, 1]; 8 of 15 is [0.301, 0.752].
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-3;
+    let (lo, hi) = wilson(0.0, 15.0);
+    assert!(close(lo, 0.0) && close(hi, 0.2039), "{lo} {hi}");
+    let (lo, hi) = wilson(1.0, 15.0);
+    assert!(close(lo, 0.7961) && close(hi, 1.0), "{lo} {hi}");
+    let (lo, hi) = wilson(8.0 / 15.0, 15.0);
+    assert!(close(lo, 0.3014) && close(hi, 0.7518), "{lo} {hi}");
+    for k in 0..=30 {
+        let p = f64::from(k) / 30.0;
+        let (lo, hi) = wilson(p, 30.0);
+        assert!((0.0..=p).contains(&lo) && (p..=1.0).contains(&hi));
+    }
+}
