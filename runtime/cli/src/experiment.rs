@@ -119,46 +119,32 @@ pub fn demonstrations(args: &DemonstrationsArgs) -> Result<()> {
     println!("| verb | world | scenario | succeeded | first attempt | attempts |");
     println!("|---|---|---|---|---|---|");
     for (world, verb) in verbs {
+        let world_name = enact_worlds::world_name(world);
         let teacher = Teacher::builtin(world, &verb)?;
         let tasks = enact_teach::scenarios::builtin(world, &verb)?;
         let rows = teacher::survey(&teacher, &tasks, args.seed, args.episodes, threads)
-            .with_context(|| format!("demonstrating {verb} in the {} world", world_name(world)))?;
-        let mut total = (0, 0, 0, 0);
+            .with_context(|| format!("demonstrating {verb} in the {world_name} world"))?;
         for r in &rows {
             println!(
-                "| {verb} | {} | {} | {}/{} | {}/{} | {} |",
-                world_name(world),
-                r.scenario,
-                r.succeeded,
-                r.asked,
-                r.first_attempt,
-                r.asked,
-                r.attempts
-            );
-            total = (
-                total.0 + r.succeeded,
-                total.1 + r.asked,
-                total.2 + r.first_attempt,
-                total.3 + r.attempts,
+                "| {verb} | {world_name} | {} | {}/{} | {}/{} | {} |",
+                r.scenario, r.succeeded, r.asked, r.first_attempt, r.asked, r.attempts
             );
         }
+        let sum = |f: fn(&teacher::SurveyRow) -> u32| rows.iter().map(f).sum::<u32>();
+        let (succeeded, asked, first) = (
+            sum(|r| r.succeeded),
+            sum(|r| r.asked),
+            sum(|r| r.first_attempt),
+        );
+        let percent = |n: u32| 100.0 * f64::from(n) / f64::from(asked.max(1));
         println!(
-            "| **{verb}** | {} | all | **{}/{} ({:.0}%)** | {}/{} ({:.0}%) | {} |",
-            world_name(world),
-            total.0,
-            total.1,
-            100.0 * f64::from(total.0) / f64::from(total.1.max(1)),
-            total.2,
-            total.1,
-            100.0 * f64::from(total.2) / f64::from(total.1.max(1)),
-            total.3
+            "| **{verb}** | {world_name} | all | **{succeeded}/{asked} ({:.0}%)** | {first}/{asked} ({:.0}%) | {} |",
+            percent(succeeded),
+            percent(first),
+            sum(|r| r.attempts)
         );
     }
     Ok(())
-}
-
-fn world_name(world: enact_worlds::WorldKind) -> &'static str {
-    enact_worlds::world_name(world)
 }
 
 /// `enact experiment figure2`.

@@ -21,8 +21,9 @@ use enact_vfsm::{Label, Signature, VerbModel};
 use enact_worlds::WorldKind;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
+use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 /// The definition go-via is bootstrapped with.
 pub const GO_VIA: &str = "go-via(Robot,Waypoint,Target) = go(Robot,Waypoint) then go(Robot,Target)";
@@ -314,44 +315,33 @@ pub fn run(
     let jobs: Vec<(usize, u32)> = (0..curves.len())
         .flat_map(|c| (0..settings.trajectories).map(move |t| (c, t)))
         .collect();
-    let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Record>> = Mutex::new(Vec::new());
     let failure: Mutex<Option<TeachError>> = Mutex::new(None);
-    let failed = Arc::new(std::sync::atomic::AtomicBool::new(false));
-    std::thread::scope(|scope| {
-        for _ in 0..settings.threads.max(1) {
-            scope.spawn(|| loop {
-                if failed.load(Ordering::Relaxed) {
-                    return;
-                }
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&(c, t)) = jobs.get(i) else { return };
-                let curve = &curves[c];
-                match run_trajectory(
-                    curve,
-                    t,
-                    trajectory_seed(settings.seed, t),
-                    settings.episodes,
-                    settings.engine,
-                ) {
-                    Ok(records) => {
-                        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                        progress(n, jobs.len(), &records);
-                        results
-                            .lock()
-                            .unwrap_or_else(|p| p.into_inner())
-                            .extend(records);
-                    }
-                    Err(e) => {
-                        failed.store(true, Ordering::Relaxed);
-                        *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(
-                            TeachError::Invalid(format!("{} trajectory {t}: {e}", curve.id)),
-                        );
-                        return;
-                    }
-                }
-            });
+    crate::parallel::work_queue(&jobs, settings.threads, |&(c, t)| {
+        let curve = &curves[c];
+        match run_trajectory(
+            curve,
+            t,
+            trajectory_seed(settings.seed, t),
+            settings.episodes,
+            settings.engine,
+        ) {
+            Ok(records) => {
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                progress(n, jobs.len(), &records);
+                results
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .extend(records);
+                ControlFlow::Continue(())
+            }
+            Err(e) => {
+                *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(TeachError::Invalid(
+                    format!("{} trajectory {t}: {e}", curve.id),
+                ));
+                ControlFlow::Break(())
+            }
         }
     });
     if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {

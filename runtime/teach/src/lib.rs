@@ -17,6 +17,7 @@ pub mod experiment;
 pub mod figure;
 pub mod lexicon;
 pub mod method;
+mod parallel;
 pub mod protocol;
 pub mod rollout;
 pub mod scenarios;

@@ -105,53 +105,57 @@ impl Teacher {
     /// truth; the first labelled `success` is returned, else the last failure (the protocol
     /// learns nothing from a failed demonstration, and the survey reports it).
     pub fn demonstrate(&self, task: &Task, seed: u64) -> Result<Demonstration, TeachError> {
-        let truth: Arc<dyn VerbMachine> = self.truth.clone();
         let name = &self.truth.signature().name;
-        let mut attempt = 0;
+        let mut attempts = 0;
         // The verb's script first, where it has one (the authors' way).
         if let Some(script) = ground_truth::demonstration(self.world, name)? {
             if let Some(mut controller) =
                 Approach::new(task, self.truth.signature(), &script, seed)?
             {
-                let execution = execute_with(
-                    task,
-                    truth.clone(),
-                    &mut Planning::Controller(&mut controller),
-                    seed,
-                )?;
-                let label = self.label(&execution.trace().states)?;
-                attempt += 1;
-                if label == Label::Success {
-                    return Ok(Demonstration {
-                        execution,
-                        label,
-                        attempts: attempt,
-                    });
+                let planning = &mut Planning::Controller(&mut controller);
+                let demo = self.attempt(task, planning, seed, &mut attempts)?;
+                if demo.label == Label::Success {
+                    return Ok(demo);
                 }
             }
         }
         let base = planner_for(self.world, name);
-        let first_planned = attempt;
+        let mut retry = 0;
         loop {
-            let (planner, attempt_seed) = if attempt == first_planned {
-                (base, seed)
-            } else {
-                (
-                    with_budget_times(base, 1 << (attempt - first_planned)),
-                    seeds::DEMONSTRATION_RETRY.seed(seed, u64::from(attempt)),
-                )
+            // The first plan takes the episode's seed; each retry a fresh one (numbered by the
+            // attempts so far) and twice the budget.
+            let (planner, attempt_seed) = match retry {
+                0 => (base, seed),
+                _ => (
+                    with_budget_times(base, 1 << retry),
+                    seeds::DEMONSTRATION_RETRY.seed(seed, u64::from(attempts)),
+                ),
             };
-            let execution = execute_native(task, truth.clone(), planner, attempt_seed)?;
-            let label = self.label(&execution.trace().states)?;
-            attempt += 1;
-            if label == Label::Success || attempt >= DEMONSTRATION_ATTEMPTS + first_planned {
-                return Ok(Demonstration {
-                    execution,
-                    label,
-                    attempts: attempt,
-                });
+            let planning = &mut Planning::Native(planner);
+            let demo = self.attempt(task, planning, attempt_seed, &mut attempts)?;
+            retry += 1;
+            if demo.label == Label::Success || retry == DEMONSTRATION_ATTEMPTS {
+                return Ok(demo);
             }
         }
+    }
+
+    /// One demonstration attempt, labelled by the ground truth; counts it in `attempts`.
+    fn attempt(
+        &self,
+        task: &Task,
+        planning: &mut Planning<'_>,
+        seed: u64,
+        attempts: &mut u32,
+    ) -> Result<Demonstration, TeachError> {
+        let execution = execute_with(task, self.truth.clone(), planning, seed)?;
+        let label = self.label(&execution.trace().states)?;
+        *attempts += 1;
+        Ok(Demonstration {
+            execution,
+            label,
+            attempts: *attempts,
+        })
     }
 }
 
@@ -213,20 +217,18 @@ pub fn survey(
     let jobs: Vec<(usize, u32)> = (0..tasks.len())
         .flat_map(|t| (0..episodes).map(move |k| (t, k)))
         .collect();
-    let next = std::sync::atomic::AtomicUsize::new(0);
     let results = std::sync::Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..threads.max(1) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(&(t, k)) = jobs.get(i) else { break };
-                let outcome =
-                    teacher.demonstrate(&tasks[t], crate::protocol::episode_seed(seed, k));
-                results
-                    .lock()
-                    .unwrap_or_else(|p| p.into_inner())
-                    .push((t, outcome));
-            });
+    crate::parallel::work_queue(&jobs, threads, |&(t, k)| {
+        let outcome = teacher.demonstrate(&tasks[t], crate::protocol::episode_seed(seed, k));
+        let failed = outcome.is_err();
+        results
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push((t, outcome));
+        if failed {
+            std::ops::ControlFlow::Break(())
+        } else {
+            std::ops::ControlFlow::Continue(())
         }
     });
     let mut rows: Vec<SurveyRow> = tasks

@@ -104,28 +104,32 @@ impl ExampleSets {
         Self::default()
     }
 
-    /// The set a success or violation trace goes to; an incomplete trace is stored here and
-    /// an empty one ignored (an empty trace is contained in every trace and would wipe out all
-    /// stages), with what was done.
-    fn set_for(&mut self, trace: &Trace, label: Label) -> Result<&mut Vec<Trace>, UpdateEffect> {
+    /// The set a success or violation trace goes to, with the trace; an incomplete trace is
+    /// stored here and an empty one ignored (an empty trace is contained in every trace and
+    /// would wipe out all stages), with what was done.
+    fn set_for(
+        &mut self,
+        trace: Trace,
+        label: Label,
+    ) -> Result<(&mut Vec<Trace>, Trace), UpdateEffect> {
         let set = match label {
             Label::Success => &mut self.positive,
             Label::Violation => &mut self.negative,
             Label::Incomplete => {
-                self.incomplete.push(trace.clone());
+                self.incomplete.push(trace);
                 return Err(UpdateEffect::StoredIncomplete);
             }
         };
         if trace.is_empty() {
             return Err(UpdateEffect::IgnoredEmpty);
         }
-        Ok(set)
+        Ok((set, trace))
     }
 
     /// Algorithm 1 on one labelled trace (without the rebuild).
     pub fn update(&mut self, trace: Trace, label: Label) -> UpdateEffect {
-        let set = match self.set_for(&trace, label) {
-            Ok(set) => set,
+        let (set, trace) = match self.set_for(trace, label) {
+            Ok(found) => found,
             Err(effect) => return effect,
         };
         if set.iter().any(|core| trace.is_explained_by(core)) {
@@ -140,8 +144,8 @@ impl ExampleSets {
 
     /// The signature learner's update: every non-empty trace of a label is kept.
     pub fn keep(&mut self, trace: Trace, label: Label) -> UpdateEffect {
-        let set = match self.set_for(&trace, label) {
-            Ok(set) => set,
+        let (set, trace) = match self.set_for(trace, label) {
+            Ok(found) => found,
             Err(effect) => return effect,
         };
         set.push(trace);
