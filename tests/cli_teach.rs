@@ -493,3 +493,213 @@ fn the_signature_learner_teaches_intercept_natively_and_in_its_component() {
     assert!(String::from_utf8_lossy(&refused.stderr)
         .contains("learns with signature:0.8, not corepath"));
 }
+
+/// A go scenario of the 2D world with the target at (x, y) and a distractor place.
+fn go_layout(x: f64, y: f64) -> String {
+    format!(
+        "world = \"2d\"\n[command]\nverb = \"go\"\nbinding = {{ Robot = \"agent\", Target = \"goal\" }}\n\
+         [[object]]\nname = \"agent\"\nclass = \"agent\"\nx = 0.0\ny = 0.0\nheading = 0.0\n\
+         [[object]]\nname = \"goal\"\nclass = \"place\"\nx = {x}\ny = {y}\n\
+         [[object]]\nname = \"other\"\nclass = \"place\"\nx = {}\ny = {}\n",
+        -y,
+        x
+    )
+}
+
+/// A go-via scenario of the 2D world through (wx, wy) to (tx, ty).
+fn go_via_layout(wx: f64, wy: f64, tx: f64, ty: f64) -> String {
+    format!(
+        "world = \"2d\"\n[command]\nverb = \"go-via\"\n\
+         binding = {{ Robot = \"agent\", Waypoint = \"via\", Target = \"goal\" }}\n\
+         [[object]]\nname = \"agent\"\nclass = \"agent\"\nx = 0.0\ny = 0.0\nheading = 0.0\n\
+         [[object]]\nname = \"via\"\nclass = \"place\"\nx = {wx}\ny = {wy}\n\
+         [[object]]\nname = \"goal\"\nclass = \"place\"\nx = {tx}\ny = {ty}\n"
+    )
+}
+
+/// `enact experiment FILE.toml` over a scenario folder written here: each curve's own
+/// trajectories and episodes, a bootstrapped curve, outputs named after the experiment, and
+/// every scored execution in one of the folder's scenarios.
+#[test]
+fn an_experiment_file_runs_its_curves_over_a_users_scenarios() {
+    let dir = tempfile::tempdir().unwrap();
+    let layouts = dir.path().join("layouts");
+    for (verb, files) in [
+        (
+            "go",
+            vec![
+                go_layout(1.8, 0.4),
+                go_layout(-0.6, 1.7),
+                go_layout(1.2, -1.5),
+            ],
+        ),
+        (
+            "go-via",
+            vec![
+                go_via_layout(1.0, 0.6, 2.2, -0.4),
+                go_via_layout(0.4, -1.1, -1.2, -1.6),
+            ],
+        ),
+    ] {
+        let folder = layouts.join(verb);
+        std::fs::create_dir_all(&folder).unwrap();
+        for (i, text) in files.iter().enumerate() {
+            std::fs::write(folder.join(format!("l{i}.toml")), text).unwrap();
+        }
+    }
+    let file = dir.path().join("mine.toml");
+    std::fs::write(
+        &file,
+        r#"
+description = "go on layouts nobody tuned for"
+trajectories = 2
+seed = 7
+episodes = 3
+
+[[curve]]
+verb = "go"
+world = "2d"
+method = "vfsm"
+scenarios = "layouts/go"
+
+[[curve]]
+verb = "go"
+world = "2d"
+method = "ml"
+scenarios = "layouts/go"
+trajectories = 1
+
+[[curve]]
+id = "via-from-go"
+verb = "go-via"
+world = "2d"
+method = "vfsm-signature"
+taught = "go"
+definition = "go-via(Robot,Waypoint,Target) = go(Robot,Waypoint) then go(Robot,Target)"
+scenarios = "layouts/go"
+scored-scenarios = "layouts/go-via"
+episodes = 2
+"#,
+    )
+    .unwrap();
+    let out_dir = dir.path().join("out");
+    let out = ok(enact(&[
+        "experiment",
+        s(&file),
+        "--out",
+        s(&out_dir),
+        "--threads",
+        "2",
+    ]));
+    assert!(
+        out.contains("5 trajectories") && out.contains("mine.csv"),
+        "{out}"
+    );
+    let csv = std::fs::read_to_string(out_dir.join("mine.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let count = |curve: &str| rows.iter().filter(|r| r[0] == curve).count();
+    assert_eq!(
+        (count("go-2d-vfsm"), count("go-2d-ml"), count("via-from-go")),
+        (2 * 3, 3, 2 * 2),
+        "{csv}"
+    );
+    for r in &rows {
+        let folder = if r[0] == "via-from-go" {
+            "go-via"
+        } else {
+            "go"
+        };
+        assert!(
+            r[6].contains(&format!("layouts/{folder}/l")),
+            "a scenario not from the folder: {r:?}"
+        );
+    }
+    let json: Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("mine.json")).unwrap()).unwrap();
+    assert_eq!(json["experiment"], "mine");
+    assert_eq!(json["settings"]["seed"], 7);
+    assert_eq!(json["records"].as_array().unwrap().len(), 13);
+    // The curve records the scenarios it ran, text and all.
+    assert_eq!(
+        json["curves"][0]["scenarios"]["files"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
+    assert_eq!(
+        &std::fs::read(out_dir.join("mine.png")).unwrap()[1..4],
+        b"PNG"
+    );
+    assert!(std::fs::read_to_string(out_dir.join("mine.svg"))
+        .unwrap()
+        .contains("go-via (2D)"));
+    assert!(std::fs::read_to_string(out_dir.join("planning-time.md"))
+        .unwrap()
+        .contains("| via-from-go |"));
+    let points = std::fs::read_to_string(out_dir.join("mine-curves.csv")).unwrap();
+    assert!(points.contains("success_ci95_low"), "{points}");
+
+    // Figure 2's own file runs the same way as `experiment figure2`.
+    let figure = ok(enact(&[
+        "experiment",
+        s(&common::repo().join("experiments/figure2.toml")),
+        "--curves",
+        "go-3d-vfsm",
+        "--trajectories",
+        "1",
+        "--episodes",
+        "2",
+        "--out",
+        s(&dir.path().join("f")),
+    ]));
+    let short = ok(small_figure2("go-3d-vfsm", &dir.path().join("g"), &[]));
+    assert!(figure.contains("figure2.csv") && short.contains("figure2.csv"));
+    let first = |d: &str| -> Vec<String> {
+        std::fs::read_to_string(dir.path().join(d).join("figure2.csv"))
+            .unwrap()
+            .lines()
+            .take(3)
+            .map(|l| l.split(',').take(10).collect::<Vec<_>>().join(","))
+            .collect()
+    };
+    assert_eq!(first("f"), first("g"));
+
+    // Bad files are named, with the curve and what is allowed.
+    let bad = dir.path().join("bad.toml");
+    for (text, expected) in [
+        (
+            "[[curve]]\nverb = \"go\"\nworld = \"2d\"\nmethod = \"svm\"\n",
+            "curve 1 (go): unknown method `svm`",
+        ),
+        (
+            "[[curve]]\nverb = \"go-via\"\nworld = \"2d\"\nmethod = \"vfsm\"\ntaught = \"go\"\n",
+            "needs the `definition`",
+        ),
+        (
+            "trajectories = 0\n[[curve]]\nverb = \"go\"\nworld = \"2d\"\nmethod = \"vfsm\"\n",
+            "trajectories = 0: it must be between 1 and",
+        ),
+        (
+            "[[curve]]\nverb = \"go\"\nworld = \"3d\"\nmethod = \"vfsm\"\nscenarios = \"layouts/go\"\n",
+            "a scenario of the 2d world, not the 3d world",
+        ),
+        (
+            "[[curve]]\nverb = \"go\"\nworld = \"2d\"\nmethod = \"vfsm\"\nscenario = \"x\"\n",
+            "unknown field `scenario`",
+        ),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        let o = enact(&["experiment", s(&bad), "--out", s(&dir.path().join("b"))]);
+        let e = common::stderr(&o);
+        assert!(!o.status.success() && e.contains("bad.toml") && e.contains(expected), "{e}");
+    }
+    assert!(
+        !dir.path().join("b").exists(),
+        "a refused file wrote outputs"
+    );
+}

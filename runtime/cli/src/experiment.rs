@@ -3,15 +3,32 @@
 use crate::args::RerunArgs;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
-use enact_teach::experiment::{self, Settings};
+use enact_teach::experiment::{self, Curve, Experiment, Settings};
 
 use enact_vfsm::Label;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
+/// `enact experiment`: an experiment file, or one of the built-in experiments.
+#[derive(Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct ExperimentArgs {
+    /// A built-in experiment.
+    #[command(subcommand)]
+    pub command: Option<ExperimentCommand>,
+    /// An experiment file (TOML): the curves to run, each a verb, a world, a learner or
+    /// baseline, and optionally a scenario folder, episodes, trajectories and a seed
+    /// (`experiments/figure2.toml` is one).
+    #[arg(value_name = "FILE.toml", required = true)]
+    pub file: Option<PathBuf>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
 #[derive(Subcommand)]
 pub enum ExperimentCommand {
-    /// Figure 2: learning curves of VFSM, ML and IRL (CSV, JSON, PNG, SVG, a planning-time table).
+    /// Figure 2: learning curves of VFSM, ML and IRL (CSV, JSON, PNG, SVG, a planning-time
+    /// table); the short form of `enact experiment experiments/figure2.toml`.
     Figure2(Figure2Args),
     /// How often the teacher's demonstrations succeed: per verb and scenario, the fraction of
     /// episode seeds whose demonstration the ground truth labels `success` (a Markdown table).
@@ -39,23 +56,32 @@ pub struct DemonstrationsArgs {
 /// `enact experiment figure2`.
 #[derive(Args)]
 pub struct Figure2Args {
-    /// Learning trajectories per curve.
-    #[arg(long, default_value_t = 15)]
-    pub trajectories: u32,
-    /// Output folder.
-    #[arg(long, default_value = "results")]
-    pub out: PathBuf,
-    /// The run's seed.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Comma-separated curve ids (e.g. `go-2d-vfsm,go-3d-ml`; also `go-2d-irl-unpadded`,
-    /// `go-3d-irl-unpadded`); default: every curve of Figure 2.
-    #[arg(long)]
-    pub curves: Option<String>,
     /// Only VFSM and ML on go (a quick look).
     #[arg(long)]
     pub quick: bool,
-    /// Episodes per trajectory (default: the size of the verb's scenario set).
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// How an experiment runs, whichever file it comes from.
+#[derive(Args)]
+pub struct RunArgs {
+    /// Learning trajectories per curve (default: the file's; 15 for Figure 2). Overrides every
+    /// curve's own.
+    #[arg(long)]
+    pub trajectories: Option<u32>,
+    /// Output folder.
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    /// The run's seed (default: the file's). Overrides every curve's own.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Comma-separated curve ids (e.g. `go-2d-vfsm,go-3d-ml`; for Figure 2 also
+    /// `go-2d-irl-unpadded`, `go-3d-irl-unpadded`); default: every curve of the experiment.
+    #[arg(long)]
+    pub curves: Option<String>,
+    /// Episodes per trajectory (default: the file's, else the size of each curve's scenario
+    /// set). Overrides every curve's own.
     #[arg(long)]
     pub episodes: Option<u32>,
     /// Worker threads (default: one per core).
@@ -84,11 +110,31 @@ pub struct Figure2Args {
 }
 
 /// `enact experiment`.
-pub fn run(command: &ExperimentCommand) -> Result<()> {
-    match command {
-        ExperimentCommand::Figure2(args) => figure2(args),
-        ExperimentCommand::Demonstrations(args) => demonstrations(args),
+pub fn run(args: &ExperimentArgs) -> Result<()> {
+    match (&args.command, &args.file) {
+        (Some(ExperimentCommand::Figure2(a)), _) => figure2(a),
+        (Some(ExperimentCommand::Demonstrations(a)), _) => demonstrations(a),
+        (None, Some(path)) => {
+            let text = crate::files::read(path)?;
+            let stem = path
+                .file_stem()
+                .map_or_else(|| "experiment".into(), |s| s.to_string_lossy().into_owned());
+            let base = path.parent().unwrap_or(std::path::Path::new("."));
+            let experiment =
+                Experiment::parse(&text, &path.display().to_string(), &stem, Some(base))?;
+            let curves =
+                experiment::filter_curves(experiment.curves.clone(), args.run.curves.as_deref())?;
+            run_experiment(&experiment, curves, &args.run)
+        }
+        (None, None) => anyhow::bail!("give an experiment file, `figure2` or `demonstrations`"),
     }
+}
+
+/// `enact experiment figure2`: its embedded file, with the extra curves selectable by id.
+pub fn figure2(args: &Figure2Args) -> Result<()> {
+    let experiment = Experiment::figure2()?;
+    let curves = experiment::select_curves(args.run.curves.as_deref(), args.quick)?;
+    run_experiment(&experiment, curves, &args.run)
 }
 
 /// `enact experiment demonstrations`.
@@ -147,8 +193,8 @@ pub fn demonstrations(args: &DemonstrationsArgs) -> Result<()> {
     Ok(())
 }
 
-/// `enact experiment figure2`.
-pub fn figure2(args: &Figure2Args) -> Result<()> {
+/// Runs an experiment's `curves` and writes its outputs, named after the experiment.
+fn run_experiment(experiment: &Experiment, mut curves: Vec<Curve>, args: &RunArgs) -> Result<()> {
     let distributed = match args.workers {
         Some(n) => Some(enact_cosim::distributed::CoordinatorOptions {
             listen: args.listen.clone(),
@@ -159,11 +205,22 @@ pub fn figure2(args: &Figure2Args) -> Result<()> {
         }),
         None => None,
     };
-    let curves = experiment::select_curves(args.curves.as_deref(), args.quick)?;
+    // A flag given on the command line is the user's last word, over every curve's own value.
+    for c in &mut curves {
+        if args.trajectories.is_some() {
+            c.trajectories = None;
+        }
+        if args.seed.is_some() {
+            c.seed = None;
+        }
+        if args.episodes.is_some() {
+            c.episodes = None;
+        }
+    }
     let settings = Settings {
-        trajectories: args.trajectories,
-        seed: args.seed,
-        episodes: args.episodes,
+        trajectories: args.trajectories.unwrap_or(experiment.trajectories),
+        seed: args.seed.unwrap_or(experiment.seed),
+        episodes: args.episodes.or(experiment.episodes),
         threads: args
             .threads
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
@@ -171,7 +228,7 @@ pub fn figure2(args: &Figure2Args) -> Result<()> {
     };
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let total = curves.len() as u64 * u64::from(args.trajectories);
+    let total = experiment::plan(&curves, &settings).len() as u64;
     let bar = ProgressBar::new(total);
     bar.set_style(
         ProgressStyle::with_template(
@@ -238,29 +295,38 @@ pub fn figure2(args: &Figure2Args) -> Result<()> {
         let path = args.out.join(name);
         crate::files::write_atomic(&path, text)
     };
-    write("figure2.csv", &experiment::to_csv(&records))?;
-    write("figure2-curves.csv", &experiment::points_csv(&points))?;
+    let name = &experiment.name;
+    write(&format!("{name}.csv"), &experiment::to_csv(&records))?;
+    write(
+        &format!("{name}-curves.csv"),
+        &experiment::points_csv(&points),
+    )?;
     let json = serde_json::json!({
+        "experiment": name,
+        "description": experiment.description,
         "settings": settings,
         "wall_seconds": wall,
         "curves": curves,
         "points": points,
         "records": records,
     });
-    write("figure2.json", &serde_json::to_string_pretty(&json)?)?;
+    write(
+        &format!("{name}.json"),
+        &serde_json::to_string_pretty(&json)?,
+    )?;
     let table = experiment::planning_table(&curves, &points);
     write(
         "planning-time.md",
         &format!(
             "Mean planning time per episode (s), {} trajectories, seed {}.\n\n{table}",
-            args.trajectories, args.seed
+            settings.trajectories, settings.seed
         ),
     )?;
     enact_teach::figure::write(
         &curves,
         &points,
-        &args.out.join("figure2.png"),
-        &args.out.join("figure2.svg"),
+        &args.out.join(format!("{name}.png")),
+        &args.out.join(format!("{name}.svg")),
     )?;
     for c in &curves {
         let mine: Vec<_> = points.iter().filter(|p| p.curve == c.id).collect();
@@ -269,7 +335,7 @@ pub fn figure2(args: &Figure2Args) -> Result<()> {
     }
     println!("{table}");
     println!(
-        "{} trajectories in {wall:.1} s on {}; wrote figure2.csv, figure2-curves.csv, figure2.json, figure2.png, figure2.svg and planning-time.md in {}",
+        "{} trajectories in {wall:.1} s on {}; wrote {name}.csv, {name}-curves.csv, {name}.json, {name}.png, {name}.svg and planning-time.md in {}",
         total,
         match &distributed {
             Some(d) if d.local_workers > 0 => format!("{} worker processes", d.local_workers),

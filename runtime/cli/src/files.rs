@@ -20,7 +20,7 @@ const MAX_FILE_BYTES: u64 = 1 << 30;
 
 /// Reads a regular file of at most [`MAX_FILE_BYTES`] as UTF-8 text, naming the line and column
 /// of the first byte that is not.
-fn read(path: &Path) -> Result<String> {
+pub fn read(path: &Path) -> Result<String> {
     use std::io::Read;
     let shown = path.display();
     let meta = std::fs::metadata(path).with_context(|| format!("cannot read {shown}"))?;

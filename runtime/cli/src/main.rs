@@ -58,9 +58,9 @@ enum Command {
     /// Show the verbs in a lexicon.
     #[command(subcommand)]
     Lexicon(teach::LexiconCommand),
-    /// Reproduce the paper's experiments.
-    #[command(subcommand)]
-    Experiment(experiment::ExperimentCommand),
+    /// Run an experiment file (learning curves over any scenario sets), or the paper's
+    /// experiments (`figure2`, `demonstrations`).
+    Experiment(experiment::ExperimentArgs),
     /// Run a graph of nodes (environment, extractor, tracker, planner, teacher, viewer) in
     /// lockstep over a transport, and print the execution.
     Run(cosim::RunArgs),

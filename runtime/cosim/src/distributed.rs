@@ -15,9 +15,7 @@
 
 use crate::transport::ZenohSettings;
 use crate::{BusError, CosimError};
-use enact_teach::experiment::{
-    run_trajectory, sort_records, trajectory_seed, Curve, Record, Settings,
-};
+use enact_teach::experiment::{plan, run_trajectory, sort_records, Curve, Record, Settings};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::PathBuf;
@@ -120,16 +118,15 @@ pub fn run(
     options: &CoordinatorOptions,
     progress: Progress<'_>,
 ) -> Result<Vec<Record>, CosimError> {
-    let jobs: Vec<Job> = curves
-        .iter()
-        .flat_map(|c| (0..settings.trajectories).map(move |t| (c, t)))
+    let jobs: Vec<Job> = plan(curves, settings)
+        .into_iter()
         .enumerate()
-        .map(|(id, (c, t))| Job {
+        .map(|(id, p)| Job {
             id: id as u64,
-            curve: c.clone(),
-            trajectory: t,
-            seed: trajectory_seed(settings.seed, t),
-            episodes: settings.episodes,
+            curve: curves[p.curve].clone(),
+            trajectory: p.trajectory,
+            seed: p.seed,
+            episodes: p.episodes,
             engine: settings.engine,
         })
         .collect();

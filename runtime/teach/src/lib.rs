@@ -66,6 +66,14 @@ pub enum TeachError {
         /// What is wrong.
         reason: String,
     },
+    /// An experiment file that cannot be run.
+    #[error("experiment {path}: {reason}")]
+    Experiment {
+        /// The file.
+        path: String,
+        /// What is wrong, and what is allowed.
+        reason: String,
+    },
     /// An experiment's curve that does not exist.
     #[error("unknown curve `{id}`; the curves are: {}", known.join(", "))]
     UnknownCurve {

@@ -58,6 +58,26 @@ pub fn builtin(world: WorldKind, verb: &str) -> Result<Vec<Task>, TeachError> {
     Ok(tasks)
 }
 
+/// The largest scenario file read (a scenario of 256 objects is under 64 KiB).
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
+/// Reads a scenario file: a regular file of at most [`MAX_SCENARIO_BYTES`] (a device or a pipe
+/// named `*.toml` is refused, not read without bound).
+fn read_scenario(path: &Path) -> Result<String, TeachError> {
+    let bad = |reason: String| TeachError::Scenarios(format!("{}: {reason}", path.display()));
+    let meta = std::fs::metadata(path).map_err(|e| bad(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(bad("not a regular file".into()));
+    }
+    if meta.len() > MAX_SCENARIO_BYTES {
+        return Err(bad(format!(
+            "{} bytes; a scenario file is at most {MAX_SCENARIO_BYTES} bytes",
+            meta.len()
+        )));
+    }
+    std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))
+}
+
 /// Every `*.toml` file of a folder, sorted by name; each must be a scenario of `world`.
 pub fn from_dir(dir: &Path, world: WorldKind) -> Result<Vec<Task>, TeachError> {
     let bad = |reason: String| TeachError::Scenarios(format!("{}: {reason}", dir.display()));
@@ -70,8 +90,7 @@ pub fn from_dir(dir: &Path, world: WorldKind) -> Result<Vec<Task>, TeachError> {
     paths.sort();
     let mut tasks = Vec::new();
     for path in paths {
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| TeachError::Scenarios(format!("{}: {e}", path.display())))?;
+        let text = read_scenario(&path)?;
         let task = Task::parse(&path.display().to_string(), &text)?;
         if task.scenario.world != world {
             return Err(TeachError::Scenarios(format!(

@@ -25,8 +25,8 @@ use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-/// The definition go-via is bootstrapped with.
-pub const GO_VIA: &str = "go-via(Robot,Waypoint,Target) = go(Robot,Waypoint) then go(Robot,Target)";
+mod file;
+pub use file::{Experiment, FIGURE2, IRL_PADDING, MAX_RUNS};
 
 /// One learning curve.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -42,68 +42,112 @@ pub struct Curve {
     /// For a bootstrapped curve: the verb that is taught instead (`go`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub taught: Option<String>,
+    /// For a bootstrapped curve: the definition that composes the scored verb from the taught
+    /// one (`go-via(Robot,Waypoint,Target) = go(Robot,Waypoint) then go(Robot,Target)`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub definition: Option<String>,
+    /// The scenarios taught (`None`: the built-in set of the taught verb).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenarios: Option<ScenarioSet>,
+    /// For a bootstrapped curve: the scenarios the composed verb is scored in (`None`: the
+    /// built-in set of the scored verb).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scored_scenarios: Option<ScenarioSet>,
+    /// Trajectories of this curve (`None`: the experiment's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectories: Option<u32>,
+    /// Episodes per trajectory (`None`: the experiment's, else the scenario set's size).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub episodes: Option<u32>,
+    /// The seed its trajectories' seeds are drawn from (`None`: the experiment's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+}
+
+/// A folder of scenarios, read: each file's name and text travel with the curve.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ScenarioSet {
+    /// The folder, as the experiment file named it (resolved against the file's folder).
+    pub folder: String,
+    /// Its `*.toml` files, sorted by name.
+    pub files: Vec<ScenarioFile>,
+}
+
+/// One scenario file of a [`ScenarioSet`].
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ScenarioFile {
+    /// Its path.
+    pub name: String,
+    /// Its TOML text.
+    pub text: String,
+}
+
+impl ScenarioSet {
+    /// The set's tasks, each checked to be a scenario of `world`.
+    pub fn tasks(&self, world: WorldKind) -> Result<Vec<Task>, TeachError> {
+        self.files
+            .iter()
+            .map(|f| {
+                let task = Task::parse(&f.name, &f.text)?;
+                if task.scenario.world != world {
+                    return Err(TeachError::Scenarios(format!(
+                        "{} is a scenario of the {} world, not the {} world",
+                        f.name,
+                        enact_worlds::world_name(task.scenario.world),
+                        enact_worlds::world_name(world)
+                    )));
+                }
+                Ok(task)
+            })
+            .collect()
+    }
 }
 
 impl Curve {
-    fn new(verb: &str, world: &str, method: MethodKind) -> Curve {
-        Curve {
-            id: format!("{verb}-{world}-{}", method.name()),
-            verb: verb.into(),
-            world: world.into(),
-            method,
-            taught: None,
-        }
-    }
-
     /// The world.
     pub fn world_kind(&self) -> Result<WorldKind, TeachError> {
         crate::lexicon::parse_world(&self.world)
     }
-}
 
-/// Every curve of Figure 2.
-pub fn figure2_curves() -> Vec<Curve> {
-    let mut out = Vec::new();
-    for (verb, world) in [
-        ("go", "2d"),
-        ("go", "3d"),
-        ("deliver", "3d"),
-        ("intercept", "2d"),
-    ] {
-        for m in [
-            MethodKind::Vfsm,
-            MethodKind::VfsmSignature,
-            MethodKind::Ml,
-            MethodKind::Irl,
-        ] {
-            out.push(Curve::new(verb, world, m));
+    /// The verb taught: the scored verb, or for a bootstrapped curve the verb it is built on.
+    pub fn taught_verb(&self) -> &str {
+        self.taught.as_deref().unwrap_or(&self.verb)
+    }
+
+    /// The scenarios taught.
+    pub fn tasks(&self) -> Result<Vec<Task>, TeachError> {
+        let world = self.world_kind()?;
+        match &self.scenarios {
+            Some(set) => set.tasks(world),
+            None => builtin(world, self.taught_verb()),
         }
     }
-    out.push(Curve::new("go-via", "2d", MethodKind::Vfsm));
-    out.push(Curve::new("go-via", "2d", MethodKind::VfsmSignature));
-    out.push(Curve {
-        id: "go-via-2d-vfsm-signature-bootstrapped".into(),
-        taught: Some("go".into()),
-        ..Curve::new("go-via", "2d", MethodKind::VfsmSignature)
-    });
-    out.push(Curve {
-        id: "go-via-2d-vfsm-bootstrapped".into(),
-        taught: Some("go".into()),
-        ..Curve::new("go-via", "2d", MethodKind::Vfsm)
-    });
-    out
+
+    /// For a bootstrapped curve, the scenarios the composed verb is scored in.
+    pub fn scored_tasks(&self) -> Result<Vec<Task>, TeachError> {
+        let world = self.world_kind()?;
+        match &self.scored_scenarios {
+            Some(set) => set.tasks(world),
+            None => builtin(world, &self.verb),
+        }
+    }
 }
 
-/// The extra curves beside Figure 2: IRL without padding on go, for the paper's claim that
-/// IRL succeeds on go only with padded demonstrations.
+/// Every curve of Figure 2 (`experiments/figure2.toml`).
+pub fn figure2_curves() -> Vec<Curve> {
+    // The embedded file is checked by a test; a broken one gives no curve rather than a panic.
+    Experiment::figure2().map(|e| e.curves).unwrap_or_default()
+}
+
+/// The extra curves beside Figure 2 (`experiments/irl-padding.toml`): IRL without padding on
+/// go, for the paper's claim that IRL succeeds on go only with padded demonstrations.
 pub fn extra_curves() -> Vec<Curve> {
-    vec![
-        Curve::new("go", "2d", MethodKind::IrlUnpadded),
-        Curve::new("go", "3d", MethodKind::IrlUnpadded),
-    ]
+    Experiment::irl_padding()
+        .map(|e| e.curves)
+        .unwrap_or_default()
 }
 
-/// The quick set: VFSM and ML on go in both worlds.
+/// The quick set: both VFSM learners and ML on go in both worlds.
 pub fn quick_curves() -> Vec<Curve> {
     figure2_curves()
         .into_iter()
@@ -186,6 +230,56 @@ pub fn select_curves(ids: Option<&str>, quick: bool) -> Result<Vec<Curve>, Teach
     }
 }
 
+/// Only the curves of `curves` whose ids are in the comma-separated `ids` (all when `None`), in
+/// the order asked.
+pub fn filter_curves(curves: Vec<Curve>, ids: Option<&str>) -> Result<Vec<Curve>, TeachError> {
+    let Some(list) = ids else { return Ok(curves) };
+    list.split(',')
+        .map(|id| {
+            curves
+                .iter()
+                .find(|c| c.id == id.trim())
+                .cloned()
+                .ok_or_else(|| TeachError::UnknownCurve {
+                    id: id.trim().to_string(),
+                    known: curves.iter().map(|c| c.id.clone()).collect(),
+                })
+        })
+        .collect()
+}
+
+/// One trajectory of one curve, as a run plans it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TrajectoryPlan {
+    /// The curve's index.
+    pub curve: usize,
+    /// 0-based trajectory.
+    pub trajectory: u32,
+    /// Its seed.
+    pub seed: u64,
+    /// Episodes (`None`: the size of the curve's scenario set).
+    pub episodes: Option<u32>,
+}
+
+/// Every trajectory of a run, curve by curve: a curve's own trajectories, seed and episodes
+/// where it has them, else the settings'.
+pub fn plan(curves: &[Curve], settings: &Settings) -> Vec<TrajectoryPlan> {
+    curves
+        .iter()
+        .enumerate()
+        .flat_map(|(c, curve)| {
+            let seed = curve.seed.unwrap_or(settings.seed);
+            let episodes = curve.episodes.or(settings.episodes);
+            (0..curve.trajectories.unwrap_or(settings.trajectories)).map(move |t| TrajectoryPlan {
+                curve: c,
+                trajectory: t,
+                seed: trajectory_seed(seed, t),
+                episodes,
+            })
+        })
+        .collect()
+}
+
 /// The seed of trajectory `i`.
 pub fn trajectory_seed(seed: u64, i: u32) -> u64 {
     seeds::TRAJECTORY.seed(seed, u64::from(i))
@@ -200,8 +294,8 @@ pub fn run_trajectory(
     engine: Engine,
 ) -> Result<Vec<Record>, TeachError> {
     let world = curve.world_kind()?;
-    let taught = curve.taught.clone().unwrap_or_else(|| curve.verb.clone());
-    let tasks = builtin(world, &taught)?;
+    let taught = curve.taught_verb().to_string();
+    let tasks = curve.tasks()?;
     let teacher = Teacher::builtin(world, &taught)?;
     let signature: Signature = teacher.truth().signature().clone();
     let mut method = learner(curve.method, world, signature, engine)?;
@@ -209,8 +303,14 @@ pub fn run_trajectory(
     // For a bootstrapped curve: the scored verb's scenarios and teacher.
     let scored = match &curve.taught {
         Some(_) => Some((
-            builtin(world, &curve.verb)?,
+            curve.scored_tasks()?,
             Teacher::builtin(world, &curve.verb)?,
+            curve.definition.as_deref().ok_or_else(|| {
+                TeachError::Invalid(format!(
+                    "curve {}: a bootstrapped curve needs its definition",
+                    curve.id
+                ))
+            })?,
         )),
         None => None,
     };
@@ -247,11 +347,11 @@ pub fn run_trajectory(
                 e.machine_size,
                 e.demonstration,
             ),
-            Some((via_tasks, via_teacher)) => {
+            Some((via_tasks, via_teacher, definition)) => {
                 let go = bootstrapped_part(method.as_ref())?;
                 let mut parts = HashMap::new();
                 parts.insert(taught.clone(), go);
-                let model = composed(GO_VIA, &parts)?;
+                let model = composed(definition, &parts)?;
                 let size = model.machine().state_count();
                 let mut via = Vfsm::new(world, model);
                 let via_task = &via_tasks[scenario_index(
@@ -312,21 +412,13 @@ pub fn run(
     settings: &Settings,
     progress: &(dyn Fn(usize, usize, &[Record]) + Sync),
 ) -> Result<Vec<Record>, TeachError> {
-    let jobs: Vec<(usize, u32)> = (0..curves.len())
-        .flat_map(|c| (0..settings.trajectories).map(move |t| (c, t)))
-        .collect();
+    let jobs = plan(curves, settings);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Record>> = Mutex::new(Vec::new());
     let failure: Mutex<Option<TeachError>> = Mutex::new(None);
-    crate::parallel::work_queue(&jobs, settings.threads, |&(c, t)| {
-        let curve = &curves[c];
-        match run_trajectory(
-            curve,
-            t,
-            trajectory_seed(settings.seed, t),
-            settings.episodes,
-            settings.engine,
-        ) {
+    crate::parallel::work_queue(&jobs, settings.threads, |job| {
+        let (curve, t) = (&curves[job.curve], job.trajectory);
+        match run_trajectory(curve, t, job.seed, job.episodes, settings.engine) {
             Ok(records) => {
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 progress(n, jobs.len(), &records);
