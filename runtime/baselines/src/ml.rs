@@ -5,8 +5,11 @@
 //! (standard deviation at least 0.01); a trace's score is the sum over relations of the log
 //! density, each floored at log 0.001. To act, the agent searches breadth-first over action
 //! sequences to depth 4 (6 for `deliver`), scores the trace so far extended by each sequence,
-//! takes the best sequence's first action and replans every step; it stops when no sequence
-//! raises the likelihood of the trace so far.
+//! executes the most likely sequence to its end and searches again; it stops when a search
+//! finds nothing more likely than the previous search promised. This is the authors' own
+//! `MaximumLikelihoodVerb.perform` (t = 4, k = 1), which the paper describes as "executing the
+//! sequence that maximizes the likelihood" and stopping "when all possible actions would
+//! decrease the likelihood".
 //!
 //! Paths of the search that reach the same world state at the same depth are merged (the one
 //! with the better score so far is kept): in the deterministic 3D world, turns that cancel and
@@ -30,6 +33,21 @@ pub struct MaxLikelihood {
     fit: Vec<(f64, f64)>,
     /// Search depth.
     pub depth: u32,
+    /// The sequence being executed, and the likelihood its search promised.
+    plan: Option<Plan>,
+}
+
+/// The most likely sequence of the last search, while it is executed.
+#[derive(Clone, Debug)]
+struct Plan {
+    /// The execution it belongs to: (task, seed).
+    execution: (u32, u64),
+    /// The step at which its next action is due.
+    next_step: u32,
+    /// Its actions not yet taken.
+    remaining: Vec<u32>,
+    /// The score of the whole sequence.
+    best: f64,
 }
 
 impl MaxLikelihood {
@@ -41,6 +59,7 @@ impl MaxLikelihood {
             positives: Vec::new(),
             fit: Vec::new(),
             depth: depth.max(1),
+            plan: None,
         }
     }
 
@@ -125,9 +144,12 @@ impl MaxLikelihood {
     }
 
     /// Chooses the action at step `t` of an execution in `task`, given the moments so far (the
-    /// last is the current one).
+    /// last is the current one). As the authors' `MaximumLikelihoodVerb.perform`: search every
+    /// action sequence up to the depth, execute the most likely one to its end, then search
+    /// again; stop when a search finds nothing more likely than the previous search did (the
+    /// paper: "terminates when all possible actions would decrease the likelihood").
     pub fn decide<S: Simulator>(
-        &self,
+        &mut self,
         sim: &mut S,
         task: u32,
         history: &[Moment],
@@ -141,16 +163,76 @@ impl MaxLikelihood {
             // Nothing learned: nothing to raise the likelihood of.
             return Ok(Decision::default());
         }
+        let execution = (task, seed);
+        let plan = self
+            .plan
+            .take()
+            .filter(|p| p.execution == execution && t > 0);
+        let previous_best = match plan {
+            // The plan searched last is still being executed.
+            Some(mut p) if p.next_step == t && !p.remaining.is_empty() => {
+                let action = p.remaining.remove(0);
+                let intended = std::iter::once(action)
+                    .chain(p.remaining.iter().copied())
+                    .collect();
+                p.next_step += 1;
+                self.plan = Some(p);
+                return Ok(Decision {
+                    action: Some(action),
+                    intended,
+                    expanded: 0,
+                });
+            }
+            Some(p) => Some(p.best),
+            None => None,
+        };
+        let (best, best_score, expanded) = self.search(sim, task, history, last, t, seed)?;
+        let Some(mut sequence) = best else {
+            return Ok(Decision::default());
+        };
+        if previous_best.is_some_and(|previous| best_score <= previous) {
+            return Ok(Decision {
+                action: None,
+                intended: vec![],
+                expanded,
+            });
+        }
+        let intended = sequence.clone();
+        let action = sequence.remove(0);
+        self.plan = Some(Plan {
+            execution,
+            next_step: t + 1,
+            remaining: sequence,
+            best: best_score,
+        });
+        Ok(Decision {
+            action: Some(action),
+            intended,
+            expanded,
+        })
+    }
+
+    /// Breadth-first search over every action sequence up to the depth from the trace so far:
+    /// the most likely sequence (of any length up to the depth), its score, and how many
+    /// sequences were scored.
+    fn search<S: Simulator>(
+        &self,
+        sim: &mut S,
+        task: u32,
+        history: &[Moment],
+        last: Moment,
+        t: u32,
+        seed: u64,
+    ) -> Result<(Option<Vec<u32>>, f64, u64), S::Error> {
         let actions = sim.action_count(task)?;
         let mut counts = vec![0u32; self.features.len()];
         for &m in history {
             self.add_counts(sim, &mut counts, m)?;
         }
         let steps = history.len() as u32;
-        let current = self.score(&counts, steps);
         // (moment, counts, actions so far); the root moment belongs to the caller.
         let mut frontier = vec![(last, counts, Vec::<u32>::new())];
-        let (mut best, mut best_score, mut expanded) = (None::<Vec<u32>>, current, 0u64);
+        let (mut best, mut best_score, mut expanded) = (None::<Vec<u32>>, f64::NEG_INFINITY, 0u64);
         for d in 0..self.depth {
             let noise = seeds::ML_NOISE.seed(seed, u64::from(t) * 64 + u64::from(d));
             let mut next: HashMap<u64, (Moment, Vec<u32>, Vec<u32>, f64)> = HashMap::new();
@@ -164,7 +246,9 @@ impl MaxLikelihood {
                     expanded += 1;
                     let mut seq = sequence.clone();
                     seq.push(a);
-                    if score > best_score + 1e-12 {
+                    // Strictly better only: of equally likely sequences the first found (the
+                    // shortest, then the lowest actions) is kept, deterministically.
+                    if score > best_score {
                         best_score = score;
                         best = Some(seq.clone());
                     }
@@ -194,17 +278,90 @@ impl MaxLikelihood {
         }
         let rest: Vec<Moment> = frontier.iter().map(|(m, ..)| *m).collect();
         sim.release(&rest);
-        Ok(match best {
-            Some(seq) => Decision {
-                action: seq.first().copied(),
-                intended: seq,
-                expanded,
-            },
-            None => Decision {
-                action: None,
-                intended: vec![],
-                expanded,
-            },
-        })
+        Ok((best, best_score, expanded))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A line of cells: action 0 waits, action 1 steps right. Relation 0: moved this step;
+    /// relation 1: on cell 3.
+    #[derive(Default)]
+    struct Line {
+        moments: Vec<(u32, u32)>,
+    }
+
+    impl Simulator for Line {
+        type Error = std::convert::Infallible;
+        fn action_count(&mut self, _: u32) -> Result<u32, Self::Error> {
+            Ok(2)
+        }
+        fn idle_action(&mut self, _: u32) -> Result<u32, Self::Error> {
+            Ok(0)
+        }
+        fn reset(&mut self, _: u32, _: u64) -> Result<Moment, Self::Error> {
+            self.moments.push((0, 0));
+            Ok(self.moments.len() as u32 - 1)
+        }
+        fn step(&mut self, origin: Moment, action: u32, _: u64) -> Result<Moment, Self::Error> {
+            let (cell, _) = self.moments[origin as usize];
+            self.moments.push((cell + action, cell));
+            Ok(self.moments.len() as u32 - 1)
+        }
+        fn relations(&mut self, at: Moment) -> Result<Vec<u32>, Self::Error> {
+            let (cell, previous) = self.moments[at as usize];
+            let mut out = Vec::new();
+            if cell != previous {
+                out.push(0);
+            }
+            if cell == 3 {
+                out.push(1);
+            }
+            Ok(out)
+        }
+        fn fingerprint(&mut self, at: Moment) -> Result<u64, Self::Error> {
+            let (cell, previous) = self.moments[at as usize];
+            Ok(u64::from(cell) * 1000 + u64::from(previous))
+        }
+        fn release(&mut self, _: &[Moment]) {}
+    }
+
+    #[test]
+    fn it_executes_each_searched_sequence_whole_and_stops_when_no_search_improves() {
+        let mut ml = MaxLikelihood::new(2);
+        // Mostly moving, then on the goal.
+        ml.learn(&[vec![], vec![0], vec![0], vec![0, 1]], Label::Success);
+        ml.learn(
+            &[vec![], vec![0], vec![0], vec![0], vec![0, 1]],
+            Label::Success,
+        );
+        ml.learn(&[vec![], vec![0], vec![0, 1]], Label::Success);
+        let mut sim = Line::default();
+        let mut history = vec![sim.reset(0, 0).unwrap()];
+        let mut searched_at = Vec::new();
+        for t in 0..30 {
+            let Ok(d) = ml.decide(&mut sim, 0, &history, t, 0);
+            let Some(action) = d.action else { break };
+            if d.expanded > 0 {
+                searched_at.push(t);
+            }
+            let last = *history.last().unwrap();
+            history.push(sim.step(last, action, 0).unwrap());
+        }
+        let cells: Vec<u32> = history.iter().map(|&m| sim.moments[m as usize].0).collect();
+        // It reaches cell 3 and stops there, as its positive trace did.
+        assert_eq!(cells.last(), Some(&3), "{cells:?}");
+        assert!(
+            cells.len() <= 6,
+            "it went on after reaching the goal: {cells:?}"
+        );
+        // Searches happen only where the previous sequence ran out (depth 2: every other step).
+        assert_eq!(searched_at[0], 0);
+        assert!(
+            searched_at.windows(2).all(|w| w[1] - w[0] >= 2),
+            "{searched_at:?}"
+        );
     }
 }

@@ -59,7 +59,7 @@ impl GuestLearner for MlLearner {
     ) -> Result<Decision, PluginError> {
         let Ok(d) = self
             .0
-            .borrow()
+            .borrow_mut()
             .decide(&mut HostSim, task, &history, step, seed);
         Ok(decision(d))
     }
