@@ -309,14 +309,22 @@ impl Signature {
         steps
     }
 
-    /// The positions that survive pruning at `threshold`: weight above `⌊threshold·n⌋`.
-    pub fn surviving(&self, threshold: f64) -> Vec<usize> {
+    /// The weight a symbol must exceed to survive pruning at `threshold`: `⌊threshold·n⌋`.
+    pub fn floor(&self, threshold: f64) -> u32 {
         let floor = (threshold * self.examples() as f64).floor();
-        let min = if floor.is_finite() && floor > 0.0 {
+        if floor.is_finite() && floor > 0.0 {
             floor as u32
         } else {
             0
-        };
+        }
+    }
+
+    /// The positions that survive pruning at `threshold`: weight above `⌊threshold·n⌋`.
+    pub fn surviving(&self, threshold: f64) -> Vec<usize> {
+        self.surviving_above(self.floor(threshold))
+    }
+
+    fn surviving_above(&self, min: u32) -> Vec<usize> {
         (0..self.symbols.len())
             .filter(|&i| self.symbols[i].1 > min)
             .collect()
@@ -325,7 +333,24 @@ impl Signature {
     /// Each example's chain of bit patterns over its surviving intervals (an example with none
     /// gives no chain).
     pub fn chains(&self, threshold: f64) -> Vec<Vec<BitSet>> {
-        let keep = self.surviving(threshold);
+        self.chains_above(self.floor(threshold))
+    }
+
+    /// The chains of the examples with the symbols of weight above `min`; where none survives
+    /// `min`, the highest lower floor that leaves one (see [`machine`]).
+    pub fn chains_at_least_one(&self, threshold: f64) -> Vec<Vec<BitSet>> {
+        let mut min = self.floor(threshold);
+        loop {
+            let chains = self.chains_above(min);
+            if !chains.is_empty() || min == 0 {
+                return chains;
+            }
+            min -= 1;
+        }
+    }
+
+    fn chains_above(&self, min: u32) -> Vec<Vec<BitSet>> {
+        let keep = self.surviving_above(min);
         self.rows
             .iter()
             .filter_map(|row| {
@@ -354,8 +379,13 @@ impl Signature {
 }
 
 /// The machine the signature learner builds from the examples of each label.
+///
+/// Where pruning leaves no positive chain at all (a few examples that share no symbol in every
+/// one of them: with 4 examples the floor is 3, so a symbol must be in all 4), the original
+/// built a machine with no path to success, and the agent stood still. Ours lowers the floor
+/// one example at a time until a chain survives: the most specific machine the examples give.
 pub fn machine(positive: &[Trace], negative: &[Trace], threshold: f64, rank: Rank<'_>) -> Machine {
-    let pos = Signature::of(positive, rank).chains(threshold);
+    let pos = Signature::of(positive, rank).chains_at_least_one(threshold);
     let neg = Signature::of(negative, rank).chains(threshold);
     Machine::from_pattern_chains(pos.iter().map(Vec::as_slice), neg.iter().map(Vec::as_slice))
 }
@@ -435,5 +465,21 @@ mod tests {
         }
         // Threshold 0 keeps the bystander in the example that had it.
         assert_eq!(sig.chains(0.0)[0], vec![s(&[0, 2]), s(&[1])]);
+    }
+
+    #[test]
+    fn where_pruning_leaves_nothing_the_floor_is_lowered_until_a_chain_survives() {
+        // Four examples; 0 then 1 in three of them, 3 then 1 in the fourth: no symbol is in all
+        // four, and the floor of 4 examples at 0.8 is 3.
+        let traces: Vec<Trace> = (0..4)
+            .map(|k| Trace::new([s(&[if k == 3 { 3 } else { 0 }]), s(&[1])]))
+            .collect();
+        let sig = Signature::of(&traces, &by_number);
+        assert!(sig.chains(DEFAULT_THRESHOLD).is_empty());
+        let chains = sig.chains_at_least_one(DEFAULT_THRESHOLD);
+        assert_eq!(chains.len(), 3, "the three that share (0 meets 1)");
+        assert!(chains.iter().all(|c| c == &vec![s(&[0]), s(&[1])]));
+        let m = machine(&traces, &[], DEFAULT_THRESHOLD, &by_number);
+        assert!(m.state_count() > 3, "a machine with a path to success");
     }
 }
