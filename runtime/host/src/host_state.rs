@@ -22,6 +22,10 @@ pub struct HostState {
     pub(crate) stderr: StderrTail,
     pub(crate) combined: Option<Box<dyn CombinedModel>>,
     pub(crate) simulator: Option<Box<dyn Simulate>>,
+    /// When the call in progress must end (wall-clock time); see [`crate::instance`].
+    pub(crate) deadline: std::time::Instant,
+    /// Whether the plugin may read the real clocks (and so really sleep, until its deadline).
+    pub(crate) clock_granted: bool,
 }
 
 impl WasiView for HostState {
@@ -95,6 +99,8 @@ impl HostState {
             stderr,
             combined: None,
             simulator: None,
+            deadline: crate::instance::deadline_after(sandbox.call_deadline),
+            clock_granted: sandbox.grants.clock,
         })
     }
 

@@ -17,8 +17,24 @@ use std::time::Duration;
 use wasmtime::component::{Component, HasSelf, Instance as WasmInstance, InstancePre, Linker};
 use wasmtime::{Config, Engine, Store, Trap};
 
-/// How often the epoch advances; deadlines are counted in these ticks.
+/// How often the epoch advances. At every tick a running plugin's store compares the wall clock
+/// with its call's deadline ([`HostState::deadline`]), so a deadline holds in real time however
+/// late the ticking thread is scheduled on a loaded machine.
 const TICK: Duration = Duration::from_millis(2);
+
+/// The instant `d` from now (a century from now for a deadline too large to represent).
+pub(crate) fn deadline_after(d: Duration) -> std::time::Instant {
+    let now = std::time::Instant::now();
+    now.checked_add(d)
+        .or_else(|| now.checked_add(Duration::from_secs(100 * 365 * 24 * 3600)))
+        .unwrap_or(now)
+}
+
+/// Arms a store for one call: its wall-clock deadline, checked at the next tick.
+fn arm(store: &mut Store<HostState>, deadline: Duration) {
+    store.data_mut().deadline = deadline_after(deadline);
+    store.set_epoch_deadline(1);
+}
 
 /// The thread that advances the engine's epoch. Deadlines fire only while it runs, so the
 /// runtime, every component it loaded and every instance made from them share it: it stops
@@ -69,6 +85,54 @@ pub struct Runtime {
     ticker: Arc<EpochTicker>,
 }
 
+/// The WASI monotonic-clock version `wasmtime-wasi` links (components importing any 0.2.x
+/// reach it by semver).
+const MONOTONIC_CLOCK: &str = "wasi:clocks/monotonic-clock@0.2.12";
+
+/// Replaces WASI's timers so that no sleep outlives its call's deadline. A sleep waits in host
+/// code, where epoch interruption cannot reach: without this, a plugin sleeping an hour in
+/// `init` held every command for an hour. Without the clock grant time is frozen, so a sleep
+/// ends at once (a loop of sleeps is then a loop, and the deadline stops it); with the grant it
+/// ends at the latest at the deadline, where the next tick stops the plugin.
+fn bounded_timers(linker: &mut Linker<HostState>) -> wasmtime::Result<()> {
+    use wasmtime::component::Resource;
+    use wasmtime_wasi::clocks::WasiClocksView as _;
+    use wasmtime_wasi::p2::bindings::clocks::monotonic_clock::Host as _;
+    use wasmtime_wasi::p2::DynPollable;
+    fn bounded(state: &HostState, nanos: u64) -> u64 {
+        if !state.clock_granted {
+            return 0;
+        }
+        let left = state
+            .deadline
+            .saturating_duration_since(std::time::Instant::now());
+        nanos.min(u64::try_from(left.as_nanos()).unwrap_or(u64::MAX))
+    }
+    linker.allow_shadowing(true);
+    let mut clock = linker.instance(MONOTONIC_CLOCK)?;
+    clock.func_wrap(
+        "subscribe-duration",
+        |mut store: wasmtime::StoreContextMut<'_, HostState>,
+         (nanos,): (u64,)|
+         -> wasmtime::Result<(Resource<DynPollable>,)> {
+            let nanos = bounded(store.data(), nanos);
+            Ok((store.data_mut().clocks().subscribe_duration(nanos)?,))
+        },
+    )?;
+    clock.func_wrap(
+        "subscribe-instant",
+        |mut store: wasmtime::StoreContextMut<'_, HostState>,
+         (when,): (u64,)|
+         -> wasmtime::Result<(Resource<DynPollable>,)> {
+            let now = store.data_mut().clocks().now()?;
+            let nanos = bounded(store.data(), when.saturating_sub(now));
+            Ok((store.data_mut().clocks().subscribe_duration(nanos)?,))
+        },
+    )?;
+    linker.allow_shadowing(false);
+    Ok(())
+}
+
 fn engine_error(e: impl std::fmt::Display) -> HostError {
     HostError::Engine(e.to_string())
 }
@@ -87,6 +151,7 @@ impl Runtime {
         let engine = Engine::new(&config).map_err(engine_error)?;
         let mut linker: Linker<HostState> = Linker::new(&engine);
         wasmtime_wasi::p2::add_to_linker_sync(&mut linker).map_err(engine_error)?;
+        bounded_timers(&mut linker).map_err(engine_error)?;
         log::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
             .map_err(engine_error)?;
         combined_model::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
@@ -313,10 +378,6 @@ pub struct Instance<E: Exports> {
     _ticker: Arc<EpochTicker>,
 }
 
-fn ticks(deadline: Duration) -> u64 {
-    (deadline.as_nanos() / TICK.as_nanos()).max(1) as u64 + 1
-}
-
 impl<E: Exports> Instance<E> {
     /// Instantiates `loaded` as a plugin of `E`'s kind and calls its `init` with `config`.
     pub fn new(
@@ -348,7 +409,14 @@ impl<E: Exports> Instance<E> {
         let state = HostState::new(name, sandbox)?;
         let mut store = Store::new(pre.engine(), state);
         store.limiter(|s| &mut s.limiter);
-        store.set_epoch_deadline(ticks(sandbox.call_deadline));
+        store.epoch_deadline_callback(|ctx| {
+            if std::time::Instant::now() >= ctx.data().deadline {
+                Err(Trap::Interrupt.into())
+            } else {
+                Ok(wasmtime::UpdateDeadline::Continue(1))
+            }
+        });
+        arm(&mut store, sandbox.call_deadline);
         let started = pre
             .instantiate(&mut store)
             .and_then(|instance| E::load(pre, &mut store, &instance));
@@ -356,7 +424,7 @@ impl<E: Exports> Instance<E> {
             Ok(e) => e,
             Err(e) => return Err(classify(name, "instantiate", sandbox, &store, e)),
         };
-        store.set_epoch_deadline(ticks(sandbox.call_deadline));
+        arm(&mut store, sandbox.call_deadline);
         match exports.init(&mut store, config) {
             Ok(Ok(())) => Ok((store, exports)),
             Ok(Err(e)) => Err(refused(name, "init", e)),
@@ -402,8 +470,7 @@ impl<E: Exports> Instance<E> {
             tracing::info!(plugin = %self.name, generation = self.generation, "plugin restarted after a failure");
         }
         self.store.data_mut().limiter.refused = false;
-        self.store
-            .set_epoch_deadline(ticks(self.sandbox.call_deadline));
+        arm(&mut self.store, self.sandbox.call_deadline);
         match f(&self.exports, &mut self.store) {
             Ok(r) => Ok(r),
             Err(e) => {

@@ -246,3 +246,68 @@ fn a_result_beyond_what_was_declared_is_refused() {
         other => panic!("expected a refusal, got {other:?}"),
     }
 }
+
+/// Runs `f` on its own thread and fails the test, rather than hang it, if `f` has not returned
+/// after `limit` (an hour's sleep that was not cut short).
+fn within<T: Send + 'static>(limit: Duration, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(limit)
+        .unwrap_or_else(|_| panic!("still running after {limit:?}"))
+}
+
+fn clock_granted(deadline: Duration) -> Sandbox {
+    Sandbox {
+        call_deadline: deadline,
+        grants: Grants {
+            clock: true,
+            ..Grants::default()
+        },
+        ..Sandbox::default()
+    }
+}
+
+#[test]
+fn a_sleep_under_the_frozen_clock_takes_no_time() {
+    // Without the clock grant time does not pass, so an hour's sleep ends at once, in a call
+    // and in `init`.
+    within(Duration::from_secs(60), || {
+        let runtime = Runtime::new().unwrap();
+        let mut x = misbehaving(&runtime, "sleep", Sandbox::default());
+        x.declare(&vocabulary()).unwrap();
+        assert_eq!(x.extract(None, &[0.0, 0.0]).unwrap(), vec![1]);
+        let mut y = misbehaving(&runtime, "sleep-init", Sandbox::default());
+        assert_eq!(y.declare(&vocabulary()).unwrap().len(), 1);
+    });
+}
+
+#[test]
+fn a_sleep_with_the_real_clock_ends_at_the_deadline() {
+    within(Duration::from_secs(60), || {
+        let runtime = Runtime::new().unwrap();
+        let mut x = misbehaving(&runtime, "sleep", clock_granted(Duration::from_millis(500)));
+        x.declare(&vocabulary()).unwrap();
+        let err = x.extract(None, &[0.0, 0.0]).unwrap_err();
+        assert!(
+            matches!(&err, HostError::Deadline { call, .. } if call == "extract"),
+            "{err:?}"
+        );
+        // In `init`, instantiation itself is refused at the deadline.
+        let loaded = runtime
+            .load_file(&component_path("misbehaving_extractor"))
+            .unwrap();
+        let err = FluentExtractor::new(
+            &loaded,
+            clock_granted(Duration::from_millis(500)),
+            vec![("fault".into(), "sleep-init".into())],
+        )
+        .err()
+        .expect("an hour's sleep in init is stopped");
+        assert!(
+            matches!(&err, HostError::Deadline { call, .. } if call == "init"),
+            "{err:?}"
+        );
+    });
+}
