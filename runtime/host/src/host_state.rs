@@ -92,10 +92,7 @@ impl HostState {
             plugin: plugin.to_string(),
             wasi: b.build(),
             table: ResourceTable::new(),
-            limiter: Limiter {
-                memory_limit: sandbox.memory_limit,
-                refused: false,
-            },
+            limiter: Limiter::new(sandbox.memory_limit),
             stderr,
             combined: None,
             simulator: None,
