@@ -580,3 +580,66 @@ fn a_port_in_use_is_reported_as_such() {
     );
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
 }
+
+/// The resident memory of a process (kB), from /proc; 0 once it is gone.
+fn resident_kib(pid: u32) -> u64 {
+    std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmRSS:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        })
+        .unwrap_or(0)
+}
+
+/// Waits for a run like [`wait_with_limit`], sampling its resident memory; returns the output
+/// and the most memory it was seen to hold (kB).
+fn wait_sampling_memory(mut child: Child, limit: Duration) -> (Output, u64) {
+    let (start, mut peak) = (Instant::now(), 0);
+    while child.try_wait().unwrap().is_none() {
+        peak = peak.max(resident_kib(child.id()));
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            panic!("still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    (child.wait_with_output().unwrap(), peak)
+}
+
+/// A planner that steps the combined model without end (issue 18, item 4): keeping every node,
+/// it is stopped by the host's node budget with the host's memory bounded (it used to take the
+/// host to 4 GiB); releasing each node, the host's memory stays flat and the deadline stops it.
+#[test]
+fn a_planner_that_steps_forever_is_stopped_with_host_memory_bounded() {
+    let dir = tempfile::tempdir().unwrap();
+    let fixture = enact_builtin_plugins::component_path("greedy_planner");
+    for (release, deadline, needles) in [
+        (
+            "false",
+            120,
+            vec!["greedy_planner.wasm", "one decision may hold at most"],
+        ),
+        ("true", 3, vec!["greedy_planner.wasm", "deadline"]),
+    ] {
+        let graph = go_graph(
+            dir.path(),
+            &format!("greedy-{release}.toml"),
+            "step_timeout_s = 600",
+            "",
+            &format!(
+                "plugin = \"{}\"\ndeadline_s = {deadline}\nsettings = {{ release = \"{release}\" }}",
+                fixture.display()
+            ),
+        );
+        let child = spawn_run(&graph, "inproc");
+        let (o, peak_kib) = wait_sampling_memory(child, Duration::from_secs(300));
+        fails_naming(&o, "inproc", &needles, &graph);
+        assert!(
+            peak_kib < 3 << 20,
+            "release = {release}: the run held {} MiB",
+            peak_kib >> 10
+        );
+    }
+}

@@ -49,7 +49,7 @@ impl enact_host::CombinedModel for HostCombined {
     fn fingerprint(&mut self, target: u32) -> Result<u64, String> {
         Mdp::fingerprint(&mut *self.0.lock(), target).map_err(|e| e.to_string())
     }
-    fn release(&mut self, _nodes: Vec<u32>) {
-        // Nodes live until the next decision re-roots the model.
+    fn release(&mut self, nodes: Vec<u32>) {
+        self.0.lock().release(&nodes);
     }
 }

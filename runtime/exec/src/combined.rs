@@ -208,7 +208,10 @@ pub struct Combined {
     verb: Arc<dyn VerbMachine>,
     lifting: Arc<Lifting>,
     actions: u32,
-    nodes: Vec<Node>,
+    /// The search's nodes by id; a released node's slot is empty.
+    nodes: Vec<Option<Box<Node>>>,
+    /// Nodes held (created and not released).
+    live: usize,
     /// World steps already simulated: hash of (state bits, action, seed) to (state, next
     /// state, its fluents). The world step is a pure function of these, and consecutive
     /// searches of an execution (A* replanning from the next state) cover mostly the same
@@ -218,6 +221,14 @@ pub struct Combined {
 
 /// The most world steps a combined model remembers (some 50 MB at worst).
 const STEP_CACHE_LIMIT: usize = 100_000;
+
+/// The most nodes one search (one decision) may hold at once: some 400 B each in the 2D world,
+/// so under 1 GB. A* at its 10,000 expansions creates under 100,000; a planner that steps
+/// without end is stopped here, not by the host running out of memory.
+pub const MAX_LIVE_NODES: usize = 2_000_000;
+
+/// The most nodes one search may create, released or not (an empty slot is 8 bytes).
+pub const MAX_NODES_CREATED: usize = 16_000_000;
 
 fn step_key(state: &[f64], action: u32, seed: u64) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
@@ -245,7 +256,8 @@ impl Combined {
             verb,
             lifting,
             actions,
-            nodes: vec![root],
+            nodes: vec![Some(Box::new(root))],
+            live: 1,
             steps: HashMap::new(),
         }
     }
@@ -253,7 +265,28 @@ impl Combined {
     /// Starts a new search from `root`, forgetting the nodes of the last one.
     pub fn reroot(&mut self, root: Node) {
         self.nodes.clear();
-        self.nodes.push(root);
+        self.nodes.push(Some(Box::new(root)));
+        self.live = 1;
+    }
+
+    /// Frees nodes the planner no longer needs (the root stays); a released node may not be
+    /// named again.
+    pub fn release(&mut self, ids: &[u32]) {
+        for &id in ids {
+            if id == 0 {
+                continue;
+            }
+            if let Some(slot) = self.nodes.get_mut(id as usize) {
+                if slot.take().is_some() {
+                    self.live -= 1;
+                }
+            }
+        }
+    }
+
+    /// How many nodes the search holds (created and not released).
+    pub fn live_nodes(&self) -> usize {
+        self.live
     }
 
     /// Forgets the cached world steps (a benchmark measuring a cold search calls this).
@@ -263,7 +296,7 @@ impl Combined {
 
     /// A node by id.
     pub fn node(&self, id: u32) -> Option<&Node> {
-        self.nodes.get(id as usize)
+        self.nodes.get(id as usize).and_then(|n| n.as_deref())
     }
 
     /// How many nodes the current search created.
@@ -272,9 +305,7 @@ impl Combined {
     }
 
     fn get(&self, id: u32) -> Result<&Node, ExecError> {
-        self.nodes
-            .get(id as usize)
-            .ok_or(ExecError::NodeNotHeld(id))
+        self.node(id).ok_or(ExecError::NodeNotHeld(id))
     }
 }
 
@@ -303,11 +334,21 @@ impl Mdp for Combined {
             verb,
             lifting,
             nodes,
+            live,
             steps,
             ..
         } = self;
+        if *live >= MAX_LIVE_NODES || nodes.len() >= MAX_NODES_CREATED {
+            return Err(ExecError::NodeBudget {
+                live: *live,
+                created: nodes.len(),
+                max_live: MAX_LIVE_NODES,
+                max_created: MAX_NODES_CREATED,
+            });
+        }
         let from = nodes
             .get(origin as usize)
+            .and_then(|n| n.as_deref())
             .ok_or(ExecError::NodeNotHeld(origin))?;
         let key = step_key(&from.state, action, seed);
         let (state, fluents) = match steps.get(&key) {
@@ -331,7 +372,8 @@ impl Mdp for Combined {
             terminal: next.outcome != Outcome::Incomplete,
             heuristic: next.heuristic,
         };
-        self.nodes.push(next);
+        self.nodes.push(Some(Box::new(next)));
+        self.live += 1;
         Ok(t)
     }
 

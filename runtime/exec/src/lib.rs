@@ -53,6 +53,21 @@ pub enum ExecError {
         /// How many the world has.
         actions: u32,
     },
+    /// A planner's search outgrew what one decision may hold.
+    #[error(
+        "the search holds {live} nodes and created {created}; one decision may hold at most \
+         {max_live} and create at most {max_created} (release the nodes you no longer need)"
+    )]
+    NodeBudget {
+        /// Nodes held.
+        live: usize,
+        /// Nodes created.
+        created: usize,
+        /// The most it may hold.
+        max_live: usize,
+        /// The most it may create.
+        max_created: usize,
+    },
     /// A planner named a search node the combined model does not hold.
     #[error("node {0} is not held by the combined model")]
     NodeNotHeld(u32),
