@@ -88,3 +88,59 @@ fn plugins_check_is_not_held_by_a_sleeping_plugin() {
         );
     }
 }
+
+/// Runs the binary with `args`, failing the test rather than hanging if it has not ended after
+/// a minute.
+fn run_bounded(args: &[&str]) -> std::process::Output {
+    let mut child = Command::new(bin())
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while child.try_wait().unwrap().is_none() {
+        if std::time::Instant::now() > until {
+            let _ = child.kill();
+            panic!("{args:?} still running after 60 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// `/dev/zero`, a FIFO or a folder given where a file is read is refused at once, and a file
+/// that is not a component is not quoted (issue 18, item 10).
+#[test]
+fn devices_pipes_and_private_files_are_refused_without_being_read_or_shown() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe.wasm");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let fifo = fifo.to_str().unwrap();
+    for args in [
+        vec!["plugins", "check", "/dev/zero"],
+        vec!["plugins", "check", fifo],
+        vec!["scenario", "show", fifo],
+        vec!["scenario", "show", "/dev/zero"],
+        vec!["run", fifo],
+        vec!["experiment", fifo],
+    ] {
+        let o = run_bounded(&args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?}");
+        assert!(stderr.contains("not a regular file"), "{args:?}: {stderr}");
+    }
+    let secret = dir.path().join("secret.wasm");
+    std::fs::write(&secret, "root:x:0:0:hunter2\n").unwrap();
+    let o = run_bounded(&["plugins", "check", secret.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("wasm magic number"), "{stderr}");
+    assert!(
+        !stderr.contains("hunter2") && !stderr.contains("root:x"),
+        "{stderr}"
+    );
+}

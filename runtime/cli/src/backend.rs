@@ -305,8 +305,7 @@ pub fn propositions(
 
 /// Loads a model file into `verbs`, naming the file in any error.
 pub fn load_file(verbs: &mut Verbs, path: &Path) -> Result<VerbId> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| anyhow!("cannot read {}: {e}", path.display()))?;
+    let text = crate::files::read(path)?;
     verbs
         .load(&text)
         .map_err(|e| anyhow!("{}: {e:#}", path.display()))

@@ -55,8 +55,7 @@ pub struct ExecuteArgs {
 /// `enact execute`.
 pub fn run(args: &ExecuteArgs) -> Result<()> {
     let rerun = args.rerun.sink()?;
-    let text = std::fs::read_to_string(&args.scenario)
-        .with_context(|| format!("cannot read {}", args.scenario.display()))?;
+    let text = crate::files::read(&args.scenario)?;
     let scenario =
         Scenario::parse(&text).map_err(|e| anyhow!("{}: {e}", args.scenario.display()))?;
     let verb: VerbModel = match args.verb.as_deref() {

@@ -21,20 +21,9 @@ const MAX_FILE_BYTES: u64 = 1 << 30;
 /// Reads a regular file of at most [`MAX_FILE_BYTES`] as UTF-8 text, naming the line and column
 /// of the first byte that is not.
 pub fn read(path: &Path) -> Result<String> {
-    use std::io::Read;
     let shown = path.display();
-    let meta = std::fs::metadata(path).with_context(|| format!("cannot read {shown}"))?;
-    if !meta.is_file() {
-        bail!("{shown}: not a regular file (a device, a pipe or a folder is not read)");
-    }
-    let file = std::fs::File::open(path).with_context(|| format!("cannot read {shown}"))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_FILE_BYTES + 1)
-        .read_to_end(&mut bytes)
+    let bytes = enact_host::files::read_bounded(path, MAX_FILE_BYTES)
         .with_context(|| format!("cannot read {shown}"))?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        bail!("{shown}: larger than the {MAX_FILE_BYTES} bytes (1 GiB) a file may have");
-    }
     String::from_utf8(bytes).map_err(|e| {
         let bytes = e.as_bytes();
         let valid = e.utf8_error().valid_up_to();

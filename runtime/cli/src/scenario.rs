@@ -1,7 +1,7 @@
 //! `enact scenario show`: what a scenario's world looks like, and what the relations say, step
 //! by step, before anything is taught. The world and the relations run in their components.
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail, Result};
 use clap::Subcommand;
 use enact_components::{ComponentRelations, ComponentWorld};
 use enact_exec::{Relations, WorldSim};
@@ -38,8 +38,7 @@ fn rows(v: &Vocabulary, state: &[f64]) -> String {
 
 /// `enact scenario show FILE [--seed N] [--actions a,b,c]`.
 pub fn show(file: &Path, seed: u64, actions: &[String]) -> Result<()> {
-    let text =
-        std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let text = crate::files::read(file)?;
     let scenario =
         enact_worlds::Scenario::parse(&text).map_err(|e| anyhow!("{}: {e}", file.display()))?;
     let runtime = Runtime::new()?;

@@ -22,20 +22,23 @@ impl RunContext {
     /// Reads the graph's scenario and verb.
     pub fn load(graph: &Graph) -> Result<RunContext, CosimError> {
         let path = &graph.run.scenario;
-        let scenario_text = std::fs::read_to_string(path).map_err(|e| CosimError::Graph {
-            path: graph.path.clone(),
-            message: format!("cannot read the scenario {}: {e}", path.display()),
-        })?;
+        let scenario_text =
+            enact_host::files::read_text_bounded(path, 1 << 20).map_err(|e| CosimError::Graph {
+                path: graph.path.clone(),
+                message: format!("cannot read the scenario {}: {e}", path.display()),
+            })?;
         let scenario = Scenario::parse(&scenario_text).map_err(|e| CosimError::Graph {
             path: graph.path.clone(),
             message: format!("scenario {}: {e}", path.display()),
         })?;
         let verb = match &graph.run.verb {
             Some(p) => {
-                let text = std::fs::read_to_string(p).map_err(|e| CosimError::Graph {
-                    path: graph.path.clone(),
-                    message: format!("cannot read the verb {}: {e}", p.display()),
-                })?;
+                let text =
+                    enact_host::files::read_text_bounded(p, enact_host::files::MAX_TEXT_BYTES)
+                        .map_err(|e| CosimError::Graph {
+                            path: graph.path.clone(),
+                            message: format!("cannot read the verb {}: {e}", p.display()),
+                        })?;
                 VerbModel::from_json(&text).map_err(|e| CosimError::Graph {
                     path: graph.path.clone(),
                     message: format!("verb {}: {e}", p.display()),

@@ -135,9 +135,11 @@ pub fn run(
     let mut dictionary_file = None;
     let local_credentials = match &options.users {
         Some(users) => {
-            let text = std::fs::read_to_string(users).map_err(|e| CosimError::Io {
-                what: format!("cannot read {}", users.display()),
-                source: e,
+            let text = enact_host::files::read_text_bounded(users, 1 << 20).map_err(|e| {
+                CosimError::Io {
+                    what: format!("cannot read {}", users.display()),
+                    source: e,
+                }
             })?;
             let secret = local_secret();
             let mut file = tempfile::NamedTempFile::new().map_err(|e| CosimError::Io {

@@ -212,6 +212,9 @@ pub enum PluginSource {
     File(PathBuf),
 }
 
+/// The largest graph file read.
+const GRAPH_BYTES: u64 = 1 << 20;
+
 /// The longest timeout or deadline a graph may set, in seconds (one day): longer ones are
 /// mistakes, and `inf` cannot be waited for.
 pub const MAX_TIMEOUT_S: f64 = 86_400.0;
@@ -219,9 +222,11 @@ pub const MAX_TIMEOUT_S: f64 = 86_400.0;
 impl Graph {
     /// Reads and checks a graph file.
     pub fn load(path: &Path) -> Result<Graph, CosimError> {
-        let text = std::fs::read_to_string(path).map_err(|e| CosimError::Graph {
-            path: path.to_path_buf(),
-            message: format!("cannot read it: {e}"),
+        let text = enact_host::files::read_text_bounded(path, GRAPH_BYTES).map_err(|e| {
+            CosimError::Graph {
+                path: path.to_path_buf(),
+                message: format!("cannot read it: {e}"),
+            }
         })?;
         Graph::parse(path, &text)
     }

@@ -176,15 +176,10 @@ impl Runtime {
     pub fn load_bytes(&self, name: &str, bytes: &[u8]) -> Result<Loaded, HostError> {
         let plugin = name.to_string();
         if !bytes.starts_with(b"\0asm") {
-            let shown: String = String::from_utf8_lossy(&bytes[..bytes.len().min(16)])
-                .chars()
-                .map(|c| if c.is_control() { '.' } else { c })
-                .collect();
+            // Its content is not shown: a path to a private file would print its first bytes.
             return Err(HostError::NotWasm {
                 plugin,
-                reason: format!(
-                    "it does not start with the wasm magic number (it starts with `{shown}`)"
-                ),
+                reason: "it does not start with the wasm magic number `\\0asm`".into(),
             });
         }
         // Bytes 4..8 are the version and layer: 1.0 for a core module, 0x0d.1 for a component.
@@ -236,10 +231,13 @@ impl Runtime {
 
     /// Reads and compiles a component file.
     pub fn load_file(&self, path: &Path) -> Result<Loaded, HostError> {
-        let bytes = std::fs::read(path).map_err(|source| HostError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let bytes =
+            crate::files::read_bounded(path, crate::files::MAX_PLUGIN_BYTES).map_err(|source| {
+                HostError::Read {
+                    path: path.to_path_buf(),
+                    source,
+                }
+            })?;
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())

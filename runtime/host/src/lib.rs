@@ -11,6 +11,7 @@ pub mod bindings;
 pub mod combined;
 pub mod error;
 pub mod extractor;
+pub mod files;
 pub mod host_state;
 pub mod instance;
 pub mod kind;

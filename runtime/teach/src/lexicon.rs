@@ -155,16 +155,17 @@ impl Lexicon {
     /// A verb's entry, if the lexicon has it.
     pub fn get(&self, verb: &str) -> Result<Option<LexiconEntry>, TeachError> {
         let path = self.path(verb);
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => {
-                return Err(TeachError::Lexicon {
-                    path: path.display().to_string(),
-                    reason: e.to_string(),
-                })
-            }
-        };
+        let text =
+            match enact_host::files::read_text_bounded(&path, enact_host::files::MAX_TEXT_BYTES) {
+                Ok(t) => t,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+                Err(e) => {
+                    return Err(TeachError::Lexicon {
+                        path: path.display().to_string(),
+                        reason: e.to_string(),
+                    })
+                }
+            };
         let entry: LexiconEntry = serde_json::from_str(&text).map_err(|e| TeachError::Lexicon {
             path: path.display().to_string(),
             reason: format!("line {}: {e}", e.line()),

@@ -64,18 +64,8 @@ pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
 /// Reads a scenario file: a regular file of at most [`MAX_SCENARIO_BYTES`] (a device or a pipe
 /// named `*.toml` is refused, not read without bound).
 fn read_scenario(path: &Path) -> Result<String, TeachError> {
-    let bad = |reason: String| TeachError::Scenarios(format!("{}: {reason}", path.display()));
-    let meta = std::fs::metadata(path).map_err(|e| bad(e.to_string()))?;
-    if !meta.is_file() {
-        return Err(bad("not a regular file".into()));
-    }
-    if meta.len() > MAX_SCENARIO_BYTES {
-        return Err(bad(format!(
-            "{} bytes; a scenario file is at most {MAX_SCENARIO_BYTES} bytes",
-            meta.len()
-        )));
-    }
-    std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))
+    enact_host::files::read_text_bounded(path, MAX_SCENARIO_BYTES)
+        .map_err(|e| TeachError::Scenarios(format!("{}: {e}", path.display())))
 }
 
 /// Every `*.toml` file of a folder, sorted by name; each must be a scenario of `world`.
