@@ -212,6 +212,9 @@ pub enum PluginSource {
     File(PathBuf),
 }
 
+/// The most steps a graph's run may take (the paper's executions take 30).
+pub const MAX_HORIZON: u32 = 10_000;
+
 /// The largest graph file read.
 const GRAPH_BYTES: u64 = 1 << 20;
 
@@ -242,6 +245,12 @@ impl Graph {
         let mut run = file.run;
         run.scenario = base.join(&run.scenario);
         run.verb = run.verb.map(|v| base.join(v));
+        if run.horizon == 0 || run.horizon > MAX_HORIZON {
+            return Err(bad(format!(
+                "`run.horizon` = {}: give a number of steps from 1 to {MAX_HORIZON}",
+                run.horizon
+            )));
+        }
         for (name, value) in [
             ("step_timeout_s", run.step_timeout_s),
             ("startup_timeout_s", run.startup_timeout_s),
@@ -517,5 +526,14 @@ kind = "planner"
         assert!(parse(&deadline)
             .unwrap_err()
             .contains("node `pl`: `deadline_s` = inf"));
+        // A horizon that would run for hours is refused with the limit.
+        for horizon in ["0", "4294967295"] {
+            let text = BASE.replace(
+                "scenario = \"s.toml\"",
+                &format!("scenario = \"s.toml\"\nhorizon = {horizon}"),
+            );
+            let err = parse(&text).unwrap_err();
+            assert!(err.contains("from 1 to 10000"), "{err}");
+        }
     }
 }

@@ -243,10 +243,43 @@ impl Scenario {
                 self.objects.len()
             ));
         }
+        // The object the world's actions move: the first of the world's controlled class.
+        let controlled_class = match self.world {
+            WorldKind::TwoD => "agent",
+            WorldKind::ThreeD => "robot",
+        };
+        let controlled = self.objects.iter().find(|o| o.class == controlled_class);
+        if controlled.is_none() {
+            return bad(format!(
+                "no object of class `{controlled_class}`: the {} world's actions move the first one, \
+                 and this scenario has none",
+                crate::world_name(self.world)
+            ));
+        }
         for (role, object) in &self.command.binding {
             if self.index_of(object).is_none() {
                 return bad(format!(
                     "the command binds {role} to `{object}`, which is not an object"
+                ));
+            }
+            if let Some((other, _)) = self
+                .command
+                .binding
+                .iter()
+                .find(|(r, o)| *r < role && *o == object)
+            {
+                return bad(format!(
+                    "the command binds both {other} and {role} to `{object}`; each role needs \
+                     an object of its own"
+                ));
+            }
+        }
+        if let (Some(robot), Some(agent)) = (self.command.binding.get("Robot"), controlled) {
+            if *robot != agent.name {
+                return bad(format!(
+                    "the command binds Robot to `{robot}`, but the agent the actions move is \
+                     `{}` (the first object of class `{controlled_class}`)",
+                    agent.name
                 ));
             }
         }

@@ -192,3 +192,37 @@ fn numbers_out_of_range_are_refused_with_what_is_allowed() {
         "{err}"
     );
 }
+
+#[test]
+fn roles_must_fit_the_objects_they_are_bound_to() {
+    let scenario = |binding: &str, agent_class: &str| {
+        format!(
+            "world = \"2d\"\n[command]\nverb = \"go\"\nbinding = {{ {binding} }}\n\
+             [[object]]\nname = \"agent\"\nclass = \"{agent_class}\"\nx = 0.0\ny = 0.0\n\
+             [[object]]\nname = \"place1\"\nclass = \"place\"\nx = 1.0\ny = 0.0\n"
+        )
+    };
+    for (binding, class, expected) in [
+        (
+            "Robot = \"place1\", Target = \"agent\"",
+            "agent",
+            "binds Robot to `place1`, but the agent the actions move is `agent`",
+        ),
+        (
+            "Robot = \"agent\", Target = \"agent\"",
+            "agent",
+            "binds both Robot and Target to `agent`",
+        ),
+        (
+            "Robot = \"agent\", Target = \"place1\"",
+            "obstacle",
+            "no object of class `agent`",
+        ),
+    ] {
+        let e = Scenario::parse(&scenario(binding, class))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(expected), "{binding}: {e}");
+    }
+    assert!(Scenario::parse(&scenario("Robot = \"agent\", Target = \"place1\"", "agent")).is_ok());
+}
