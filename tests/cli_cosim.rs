@@ -643,3 +643,46 @@ fn a_planner_that_steps_forever_is_stopped_with_host_memory_bounded() {
         );
     }
 }
+
+/// A second run under a live run's id is refused at once, naming the first (issue 18, item 12):
+/// on iceoryx2 the two used to read each other's messages.
+#[test]
+fn a_run_id_already_live_on_this_host_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let graph = slow_graph(dir.path(), "step_timeout_s = 600");
+    let id = format!("shared{}", std::process::id());
+    let start = |transport: &str| {
+        enact()
+            .args(["run", graph.to_str().unwrap(), "--transport", transport])
+            .args(["--run-id", &id])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let mut first = start("iceoryx2");
+    let pattern = format!("{}.*--name planner", graph.display());
+    let began = Instant::now();
+    while pids_matching(&pattern).is_empty() {
+        assert!(
+            began.elapsed() < Duration::from_secs(60),
+            "the first run never started"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    for transport in ["iceoryx2", "zenoh"] {
+        let o = wait_with_limit(start(transport), Duration::from_secs(60));
+        assert!(!o.status.success(), "{transport}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(&format!(
+                "run `{id}` is already live on this host (process {})",
+                first.id()
+            )),
+            "{transport}: {err}"
+        );
+    }
+    let _ = first.kill();
+    let _ = first.wait();
+    wait_none_matching(&graph.display().to_string(), "nodes left behind");
+}

@@ -8,9 +8,19 @@
 pub mod message;
 pub mod transport;
 
-pub use transport::{fresh_run_id, Bus, Mailbox, Outlet, TransportKind, ZenohSettings};
+pub use transport::{fresh_run_id, Bus, Mailbox, Outlet, RunLock, TransportKind, ZenohSettings};
 
 use thiserror::Error;
+
+/// A process id read from a lock file, shown only if it is one (the file is anyone's to write).
+fn printable_pid(text: &str) -> String {
+    let t = text.trim();
+    if !t.is_empty() && t.len() <= 10 && t.chars().all(|c| c.is_ascii_digit()) {
+        t.to_string()
+    } else {
+        "unknown".to_string()
+    }
+}
 
 /// What can go wrong on the bus.
 #[derive(Debug, Error)]
@@ -37,6 +47,28 @@ pub enum BusError {
         /// zenoh's error.
         #[source]
         source: zenoh::Error,
+    },
+    /// Another run on this host already uses the run id.
+    #[error(
+        "run `{run}` is already live on this host (process {holder}); give another --run-id, or \
+         none for a fresh one"
+    )]
+    RunLive {
+        /// The run id.
+        run: String,
+        /// The process holding it, as its lock file says.
+        holder: String,
+    },
+    /// A run's lock file could not be made.
+    #[error("cannot hold run `{run}` ({path}): {source}")]
+    RunLock {
+        /// The run id.
+        run: String,
+        /// The lock file.
+        path: String,
+        /// Why.
+        #[source]
+        source: std::io::Error,
     },
     /// An endpoint to listen on is taken.
     #[error("{0} is in use: another run or experiment listens there (give another with --listen)")]

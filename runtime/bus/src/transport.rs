@@ -471,6 +471,64 @@ impl Bus for ZenohBus {
     }
 }
 
+/// A run id held for the life of a run on this host: two runs under one id would read each
+/// other's messages (iceoryx2's services are named after it), so the second is refused, naming
+/// the first. An advisory lock on a file in the temporary folder, released by the system when
+/// the process ends, however it ends.
+pub struct RunLock {
+    _file: std::fs::File,
+}
+
+impl RunLock {
+    /// Holds `run_id`, or says which process holds it.
+    pub fn acquire(run_id: &str) -> Result<RunLock, BusError> {
+        use std::io::{Read, Seek, Write};
+        let dir = std::env::temp_dir().join("enact-runs");
+        let name: String = run_id
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        let path = dir.join(format!("{name}.lock"));
+        let failed = |source: std::io::Error| BusError::RunLock {
+            run: run_id.to_string(),
+            path: path.display().to_string(),
+            source,
+        };
+        std::fs::create_dir_all(&dir).map_err(failed)?;
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .read(true)
+            .write(true)
+            .open(&path)
+            .map_err(failed)?;
+        match file.try_lock() {
+            Ok(()) => {
+                file.set_len(0)
+                    .and_then(|_| file.rewind())
+                    .and_then(|_| write!(file, "{}", std::process::id()))
+                    .map_err(failed)?;
+                Ok(RunLock { _file: file })
+            }
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = file.take(64).read_to_string(&mut holder);
+                Err(BusError::RunLive {
+                    run: run_id.to_string(),
+                    holder: crate::printable_pid(&holder),
+                })
+            }
+            Err(std::fs::TryLockError::Error(e)) => Err(failed(e)),
+        }
+    }
+}
+
 /// A fresh run id: unique on this host, and short enough for shared-memory names.
 pub fn fresh_run_id() -> String {
     let nanos = std::time::SystemTime::now()

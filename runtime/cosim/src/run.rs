@@ -152,6 +152,11 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
         .run_id
         .clone()
         .unwrap_or_else(crate::transport::fresh_run_id);
+    // Held until the run ends: another run under this id on this host is refused.
+    let _run_lock = match options.transport {
+        TransportKind::Inproc => None,
+        _ => Some(crate::transport::RunLock::acquire(&run_id)?),
+    };
     let mut inproc = None;
     let mut zenoh_endpoint = None;
     let mut bus: Box<dyn Bus> = match options.transport {
