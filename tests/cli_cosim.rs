@@ -686,3 +686,60 @@ fn a_run_id_already_live_on_this_host_is_refused() {
     let _ = first.wait();
     wait_none_matching(&graph.display().to_string(), "nodes left behind");
 }
+
+/// `enact run --users` over zenoh (issue 18, item 11): a hand-started node without the right
+/// credentials is refused, the run's own nodes get theirs, and the trace is the one a run
+/// without credentials gives.
+#[test]
+fn a_zenoh_run_with_users_refuses_peers_without_credentials() {
+    let dir = tempfile::tempdir().unwrap();
+    let users = dir.path().join("users.txt");
+    std::fs::write(&users, "alice:correct-horse\n").unwrap();
+    let graph = "worlds/graphs/go-2d.toml";
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let coordinator = enact()
+        .args([
+            "run",
+            graph,
+            "--transport",
+            "zenoh",
+            "--listen",
+            &endpoint,
+            "--json",
+        ])
+        .args(["--users", users.to_str().unwrap(), "--external", "planner"])
+        .args(["--run-id", &format!("secured{}", std::process::id())])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_listening(&endpoint);
+    let node = |credentials: &[&str], password: Option<&str>| {
+        let mut c = enact();
+        c.args(["node", graph, "--name", "planner", "--transport", "zenoh"])
+            .args(["--run", &format!("secured{}", std::process::id())])
+            .args(["--connect", &endpoint])
+            .args(credentials)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
+        if let Some(p) = password {
+            c.env("ENACT_ZENOH_PASSWORD", p);
+        }
+        wait_with_limit(c.spawn().unwrap(), Duration::from_secs(120))
+    };
+    for (credentials, password) in [
+        (vec![], None),
+        (vec!["--user", "alice"], Some("wrong")),
+        (vec!["--user", "mallory"], Some("correct-horse")),
+    ] {
+        let o = node(&credentials, password);
+        assert!(!o.status.success(), "{credentials:?} joined");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("cannot open a session"), "{err}");
+    }
+    let o = node(&["--user", "alice"], Some("correct-horse"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let secured = without_timing(&wait_with_limit(coordinator, Duration::from_secs(120)));
+    let open = without_timing(&run(&["run", graph, "--json"]));
+    assert_eq!(secured, open);
+}

@@ -24,6 +24,11 @@ pub struct RunArgs {
     /// zenoh: the endpoint this coordinator listens on (default: a free loopback port).
     #[arg(long, value_name = "tcp/HOST:PORT")]
     pub listen: Option<String>,
+    /// zenoh: accept only nodes with these credentials (`user:password` lines; a hand-started
+    /// node gives `--user` and `--password`); without it, any peer that can reach the endpoint
+    /// joins.
+    #[arg(long, value_name = "FILE")]
+    pub users: Option<PathBuf>,
     /// Do not start this node: it is started by hand with `enact node` (repeatable).
     #[arg(long, value_name = "NODE")]
     pub external: Vec<String>,
@@ -67,6 +72,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             program,
             run_id: args.run_id.clone(),
             zenoh_listen: args.listen.clone(),
+            users: args.users.clone(),
             external: args.external.clone(),
             rerun: args.rerun.sink()?,
         },

@@ -98,17 +98,6 @@ fn zerr(what: &str) -> impl FnOnce(zenoh::Error) -> CosimError + '_ {
 }
 
 /// A random secret for the workers this coordinator starts itself.
-fn local_secret() -> String {
-    use std::hash::{BuildHasher, Hasher};
-    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
-    h.write_u128(
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_nanos()),
-    );
-    h.write_u32(std::process::id());
-    format!("{:016x}", h.finish())
-}
 
 /// Runs every (curve, trajectory) on workers over zenoh. Records come back sorted as
 /// [`enact_teach::experiment::run`] sorts them.
@@ -131,37 +120,15 @@ pub fn run(
         })
         .collect();
 
-    // Credentials: the user's file plus one secret for the local workers, in a private copy.
-    let mut dictionary_file = None;
-    let local_credentials = match &options.users {
-        Some(users) => {
-            let text = enact_host::files::read_text_bounded(users, 1 << 20).map_err(|e| {
-                CosimError::Io {
-                    what: format!("cannot read {}", users.display()),
-                    source: e,
-                }
-            })?;
-            let secret = local_secret();
-            let mut file = tempfile::NamedTempFile::new().map_err(|e| CosimError::Io {
-                what: "cannot write a credentials file".into(),
-                source: e,
-            })?;
-            use std::io::Write;
-            writeln!(file, "{}", text.trim_end())
-                .and_then(|_| writeln!(file, "enact-local:{secret}"))
-                .map_err(|e| CosimError::Io {
-                    what: "cannot write a credentials file".into(),
-                    source: e,
-                })?;
-            dictionary_file = Some(file);
-            Some(("enact-local".to_string(), secret))
-        }
-        None => None,
-    };
+    let credentials = options
+        .users
+        .as_deref()
+        .map(crate::credentials::Credentials::with_local)
+        .transpose()?;
     let session = ZenohSettings {
         router: true,
         listen: vec![options.listen.clone()],
-        dictionary: dictionary_file.as_ref().map(|f| f.path().to_path_buf()),
+        dictionary: credentials.as_ref().map(|c| c.dictionary().to_path_buf()),
         ..ZenohSettings::default()
     }
     .open()?;
@@ -207,10 +174,8 @@ pub fn run(
             .args(["worker", "--connect", &options.listen, "--watch-stdin"])
             .stdin(Stdio::piped())
             .stdout(Stdio::null());
-        if let Some((user, password)) = &local_credentials {
-            command
-                .args(["--user", user])
-                .env("ENACT_ZENOH_PASSWORD", password);
+        if let Some(c) = &credentials {
+            c.hand_to(&mut command);
         }
         local
             .children
@@ -330,7 +295,11 @@ fn worker_id() -> String {
             }
         })
         .collect();
-    format!("{clean}-{}-{}", std::process::id(), &local_secret()[..6])
+    format!(
+        "{clean}-{}-{}",
+        std::process::id(),
+        &crate::credentials::local_secret()[..6]
+    )
 }
 
 /// Runs a worker until the coordinator says the experiment is done. Fails at once when the

@@ -9,6 +9,7 @@
 //! coordinator of a run is in [`run`]; distributed learning experiments are in [`distributed`].
 
 pub mod context;
+pub mod credentials;
 pub mod distributed;
 pub mod graph;
 pub mod nodes;

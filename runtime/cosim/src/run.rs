@@ -29,6 +29,10 @@ pub struct RunOptions {
     /// zenoh: the endpoint the coordinator listens on (`tcp/127.0.0.1:PORT`); a free loopback
     /// port when `None`.
     pub zenoh_listen: Option<String>,
+    /// zenoh: accept only nodes with these credentials (`user:password` lines); the nodes the
+    /// run starts itself get a secret of their own. `None` accepts any peer that can reach
+    /// the endpoint.
+    pub users: Option<PathBuf>,
     /// Nodes not to spawn: they are started by hand (`enact node`) and join the run.
     pub external: Vec<String>,
     /// Also stream the run to Rerun.
@@ -157,6 +161,19 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
         TransportKind::Inproc => None,
         _ => Some(crate::transport::RunLock::acquire(&run_id)?),
     };
+    let credentials = match (&options.users, options.transport) {
+        (Some(users), TransportKind::Zenoh) => {
+            Some(crate::credentials::Credentials::with_local(users)?)
+        }
+        (Some(_), _) => {
+            return Err(CosimError::Graph {
+                path: graph.path.clone(),
+                message: "--users is for zenoh runs: inproc and iceoryx2 never leave this host"
+                    .into(),
+            })
+        }
+        (None, _) => None,
+    };
     let mut inproc = None;
     let mut zenoh_endpoint = None;
     let mut bus: Box<dyn Bus> = match options.transport {
@@ -176,6 +193,7 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
             let session = ZenohSettings {
                 router: true,
                 listen: vec![endpoint.clone()],
+                dictionary: credentials.as_ref().map(|c| c.dictionary().to_path_buf()),
                 ..ZenohSettings::default()
             }
             .open()?;
@@ -217,6 +235,9 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
                 .stdout(Stdio::null());
             if let Some(e) = &zenoh_endpoint {
                 command.args(["--connect", e]);
+            }
+            if let Some(c) = &credentials {
+                c.hand_to(&mut command);
             }
             let child = command.spawn().map_err(|e| CosimError::Io {
                 what: format!("cannot start node `{name}` ({})", options.program.display()),
