@@ -743,3 +743,69 @@ fn a_zenoh_run_with_users_refuses_peers_without_credentials() {
     let open = without_timing(&run(&["run", graph, "--json"]));
     assert_eq!(secured, open);
 }
+
+/// Garbage and spoofed messages on a live zenoh run (issue 18, item 11) are dropped with a log
+/// line: the run completes with the trace it gives alone.
+#[test]
+fn garbage_and_spoofed_zenoh_messages_are_dropped_and_the_run_completes() {
+    use enact_cosim::message::{encode, Control};
+    use enact_cosim::transport::{Bus, ZenohBus};
+    let graph = "worlds/graphs/go-2d.toml";
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let run_id = format!("spoofed{}", std::process::id());
+    let coordinator = enact()
+        .args([
+            "run",
+            graph,
+            "--transport",
+            "zenoh",
+            "--listen",
+            &endpoint,
+            "--json",
+        ])
+        .args(["--run-id", &run_id])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_listening(&endpoint);
+    let session = enact_cosim::ZenohSettings {
+        connect: vec![endpoint.clone()],
+        ..enact_cosim::ZenohSettings::default()
+    }
+    .open()
+    .unwrap();
+    let spoofed = encode(&Control::Failed {
+        node: "mallory".into(),
+        error: "spoofed".into(),
+    })
+    .unwrap();
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let attacker = {
+        let (done, run_id) = (done.clone(), run_id.clone());
+        std::thread::spawn(move || {
+            let mut bus = ZenohBus::new(&run_id, session);
+            let mut outlets: Vec<_> = ["state", "fluents", "action", "control"]
+                .iter()
+                .map(|t| bus.publisher(t).unwrap())
+                .collect();
+            while !done.load(std::sync::atomic::Ordering::Relaxed) {
+                for o in outlets.iter_mut() {
+                    let _ = o.send(&[0xff, 0x13, 0x37, 0x00, 0x42]);
+                }
+                let _ = outlets[3].send(&spoofed);
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        })
+    };
+    let o = wait_with_limit(coordinator, Duration::from_secs(120));
+    done.store(true, std::sync::atomic::Ordering::Relaxed);
+    let _ = attacker.join();
+    let attacked = without_timing(&o);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("dropped a malformed message"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(attacked, without_timing(&run(&["run", graph, "--json"])));
+}

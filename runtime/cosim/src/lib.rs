@@ -15,6 +15,7 @@ pub mod graph;
 pub mod nodes;
 pub mod run;
 pub mod trace;
+pub mod wire;
 
 pub use enact_bus::{message, transport, BusError, TransportKind, ZenohSettings};
 pub use graph::{Graph, NodeKind, Port};

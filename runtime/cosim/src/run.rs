@@ -4,7 +4,7 @@
 
 use crate::context::RunContext;
 use crate::graph::{Graph, NodeKind, Port};
-use crate::message::{decode, Control, Envelope};
+use crate::message::{Control, Envelope};
 use crate::nodes::{run_node, ControlOutlet, CONTROL};
 use crate::trace::{LiveView, TraceBuilder};
 use crate::transport::{Bus, Iceoryx2Bus, InprocBus, TransportKind, ZenohBus, ZenohSettings};
@@ -258,11 +258,11 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
     let mut early: Vec<(usize, Vec<u8>)> = Vec::new();
     while ready.len() < graph.nodes.len() {
         match mailbox.recv(Duration::from_millis(100))? {
-            Some((0, bytes)) => match decode::<Control>(&bytes, CONTROL)? {
-                Control::Ready { node } => {
+            Some((0, bytes)) => match crate::wire::accept::<Control>(&bytes, CONTROL) {
+                Some(Control::Ready { node }) if graph.nodes.contains_key(&node) => {
                     ready.insert(node);
                 }
-                Control::Failed { node, error } => {
+                Some(Control::Failed { node, error }) if graph.nodes.contains_key(&node) => {
                     let _ = control.send(&Control::Stop);
                     return Err(CosimError::NodeFailed { node, error });
                 }
@@ -305,8 +305,9 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
     let step_timeout = Duration::from_secs_f64(graph.run.step_timeout_s);
     let mut last_progress = Instant::now();
     for (i, bytes) in early {
-        let envelope: Envelope = decode(&bytes, &topics[i])?;
-        trace.push(ports[i - 1].0, envelope)?;
+        if let Some(envelope) = crate::wire::accept::<Envelope>(&bytes, &topics[i]) {
+            trace.push(ports[i - 1].0, envelope)?;
+        }
     }
     let execution = loop {
         if let Some(execution) = trace.execution() {
@@ -316,13 +317,20 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
         }
         match mailbox.recv(Duration::from_millis(50))? {
             Some((0, bytes)) => {
-                if let Control::Failed { node, error } = decode::<Control>(&bytes, CONTROL)? {
-                    let _ = control.send(&Control::Stop);
-                    return Err(CosimError::NodeFailed { node, error });
+                if let Some(Control::Failed { node, error }) =
+                    crate::wire::accept::<Control>(&bytes, CONTROL)
+                {
+                    if graph.nodes.contains_key(&node) {
+                        let _ = control.send(&Control::Stop);
+                        return Err(CosimError::NodeFailed { node, error });
+                    }
+                    tracing::warn!(%node, "ignored a failure report from a node not in the graph");
                 }
             }
             Some((i, bytes)) => {
-                let envelope: Envelope = decode(&bytes, &topics[i])?;
+                let Some(envelope) = crate::wire::accept::<Envelope>(&bytes, &topics[i]) else {
+                    continue;
+                };
                 trace.push(ports[i - 1].0, envelope)?;
                 last_progress = Instant::now();
                 if let Some(r) = recording.as_mut() {

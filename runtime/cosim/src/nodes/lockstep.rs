@@ -106,7 +106,7 @@ pub(super) fn drive(
         };
         match next {
             Some((CONTROL_SLOT, bytes)) => {
-                if let Control::Stop = decode::<Control>(&bytes, CONTROL)? {
+                if let Some(Control::Stop) = crate::wire::accept::<Control>(&bytes, CONTROL) {
                     behaviour.finish()?;
                     return Ok(());
                 }
@@ -114,7 +114,9 @@ pub(super) fn drive(
             Some((i, bytes)) => {
                 last_input = Instant::now();
                 let port = inputs[i - 1];
-                let envelope: Envelope = decode(&bytes, &topics[i])?;
+                let Some(envelope) = crate::wire::accept::<Envelope>(&bytes, &topics[i]) else {
+                    continue;
+                };
                 tracing::debug!(node = name, topic = %topics[i], step = envelope.step, "received");
                 if spec.kind == NodeKind::Viewer {
                     // A viewer shows each message as it comes; it never holds the run back.
@@ -159,13 +161,15 @@ pub(super) fn wait_for_go(
         let until = Instant::now() + Duration::from_millis(100);
         while Instant::now() < until {
             match mailbox.recv(Duration::from_millis(20))? {
-                Some((CONTROL_SLOT, bytes)) => match decode::<Control>(&bytes, CONTROL)? {
-                    Control::Go => return Ok(early),
-                    Control::Stop => {
-                        return Err(CosimError::Protocol("stopped before the start".into()))
+                Some((CONTROL_SLOT, bytes)) => {
+                    match crate::wire::accept::<Control>(&bytes, CONTROL) {
+                        Some(Control::Go) => return Ok(early),
+                        Some(Control::Stop) => {
+                            return Err(CosimError::Protocol("stopped before the start".into()))
+                        }
+                        _ => {}
                     }
-                    _ => {}
-                },
+                }
                 Some(data) => early.push(data),
                 None => {}
             }

@@ -32,7 +32,7 @@ use world::*;
 
 use crate::context::{render_observed, RunContext};
 use crate::graph::{Graph, NodeKind, NodeSpec, PluginSource, Port};
-use crate::message::{decode, encode, Body, Control, Envelope, FluentDecl, VocabularyDecl};
+use crate::message::{encode, Body, Control, Envelope, FluentDecl, VocabularyDecl};
 use crate::transport::{Bus, Mailbox, Outlet};
 use crate::CosimError;
 use enact_components::{ComponentPlanner, ComponentRelations, ComponentVerb, ComponentWorld};
