@@ -37,6 +37,9 @@ pub struct MaxLikelihood {
     plan: Option<Plan>,
 }
 
+/// What a search found: the most likely sequence (if any), its score, sequences scored.
+type Searched = (Option<Vec<u32>>, f64, u64);
+
 /// The most likely sequence of the last search, while it is executed.
 #[derive(Clone, Debug)]
 struct Plan {
@@ -223,7 +226,7 @@ impl MaxLikelihood {
         last: Moment,
         t: u32,
         seed: u64,
-    ) -> Result<(Option<Vec<u32>>, f64, u64), S::Error> {
+    ) -> Result<Searched, S::Error> {
         let actions = sim.action_count(task)?;
         let mut counts = vec![0u32; self.features.len()];
         for &m in history {

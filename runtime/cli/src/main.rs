@@ -60,7 +60,7 @@ enum Command {
     Lexicon(teach::LexiconCommand),
     /// Run an experiment file (learning curves over any scenario sets), or the paper's
     /// experiments (`figure2`, `demonstrations`).
-    Experiment(experiment::ExperimentArgs),
+    Experiment(Box<experiment::ExperimentArgs>),
     /// Run a graph of nodes (environment, extractor, tracker, planner, teacher, viewer) in
     /// lockstep over a transport, and print the execution.
     Run(cosim::RunArgs),

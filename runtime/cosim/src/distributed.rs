@@ -97,8 +97,6 @@ fn zerr(what: &str) -> impl FnOnce(zenoh::Error) -> CosimError + '_ {
     }
 }
 
-/// A random secret for the workers this coordinator starts itself.
-
 /// Runs every (curve, trajectory) on workers over zenoh. Records come back sorted as
 /// [`enact_teach::experiment::run`] sorts them.
 pub fn run(

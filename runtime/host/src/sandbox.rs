@@ -154,6 +154,28 @@ impl ResourceLimiter for Limiter {
     }
 }
 
+/// A clock stuck at zero, for plugins not granted the real one: their results cannot depend
+/// on when they run.
+pub(crate) struct FrozenClock;
+
+impl wasmtime_wasi::HostWallClock for FrozenClock {
+    fn resolution(&self) -> Duration {
+        Duration::from_secs(1)
+    }
+    fn now(&self) -> Duration {
+        Duration::ZERO
+    }
+}
+
+impl wasmtime_wasi::HostMonotonicClock for FrozenClock {
+    fn resolution(&self) -> u64 {
+        1_000_000_000
+    }
+    fn now(&self) -> u64 {
+        0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,27 +223,5 @@ mod tests {
         }
         let err = wasmtime::Instance::new(&mut store, &module, &[]).unwrap_err();
         assert!(format!("{err:#}").contains("memor"), "{err:#}");
-    }
-}
-
-/// A clock stuck at zero, for plugins not granted the real one: their results cannot depend
-/// on when they run.
-pub(crate) struct FrozenClock;
-
-impl wasmtime_wasi::HostWallClock for FrozenClock {
-    fn resolution(&self) -> Duration {
-        Duration::from_secs(1)
-    }
-    fn now(&self) -> Duration {
-        Duration::ZERO
-    }
-}
-
-impl wasmtime_wasi::HostMonotonicClock for FrozenClock {
-    fn resolution(&self) -> u64 {
-        1_000_000_000
-    }
-    fn now(&self) -> u64 {
-        0
     }
 }
