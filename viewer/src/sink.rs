@@ -23,6 +23,21 @@ pub enum Sink {
     Connect(String),
 }
 
+/// Whether a file is a Rerun recording (or empty): it starts with an RRD magic number.
+fn is_recording(path: &std::path::Path) -> bool {
+    use std::io::Read;
+    // Only a regular file is opened: a FIFO would block the open.
+    if !path.metadata().is_ok_and(|m| m.is_file()) {
+        return false;
+    }
+    let mut head = [0u8; 4];
+    match std::fs::File::open(path).and_then(|f| f.take(4).read(&mut head)) {
+        Ok(0) => true,
+        Ok(4) => [b"RRF0", b"RRF1", b"RRF2"].iter().any(|m| head == **m),
+        _ => false,
+    }
+}
+
 impl Sink {
     /// Parses the words after `--rerun`.
     pub fn parse(words: &[String]) -> Result<Sink, ViewerError> {
@@ -33,6 +48,22 @@ impl Sink {
                 if path.extension().and_then(|e| e.to_str()) != Some("rrd") {
                     return Err(ViewerError::Sink(format!(
                         "`save {file}`: a recording is an .rrd file"
+                    )));
+                }
+                // A missing folder is named now, not as "its thread ended" mid-run.
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    if !dir.is_dir() {
+                        return Err(ViewerError::Sink(format!(
+                            "`save {file}`: the folder {} does not exist",
+                            dir.display()
+                        )));
+                    }
+                }
+                // Saving replaces a recording, never another kind of file.
+                if path.exists() && !is_recording(&path) {
+                    return Err(ViewerError::Sink(format!(
+                        "`save {file}`: the file exists and is not a Rerun recording; it is not \
+                         overwritten"
                     )));
                 }
                 Ok(Sink::Save(path))
@@ -135,10 +166,21 @@ mod tests {
 
     #[test]
     fn parses_the_three_sinks_and_refuses_the_rest() {
-        assert_eq!(
-            Sink::parse(&words("save a/b.rrd")).ok(),
-            Some(Sink::Save("a/b.rrd".into()))
-        );
+        let dir = std::env::temp_dir().join(format!("enact-sink-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let rrd = dir.join("b.rrd");
+        let save = |p: &std::path::Path| Sink::parse(&words(&format!("save {}", p.display())));
+        assert_eq!(save(&rrd).ok(), Some(Sink::Save(rrd.clone())));
+        // A missing folder is named at once; another kind of file is never overwritten; an
+        // earlier recording is.
+        let e = save(&dir.join("missing/b.rrd")).unwrap_err().to_string();
+        assert!(e.contains("does not exist"), "{e}");
+        std::fs::write(&rrd, "precious notes").unwrap();
+        let e = save(&rrd).unwrap_err().to_string();
+        assert!(e.contains("is not a Rerun recording"), "{e}");
+        std::fs::write(&rrd, b"RRF2 and the rest").unwrap();
+        assert!(save(&rrd).is_ok());
+        let _ = std::fs::remove_dir_all(&dir);
         assert_eq!(Sink::parse(&words("spawn")).ok(), Some(Sink::Spawn(9876)));
         assert_eq!(
             Sink::parse(&words("spawn 9000")).ok(),
