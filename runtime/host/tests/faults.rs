@@ -127,7 +127,9 @@ fn files_that_are_not_components_are_refused() {
         matches!(&err, HostError::NotWasm { plugin, .. } if plugin == "notes.wasm"),
         "{err:?}"
     );
-    assert!(err.to_string().contains("`this is not wasm`"), "{err}");
+    // What the file holds is not quoted: a path to a private file would show its first bytes.
+    assert!(err.to_string().contains("wasm magic number"), "{err}");
+    assert!(!err.to_string().contains("this is not"), "{err}");
 
     let core = dir.path().join("core.wasm");
     std::fs::write(&core, b"\0asm\x01\0\0\0").unwrap();
