@@ -25,18 +25,11 @@ pub fn read(path: &Path) -> Result<String> {
     let bytes = enact_host::files::read_bounded(path, MAX_FILE_BYTES)
         .with_context(|| format!("cannot read {shown}"))?;
     String::from_utf8(bytes).map_err(|e| {
-        let bytes = e.as_bytes();
-        let valid = e.utf8_error().valid_up_to();
-        let line = bytes[..valid].iter().filter(|&&b| b == b'\n').count() + 1;
-        let column = valid
-            - bytes[..valid]
-                .iter()
-                .rposition(|&b| b == b'\n')
-                .map_or(0, |i| i + 1)
-            + 1;
+        let at = e.utf8_error().valid_up_to();
+        let (line, column) = enact_host::files::line_and_column(e.as_bytes(), at);
         anyhow!(
             "{shown}:{line}:{column}: not valid UTF-8 (byte 0x{:02x}); the file must be UTF-8 text",
-            bytes[valid]
+            e.as_bytes()[at]
         )
     })
 }

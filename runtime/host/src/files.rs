@@ -34,21 +34,31 @@ pub fn read_bounded(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
-/// [`read_bounded`] as UTF-8 text.
+/// The 1-based line and column of byte `at` of a text.
+pub fn line_and_column(bytes: &[u8], at: usize) -> (usize, usize) {
+    let before = &bytes[..at.min(bytes.len())];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let column = before.len()
+        - before
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |i| i + 1)
+        + 1;
+    (line, column)
+}
+
+/// [`read_bounded`] as UTF-8 text; a file that is not names the line and column of the first
+/// byte that is not.
 pub fn read_text_bounded(path: &Path, limit: u64) -> std::io::Result<String> {
     String::from_utf8(read_bounded(path, limit)?).map_err(|e| {
-        let valid = e.utf8_error().valid_up_to();
-        let bytes = e.as_bytes();
-        let line = bytes[..valid].iter().filter(|&&b| b == b'\n').count() + 1;
-        let column = valid
-            - bytes[..valid]
-                .iter()
-                .rposition(|&b| b == b'\n')
-                .map_or(0, |i| i + 1)
-            + 1;
+        let at = e.utf8_error().valid_up_to();
+        let (line, column) = line_and_column(e.as_bytes(), at);
         Error::new(
             ErrorKind::InvalidData,
-            format!("line {line}, column {column}: not valid UTF-8; the file must be UTF-8 text"),
+            format!(
+                "line {line}, column {column}: not valid UTF-8 (byte 0x{:02x}); the file must be UTF-8 text",
+                e.as_bytes()[at]
+            ),
         )
     })
 }
