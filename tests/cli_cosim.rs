@@ -418,7 +418,11 @@ fn a_worker_with_wrong_credentials_is_refused() {
         );
         assert!(!o.status.success(), "{credentials:?} joined");
         let err = String::from_utf8_lossy(&o.stderr);
-        assert!(err.contains("cannot open a session"), "{err}");
+        // Told it was refused, not that nothing listens.
+        assert!(
+            err.contains("cannot open a session") && err.contains("refused this peer"),
+            "{err}"
+        );
     }
     assert!(
         !out.join("figure2.csv").exists(),
@@ -735,7 +739,11 @@ fn a_zenoh_run_with_users_refuses_peers_without_credentials() {
         let o = node(&credentials, password);
         assert!(!o.status.success(), "{credentials:?} joined");
         let err = String::from_utf8_lossy(&o.stderr);
-        assert!(err.contains("cannot open a session"), "{err}");
+        // Told it was refused, not that nothing listens.
+        assert!(
+            err.contains("cannot open a session") && err.contains("refused this peer"),
+            "{err}"
+        );
     }
     let o = node(&["--user", "alice"], Some("correct-horse"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

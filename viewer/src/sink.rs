@@ -54,7 +54,7 @@ impl Sink {
                 if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
                     if !dir.is_dir() {
                         return Err(ViewerError::Sink(format!(
-                            "`save {file}`: the folder {} does not exist",
+                            "`save {file}`: {} is not a folder",
                             dir.display()
                         )));
                     }
@@ -174,7 +174,7 @@ mod tests {
         // A missing folder is named at once; another kind of file is never overwritten; an
         // earlier recording is.
         let e = save(&dir.join("missing/b.rrd")).unwrap_err().to_string();
-        assert!(e.contains("does not exist"), "{e}");
+        assert!(e.contains("is not a folder"), "{e}");
         std::fs::write(&rrd, "precious notes").unwrap();
         let e = save(&rrd).unwrap_err().to_string();
         assert!(e.contains("is not a Rerun recording"), "{e}");

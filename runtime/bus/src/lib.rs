@@ -70,6 +70,9 @@ pub enum BusError {
         #[source]
         source: std::io::Error,
     },
+    /// A router was reached and refused this peer (credentials missing or not accepted).
+    #[error("cannot open a session: {0}")]
+    Refused(String),
     /// An endpoint to listen on is taken.
     #[error("{0} is in use: another run or experiment listens there (give another with --listen)")]
     PortInUse(String),

@@ -397,9 +397,38 @@ impl ZenohSettings {
                 }
             }
         }
-        zenoh::open(self.config()?)
-            .wait()
-            .map_err(BusError::zenoh(what))
+        zenoh::open(self.config()?).wait().map_err(|e| {
+            // zenoh says "Unable to connect" both when nothing listens and when the router
+            // refuses the peer; a plain TCP connect tells the two apart.
+            let listening: Vec<&String> = self
+                .connect
+                .iter()
+                .filter(|endpoint| {
+                    endpoint
+                        .strip_prefix("tcp/")
+                        .and_then(|a| std::net::ToSocketAddrs::to_socket_addrs(a).ok())
+                        .and_then(|mut addrs| addrs.next())
+                        .is_some_and(|addr| {
+                            std::net::TcpStream::connect_timeout(
+                                &addr,
+                                std::time::Duration::from_secs(2),
+                            )
+                            .is_ok()
+                        })
+                })
+                .collect();
+            match (listening.first(), &self.credentials) {
+                (Some(endpoint), Some((user, _))) => BusError::Refused(format!(
+                    "{endpoint} refused this peer: it does not accept user `{user}` with this \
+                     password ({e})"
+                )),
+                (Some(endpoint), None) => BusError::Refused(format!(
+                    "{endpoint} refused this peer: it asks for credentials (give --user, and the \
+                     password in ENACT_ZENOH_PASSWORD) ({e})"
+                )),
+                (None, _) => BusError::zenoh(what)(e),
+            }
+        })
     }
 }
 
