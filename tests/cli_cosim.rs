@@ -691,6 +691,28 @@ fn a_run_id_already_live_on_this_host_is_refused() {
     wait_none_matching(&graph.display().to_string(), "nodes left behind");
 }
 
+/// `enact run GRAPH --transport zenoh --listen ENDPOINT --json` with `extra` arguments,
+/// started with its output captured, once it listens.
+fn zenoh_coordinator(graph: &str, endpoint: &str, extra: &[&str]) -> Child {
+    let child = enact()
+        .args([
+            "run",
+            graph,
+            "--transport",
+            "zenoh",
+            "--listen",
+            endpoint,
+            "--json",
+        ])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_listening(endpoint);
+    child
+}
+
 /// `enact run --users` over zenoh (issue 18, item 11): a hand-started node without the right
 /// credentials is refused, the run's own nodes get theirs, and the trace is the one a run
 /// without credentials gives.
@@ -701,23 +723,18 @@ fn a_zenoh_run_with_users_refuses_peers_without_credentials() {
     std::fs::write(&users, "alice:correct-horse\n").unwrap();
     let graph = "worlds/graphs/go-2d.toml";
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
-    let coordinator = enact()
-        .args([
-            "run",
-            graph,
-            "--transport",
-            "zenoh",
-            "--listen",
-            &endpoint,
-            "--json",
-        ])
-        .args(["--users", users.to_str().unwrap(), "--external", "planner"])
-        .args(["--run-id", &format!("secured{}", std::process::id())])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    wait_listening(&endpoint);
+    let coordinator = zenoh_coordinator(
+        graph,
+        &endpoint,
+        &[
+            "--users",
+            users.to_str().unwrap(),
+            "--external",
+            "planner",
+            "--run-id",
+            &format!("secured{}", std::process::id()),
+        ],
+    );
     let node = |credentials: &[&str], password: Option<&str>| {
         let mut c = enact();
         c.args(["node", graph, "--name", "planner", "--transport", "zenoh"])
@@ -761,22 +778,7 @@ fn garbage_and_spoofed_zenoh_messages_are_dropped_and_the_run_completes() {
     let graph = "worlds/graphs/go-2d.toml";
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
     let run_id = format!("spoofed{}", std::process::id());
-    let coordinator = enact()
-        .args([
-            "run",
-            graph,
-            "--transport",
-            "zenoh",
-            "--listen",
-            &endpoint,
-            "--json",
-        ])
-        .args(["--run-id", &run_id])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    wait_listening(&endpoint);
+    let coordinator = zenoh_coordinator(graph, &endpoint, &["--run-id", &run_id]);
     let session = enact_cosim::ZenohSettings {
         connect: vec![endpoint.clone()],
         ..enact_cosim::ZenohSettings::default()

@@ -62,25 +62,16 @@ fn plugins_check_refuses_a_huge_result_instead_of_listing_it() {
 /// the clock grant time is frozen and the sleep ends at once (issue 18, item 2).
 #[test]
 fn plugins_check_is_not_held_by_a_sleeping_plugin() {
+    let fixture = enact_builtin_plugins::component_path("misbehaving_extractor");
     for fault in ["sleep", "sleep-init"] {
-        let fixture = enact_builtin_plugins::component_path("misbehaving_extractor");
-        let mut child = Command::new(bin())
-            .args(["plugins", "check"])
-            .arg(&fixture)
-            .args(["--config", &format!("fault={fault}")])
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        let until = std::time::Instant::now() + std::time::Duration::from_secs(120);
-        while child.try_wait().unwrap().is_none() {
-            if std::time::Instant::now() > until {
-                let _ = child.kill();
-                panic!("`plugins check` with fault={fault} still running after 120 s");
-            }
-            std::thread::sleep(std::time::Duration::from_millis(50));
-        }
-        let o = child.wait_with_output().unwrap();
+        let config = format!("fault={fault}");
+        let o = run_bounded(&[
+            "plugins",
+            "check",
+            fixture.to_str().unwrap(),
+            "--config",
+            &config,
+        ]);
         assert!(
             o.status.success(),
             "{fault}: {}",
