@@ -179,26 +179,32 @@ fn allowed(attribute: &str) -> Allowed {
 }
 
 impl Scenario {
-    /// Parses and checks a scenario. Syntax and type errors carry the line and column.
+    /// Parses and checks a scenario. Every error carries the line and column of what it is
+    /// about (the value out of range, the object, the binding).
     pub fn parse(text: &str) -> Result<Scenario, WorldError> {
         let scenario: Scenario =
             toml::from_str(text).map_err(|e| WorldError::Scenario(e.to_string()))?;
-        scenario.check()?;
+        scenario.check().map_err(|(at, message)| {
+            WorldError::Scenario(match at.locate(text) {
+                Some((line, column)) => format!("line {line}, column {column}: {message}"),
+                None => message,
+            })
+        })?;
         Ok(scenario)
     }
 
-    fn check(&self) -> Result<(), WorldError> {
-        let bad = |m: String| Err(WorldError::Scenario(m));
+    fn check(&self) -> Result<(), (At<'_>, String)> {
         if self.objects.is_empty() {
-            return bad("a scenario needs at least one object".into());
+            return Err((At::Root, "a scenario needs at least one object".into()));
         }
         for (i, o) in self.objects.iter().enumerate() {
+            let bad = |key: Option<&'static str>, m: String| Err((At::Object(i, key), m));
             if self.objects[..i].iter().any(|p| p.name == o.name) {
-                return bad(format!("two objects are called `{}`", o.name));
+                return bad(Some("name"), format!("two objects are called `{}`", o.name));
             }
             let classes = crate::classes(self.world);
             if !classes.contains(&o.class.as_str()) {
-                return bad(format!(
+                return bad(Some("class"), format!(
                     "object `{}` has class `{}`; the {} world knows {}",
                     o.name,
                     o.class,
@@ -208,14 +214,15 @@ impl Scenario {
             }
             let attrs = crate::attributes(self.world);
             if let Some(a) = o.attributes.keys().find(|a| !attrs.contains(&a.as_str())) {
-                return bad(format!(
+                return Err((At::Attribute(i, a), format!(
                     "object `{}` has attribute `{a}`; the {} world's attributes are {}",
                     o.name,
                     crate::world_name(self.world),
                     attrs.join(", ")
-                ));
+                )));
             }
             for (a, v) in &o.attributes {
+                let bad = |m: String| Err((At::Attribute(i, a), m));
                 let (lo, hi) = match v {
                     Value::Exact(x) => (*x, *x),
                     Value::Range([lo, hi]) => (*lo, *hi),
@@ -237,8 +244,9 @@ impl Scenario {
                 }
             }
         }
+        let bad = |at: At<'static>, m: String| Err((at, m));
         if self.objects.len() > MAX_OBJECTS {
-            return bad(format!(
+            return bad(At::Object(MAX_OBJECTS, None), format!(
                 "{} objects are more than a scenario may have ({MAX_OBJECTS})",
                 self.objects.len()
             ));
@@ -250,7 +258,7 @@ impl Scenario {
         };
         let controlled = self.objects.iter().find(|o| o.class == controlled_class);
         if controlled.is_none() {
-            return bad(format!(
+            return bad(At::Root, format!(
                 "no object of class `{controlled_class}`: the {} world's actions move the first one, \
                  and this scenario has none",
                 crate::world_name(self.world)
@@ -258,8 +266,9 @@ impl Scenario {
         }
         for (role, object) in &self.command.binding {
             if self.index_of(object).is_none() {
-                return bad(format!(
-                    "the command binds {role} to `{object}`, which is not an object"
+                return Err((
+                    At::Binding(role),
+                    format!("the command binds {role} to `{object}`, which is not an object"),
                 ));
             }
             if let Some((other, _)) = self
@@ -268,31 +277,42 @@ impl Scenario {
                 .iter()
                 .find(|(r, o)| *r < role && *o == object)
             {
-                return bad(format!(
-                    "the command binds both {other} and {role} to `{object}`; each role needs \
-                     an object of its own"
+                return Err((
+                    At::Binding(role),
+                    format!(
+                        "the command binds both {other} and {role} to `{object}`; each role \
+                         needs an object of its own"
+                    ),
                 ));
             }
         }
         if let (Some(robot), Some(agent)) = (self.command.binding.get("Robot"), controlled) {
             if *robot != agent.name {
-                return bad(format!(
+                return Err((At::Binding("Robot"), format!(
                     "the command binds Robot to `{robot}`, but the agent the actions move is \
                      `{}` (the first object of class `{controlled_class}`)",
                     agent.name
-                ));
+                )));
             }
         }
         if let Some(e) = &self.enemy {
             match self.index_of(&e.object) {
-                None => return bad(format!("the enemy `{}` is not an object", e.object)),
+                None => {
+                    return bad(
+                        At::Enemy("object"),
+                        format!("the enemy `{}` is not an object", e.object),
+                    )
+                }
                 Some(i) if self.objects[i].class != "enemy" => {
-                    return bad(format!("the enemy `{}` is not of class `enemy`", e.object))
+                    return bad(
+                        At::Enemy("object"),
+                        format!("the enemy `{}` is not of class `enemy`", e.object),
+                    )
                 }
                 _ => {}
             }
             if !(0.0..=100.0).contains(&e.speed) {
-                return bad(format!(
+                return bad(At::Enemy("speed"), format!(
                     "the enemy's speed {} is out of range; it must be from 0 to 100 metres per second",
                     e.speed
                 ));
@@ -301,7 +321,7 @@ impl Scenario {
                 .iter()
                 .any(|g| !g.is_finite() || g.abs() > WORLD_EXTENT)
             {
-                return bad(format!(
+                return bad(At::Enemy("goal"), format!(
                     "the enemy's goal {:?} is out of range; it must be finite, within 1000 m of the origin",
                     e.goal
                 ));
@@ -313,5 +333,69 @@ impl Scenario {
     /// The index of an object by name.
     pub fn index_of(&self, name: &str) -> Option<usize> {
         self.objects.iter().position(|o| o.name == name)
+    }
+}
+
+/// What a scenario error is about, to find its line and column in the file.
+#[derive(Clone, Copy, Debug)]
+enum At<'a> {
+    /// The file as a whole.
+    Root,
+    /// The `i`th `[[object]]` table, or one of its keys.
+    Object(usize, Option<&'static str>),
+    /// An attribute of the `i`th object.
+    Attribute(usize, &'a str),
+    /// A role of the command's binding.
+    Binding(&'a str),
+    /// A key of the `[enemy]` table.
+    Enemy(&'static str),
+}
+
+impl At<'_> {
+    /// The line and column (from 1) where what the error is about starts in `text`.
+    fn locate(&self, text: &str) -> Option<(usize, usize)> {
+        use toml::de::{DeTable, DeValue};
+        let root = DeTable::parse(text).ok()?;
+        fn table<'a, 'i>(v: &'a DeValue<'i>) -> Option<&'a DeTable<'i>> {
+            match v {
+                DeValue::Table(t) => Some(t),
+                _ => None,
+            }
+        }
+        let span = match *self {
+            At::Root => return None,
+            At::Object(i, _) | At::Attribute(i, _) => {
+                let DeValue::Array(objects) = root.get_ref().get("object")?.get_ref() else {
+                    return None;
+                };
+                let object = objects.get(i)?;
+                let name = match *self {
+                    At::Attribute(_, a) => Some(a),
+                    At::Object(_, key) => key,
+                    _ => None,
+                };
+                match name.and_then(|k| table(object.get_ref())?.get(k).map(|v| v.span())) {
+                    Some(span) => span,
+                    None => object.span(),
+                }
+            }
+            At::Binding(role) => {
+                let command = table(root.get_ref().get("command")?.get_ref())?;
+                let binding = command.get("binding")?;
+                table(binding.get_ref())?
+                    .get(role)
+                    .map_or(binding.span(), |v| v.span())
+            }
+            At::Enemy(key) => {
+                let enemy = root.get_ref().get("enemy")?;
+                table(enemy.get_ref())?
+                    .get(key)
+                    .map_or(enemy.span(), |v| v.span())
+            }
+        };
+        let before = text.get(..span.start)?;
+        let line = before.matches('\n').count() + 1;
+        let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+        Some((line, column))
     }
 }
