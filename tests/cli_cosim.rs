@@ -3,7 +3,7 @@
 //! experiments with a worker killed mid-experiment, and zenoh credentials.
 
 mod common;
-use common::{free_port, repo};
+use common::{free_port, kill, pids_matching, repo, wait_none_matching};
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -79,24 +79,6 @@ fn the_teacher_node_labels_the_run() {
     );
 }
 
-fn pids_matching(pattern: &str) -> Vec<i32> {
-    let o = Command::new("pgrep")
-        .args(["-f", pattern])
-        .output()
-        .unwrap();
-    String::from_utf8_lossy(&o.stdout)
-        .lines()
-        .filter_map(|l| l.trim().parse().ok())
-        .collect()
-}
-
-fn kill(pid: i32) {
-    Command::new("kill")
-        .args(["-9", &pid.to_string()])
-        .status()
-        .unwrap();
-}
-
 /// Waits until a socket of this host listens on the port of a zenoh `tcp/HOST:PORT` endpoint,
 /// or fails naming it. It reads the kernel's socket table rather than connecting: a bare TCP
 /// connection that never speaks zenoh stalled an authenticated coordinator (see the session
@@ -128,24 +110,6 @@ fn wait_listening(endpoint: &str) {
             start.elapsed() < Duration::from_secs(60),
             "nothing listened on {endpoint} within 60 s"
         );
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-/// Waits until no process's command line matches `pattern`, or fails naming what is left.
-fn wait_none_matching(pattern: &str, what: &str) {
-    let start = Instant::now();
-    loop {
-        let left = pids_matching(pattern);
-        if left.is_empty() {
-            return;
-        }
-        if start.elapsed() > Duration::from_secs(30) {
-            for &pid in &left {
-                kill(pid);
-            }
-            panic!("{what}: processes {left:?} still running 30 s later (now killed)");
-        }
         std::thread::sleep(Duration::from_millis(50));
     }
 }

@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::Output;
+use std::process::{Command, Output};
 
 /// The `enact` binary cargo built for these tests.
 pub fn bin() -> &'static str {
@@ -44,3 +44,42 @@ pub fn free_port() -> u16 {
         .map(|a| a.port())
         .unwrap_or_else(|e| panic!("no free loopback port: {e}"))
 }
+
+/// The processes whose command line matches `pattern` (`pgrep -f`).
+pub fn pids_matching(pattern: &str) -> Vec<i32> {
+    let o = Command::new("pgrep")
+        .args(["-f", pattern])
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .filter_map(|l| l.trim().parse().ok())
+        .collect()
+}
+
+/// Kills process `pid` outright (SIGKILL).
+pub fn kill(pid: i32) {
+    Command::new("kill")
+        .args(["-9", &pid.to_string()])
+        .status()
+        .unwrap();
+}
+
+/// Waits until no process's command line matches `pattern`, or fails naming what is left.
+pub fn wait_none_matching(pattern: &str, what: &str) {
+    let start = std::time::Instant::now();
+    loop {
+        let left = pids_matching(pattern);
+        if left.is_empty() {
+            return;
+        }
+        if start.elapsed() > std::time::Duration::from_secs(30) {
+            for &pid in &left {
+                kill(pid);
+            }
+            panic!("{what}: processes {left:?} still running 30 s later (now killed)");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+}
+

@@ -200,8 +200,17 @@ fn carry_out(engine: &EngineChoice, plan: &CarryOut, saved: &str, traces: usize)
         EngineChoice::Native => enact_exec::Engine::Native,
         EngineChoice::Builtin | EngineChoice::File(_) => enact_exec::Engine::Wasm,
     };
+    // The demo's own verb-learner component tracks the verb it learned.
+    let plugins = crate::execute::UserPlugins {
+        learner_plugin: match engine {
+            EngineChoice::File(path) => Some(path.clone()),
+            _ => None,
+        },
+        ..Default::default()
+    };
     let execution = crate::execute::run_execution(
         where_world_runs,
+        &plugins,
         text,
         &scenario,
         go,

@@ -49,7 +49,74 @@ pub struct ExecuteArgs {
     #[arg(long)]
     pub save_trace: Option<PathBuf>,
     #[command(flatten)]
+    pub plugins: UserPlugins,
+    #[command(flatten)]
     pub rerun: RerunArgs,
+}
+
+/// Components of the user's own in place of the built-in ones, and the deadline of every
+/// plugin call (`--engine wasm`).
+#[derive(clap::Args, Clone)]
+pub struct UserPlugins {
+    /// A world-model component, for the environment and the planner's model of it.
+    #[arg(long, value_name = "FILE.wasm")]
+    pub world_plugin: Option<PathBuf>,
+    /// A fluent-extractor component, for the observed relations and the planner's model.
+    #[arg(long, value_name = "FILE.wasm")]
+    pub extractor_plugin: Option<PathBuf>,
+    /// A planner component (it gets `--plugin-config`'s settings, not the built-in planners').
+    #[arg(long, value_name = "FILE.wasm")]
+    pub planner_plugin: Option<PathBuf>,
+    /// A verb-learner component that tracks the verb.
+    #[arg(long, value_name = "FILE.wasm")]
+    pub learner_plugin: Option<PathBuf>,
+    /// A setting handed to the `init` of each component given by file (repeatable).
+    #[arg(long = "plugin-config", value_name = "KEY=VALUE", value_parser = crate::plugins::parse_setting)]
+    pub plugin_config: Vec<(String, String)>,
+    /// Longest one call into any plugin may run, in seconds (at most a day); a call past it is
+    /// stopped and the command fails naming the plugin.
+    #[arg(long, value_name = "SECONDS", default_value = "30", value_parser = parse_deadline)]
+    pub deadline: std::time::Duration,
+}
+
+impl Default for UserPlugins {
+    fn default() -> Self {
+        UserPlugins {
+            world_plugin: None,
+            extractor_plugin: None,
+            planner_plugin: None,
+            learner_plugin: None,
+            plugin_config: Vec::new(),
+            deadline: Sandbox::default().call_deadline,
+        }
+    }
+}
+
+impl UserPlugins {
+    fn any(&self) -> bool {
+        self.world_plugin.is_some()
+            || self.extractor_plugin.is_some()
+            || self.planner_plugin.is_some()
+            || self.learner_plugin.is_some()
+    }
+
+    fn sandbox(&self) -> Sandbox {
+        Sandbox {
+            call_deadline: self.deadline,
+            ..Sandbox::default()
+        }
+    }
+}
+
+/// A plugin deadline in seconds: positive, finite and at most a day.
+pub fn parse_deadline(s: &str) -> Result<std::time::Duration, String> {
+    let max = enact_cosim::graph::MAX_TIMEOUT_S;
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= max => Ok(std::time::Duration::from_secs_f64(v)),
+        _ => Err(format!(
+            "`{s}` is not a deadline: give seconds, more than 0 and at most {max} (one day)"
+        )),
+    }
 }
 
 /// `enact execute`.
@@ -107,6 +174,7 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
     };
     let execution = run_execution(
         args.engine,
+        &args.plugins,
         &text,
         &scenario,
         verb,
@@ -145,7 +213,12 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
             step_summary(s),
             s.planning_ms,
             s.expanded,
-            if is_astar { "expanded" } else { "simulations" }
+            // A planner of the user's own reports its own count of work done.
+            if is_astar || args.plugins.planner_plugin.is_some() {
+                "expanded"
+            } else {
+                "simulations"
+            }
         );
     }
     println!(
@@ -169,11 +242,12 @@ pub fn step_summary(s: &enact_exec::StepRecord) -> String {
 }
 
 /// Runs Algorithm 2 once, with the world, the relations and the planner linked natively or as
-/// the built-in components (`engine`); `observe` sees the execution after its start and
-/// after every step.
+/// components (`engine`: the built-in ones, or those `plugins` names); `observe` sees the
+/// execution after its start and after every step.
 #[allow(clippy::too_many_arguments)]
 pub fn run_execution(
     engine: Engine,
+    plugins: &UserPlugins,
     text: &str,
     scenario: &Scenario,
     verb: VerbModel,
@@ -182,6 +256,12 @@ pub fn run_execution(
     config: &ExecConfig,
     observe: &mut dyn FnMut(&Execution),
 ) -> Result<Execution> {
+    if engine == Engine::Native && plugins.any() {
+        return Err(anyhow!(
+            "plugin components (--world-plugin, --extractor-plugin, --planner-plugin, \
+             --learner-plugin) run with --engine wasm, not native"
+        ));
+    }
     if engine == Engine::Native {
         let model = PlannerModel {
             world: Box::new(NativeWorld {
@@ -206,24 +286,44 @@ pub fn run_execution(
         )?);
     }
     let runtime = Runtime::new()?;
-    let load = |name: &str| -> Result<enact_host::Loaded> {
-        let b = enact_builtin_plugins::builtin(name)
-            .ok_or_else(|| anyhow!("built-in plugin `{name}` is missing"))?;
-        Ok(runtime.load_bytes(b.name, b.wasm)?)
+    // A file the user named, or the built-in component, with the settings each gets.
+    let load = |file: &Option<PathBuf>, builtin: &str| -> Result<enact_host::Loaded> {
+        Ok(match file {
+            Some(path) => runtime.load_file(path)?,
+            None => {
+                let b = enact_builtin_plugins::builtin(builtin)
+                    .ok_or_else(|| anyhow!("built-in plugin `{builtin}` is missing"))?;
+                runtime.load_bytes(b.name, b.wasm)?
+            }
+        })
     };
-    let (worlds, spatial) = (load("worlds")?, load("spatial-fluents")?);
+    let settings = |file: &Option<PathBuf>, builtin: Vec<(String, String)>| match file {
+        Some(_) => plugins.plugin_config.clone(),
+        None => builtin,
+    };
+    let sandbox = plugins.sandbox();
+    let worlds = load(&plugins.world_plugin, "worlds")?;
+    let spatial = load(&plugins.extractor_plugin, "spatial-fluents")?;
     let world = || -> Result<ComponentWorld> {
         Ok(ComponentWorld {
-            world: WorldModel::new(&worlds, Sandbox::default(), vec![])?,
+            world: WorldModel::new(
+                &worlds,
+                sandbox.clone(),
+                settings(&plugins.world_plugin, vec![]),
+            )?,
             scenario: text.to_string(),
         })
     };
     let relations = || -> Result<ComponentRelations> {
         Ok(ComponentRelations {
-            extractor: FluentExtractor::new(&spatial, Sandbox::default(), vec![])?,
+            extractor: FluentExtractor::new(
+                &spatial,
+                sandbox.clone(),
+                settings(&plugins.extractor_plugin, vec![]),
+            )?,
         })
     };
-    let (name, settings): (&str, Vec<(String, String)>) = match planner {
+    let (name, builtin_settings): (&str, Vec<(String, String)>) = match planner {
         PlannerChoice::Astar(c) => (
             "astar",
             vec![("max-expansions".into(), c.max_expansions.to_string())],
@@ -236,14 +336,22 @@ pub fn run_execution(
             ],
         ),
     };
-    let mut planner = ComponentPlanner(Planner::new(&load(name)?, Sandbox::default(), settings)?);
+    let mut planner = ComponentPlanner(Planner::new(
+        &load(&plugins.planner_plugin, name)?,
+        sandbox.clone(),
+        settings(&plugins.planner_plugin, builtin_settings),
+    )?);
     let model = PlannerModel {
         world: Box::new(world()?),
         relations: Box::new(relations()?),
     };
     let (mut env, mut env_relations) = (world()?, relations()?);
     // The verb is tracked by the verb-learner component too.
-    let learner = VerbLearner::new(&load("vfsm-learner")?, Sandbox::default(), vec![])?;
+    let learner = VerbLearner::new(
+        &load(&plugins.learner_plugin, "vfsm-learner")?,
+        sandbox,
+        settings(&plugins.learner_plugin, vec![]),
+    )?;
     let verb: Arc<dyn VerbMachine> = Arc::new(ComponentVerb::load(learner, &verb.to_json())?);
     Ok(execute_observed(
         &mut env,

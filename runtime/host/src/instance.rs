@@ -1,6 +1,7 @@
 //! The engine, loaded components, and sandboxed instances with guarded calls.
 
 use crate::bindings::enact::plugin::types::PluginError;
+use crate::cache::{DiskCache, Origin};
 use crate::bindings::enact::plugin::{combined_model, log, simulator};
 use crate::bindings::exports::enact::plugin::{
     fluent_extractor, planner, policy_learner, verb_learner, world_model,
@@ -81,7 +82,9 @@ pub struct Runtime {
     engine: Engine,
     linker: Linker<HostState>,
     /// Compiled components by content hash: compiling is the slow part of loading.
-    compiled: std::sync::Mutex<std::collections::HashMap<u64, Component>>,
+    compiled: std::sync::Mutex<std::collections::HashMap<u64, (Component, Origin)>>,
+    /// Compiled components on disk, shared by every process of this user.
+    disk: Option<DiskCache>,
     ticker: Arc<EpochTicker>,
 }
 
@@ -142,6 +145,12 @@ impl Runtime {
     /// 0.2 (sandboxed per instance), logging, the combined model for planners and the
     /// simulator for policy learners.
     pub fn new() -> Result<Runtime, HostError> {
+        Runtime::with_cache(DiskCache::from_env())
+    }
+
+    /// [`Runtime::new`] with compiled components kept in `disk` (none: compiled in memory by
+    /// every process).
+    pub fn with_cache(disk: Option<DiskCache>) -> Result<Runtime, HostError> {
         let mut config = Config::new();
         config.wasm_component_model(true).epoch_interruption(true);
         // `perf record` can name the plugins' functions once wasmtime writes /tmp/perf-PID.map.
@@ -163,6 +172,7 @@ impl Runtime {
             engine,
             linker,
             compiled: Default::default(),
+            disk,
             ticker,
         })
     }
@@ -186,7 +196,7 @@ impl Runtime {
         if bytes.get(4..8) == Some(&[1, 0, 0, 0]) {
             return Err(HostError::NotComponent { plugin });
         }
-        let component = self.compile(&plugin, bytes)?;
+        let (component, origin) = self.compile(&plugin, bytes)?;
         let pre = self
             .linker
             .instantiate_pre(&component)
@@ -207,11 +217,12 @@ impl Runtime {
             pre,
             kinds,
             mismatches,
+            origin,
             ticker: Arc::clone(&self.ticker),
         })
     }
 
-    fn compile(&self, plugin: &str, bytes: &[u8]) -> Result<Component, HostError> {
+    fn compile(&self, plugin: &str, bytes: &[u8]) -> Result<(Component, Origin), HostError> {
         use std::hash::{Hash, Hasher};
         let mut h = std::collections::hash_map::DefaultHasher::new();
         bytes.hash(&mut h);
@@ -221,12 +232,16 @@ impl Runtime {
         if let Some(c) = cache.get(&key) {
             return Ok(c.clone());
         }
-        let component = Component::new(&self.engine, bytes).map_err(|e| HostError::Compile {
+        let compiled = match &self.disk {
+            Some(disk) => disk.load_or_compile(&self.engine, plugin, bytes),
+            None => Component::new(&self.engine, bytes).map(|c| (c, Origin::Compiled)),
+        }
+        .map_err(|e| HostError::Compile {
             plugin: plugin.to_string(),
             reason: format!("{e:#}"),
         })?;
-        cache.insert(key, component.clone());
-        Ok(component)
+        cache.insert(key, compiled.clone());
+        Ok(compiled)
     }
 
     /// Reads and compiles a component file.
@@ -264,6 +279,8 @@ pub struct Loaded {
     pre: InstancePre<HostState>,
     kinds: Vec<Kind>,
     mismatches: Vec<(Kind, String)>,
+    /// Whether it was compiled now or mapped from the disk cache.
+    origin: Origin,
     /// The deadline clock, kept running while this component can be instantiated.
     ticker: Arc<EpochTicker>,
 }
@@ -277,6 +294,11 @@ impl Loaded {
     /// The kinds it implements (usually one).
     pub fn kinds(&self) -> &[Kind] {
         &self.kinds
+    }
+
+    /// Whether it was compiled by this load or mapped from the disk cache.
+    pub fn origin(&self) -> Origin {
+        self.origin
     }
 
     /// Why it is not each of the other kinds.

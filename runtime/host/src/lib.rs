@@ -8,6 +8,7 @@
 //! the host stays up, and the next call runs on a fresh instance.
 
 pub mod bindings;
+pub mod cache;
 pub mod combined;
 pub mod error;
 pub mod extractor;
@@ -25,6 +26,7 @@ pub mod text;
 pub mod world;
 
 pub use bindings::enact::plugin::types::{FluentDecl, ObjectDecl, WorldVocabulary};
+pub use cache::{DiskCache, Origin};
 pub use combined::CombinedModel;
 pub use error::HostError;
 pub use extractor::FluentExtractor;
