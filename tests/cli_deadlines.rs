@@ -103,7 +103,10 @@ fn run_limited(command: &mut Command, what: &str) -> (Output, Duration) {
 /// Asserts that the command failed, naming the fixture, the call and its deadline.
 fn stopped_by_deadline(o: &Output, took: Duration, what: &str, call: &str) {
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success(), "{what}: should have failed; stderr: {err}");
+    assert!(
+        !o.status.success(),
+        "{what}: should have failed; stderr: {err}"
+    );
     for needle in [
         "stalling_plugin.wasm",
         &format!("{call}`"),
@@ -146,7 +149,9 @@ fn plugins_check_stops_every_kind_that_loops_or_sleeps() {
     }
     // With nothing misbehaving, every kind of it checks.
     let (o, _) = run_limited(
-        Command::new(bin()).args(["plugins", "check"]).arg(fixture()),
+        Command::new(bin())
+            .args(["plugins", "check"])
+            .arg(fixture()),
         "plugins check",
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -224,7 +229,10 @@ fn graph_runs_stop_every_kind(transport: &str, all_faults: bool) {
                 &what,
             );
             stopped_by_deadline(&o, took, &what, call);
-            common::wait_none_matching(&graph.display().to_string(), &format!("{what}: nodes left behind"));
+            common::wait_none_matching(
+                &graph.display().to_string(),
+                &format!("{what}: nodes left behind"),
+            );
         }
     }
 }

@@ -82,4 +82,3 @@ pub fn wait_none_matching(pattern: &str, what: &str) {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
 }
-

@@ -159,7 +159,10 @@ fn exercise(
         // Searching needs a world model and a verb: `enact execute --planner-plugin` tries it.
         Kind::Planner => {
             Planner::new(loaded, sandbox.clone(), config.to_vec())?;
-            Ok("initialised with its settings (try it with `enact execute --planner-plugin`)".into())
+            Ok(
+                "initialised with its settings (try it with `enact execute --planner-plugin`)"
+                    .into(),
+            )
         }
         Kind::PolicyLearner => {
             let mut p = PolicyLearner::new(loaded, sandbox.clone(), config.to_vec(), "probe(A,B)")?;
@@ -172,7 +175,11 @@ fn exercise(
 }
 
 /// `enact plugins check FILE.wasm`.
-pub fn check(path: &Path, config: &[(String, String)], deadline: std::time::Duration) -> Result<()> {
+pub fn check(
+    path: &Path,
+    config: &[(String, String)],
+    deadline: std::time::Duration,
+) -> Result<()> {
     let sandbox = Sandbox {
         call_deadline: deadline,
         ..Sandbox::default()

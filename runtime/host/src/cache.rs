@@ -106,9 +106,11 @@ impl DiskCache {
         tracing::info!("compiling `{plugin}` (once; later runs load it from the cache)");
         let component = Component::new(engine, bytes)?;
         if trusted {
-            if let Err(e) = component.serialize().map_err(std::io::Error::other).and_then(
-                |compiled| save(&path, &compiled),
-            ) {
+            if let Err(e) = component
+                .serialize()
+                .map_err(std::io::Error::other)
+                .and_then(|compiled| save(&path, &compiled))
+            {
                 tracing::warn!("could not cache `{plugin}` in {}: {e}", path.display());
             }
         }

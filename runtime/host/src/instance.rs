@@ -1,11 +1,11 @@
 //! The engine, loaded components, and sandboxed instances with guarded calls.
 
 use crate::bindings::enact::plugin::types::PluginError;
-use crate::cache::{DiskCache, Origin};
 use crate::bindings::enact::plugin::{combined_model, log, simulator};
 use crate::bindings::exports::enact::plugin::{
     fluent_extractor, planner, policy_learner, verb_learner, world_model,
 };
+use crate::cache::{DiskCache, Origin};
 use crate::error::HostError;
 use crate::host_state::HostState;
 use crate::kind::Kind;

@@ -204,22 +204,28 @@ impl Scenario {
             }
             let classes = crate::classes(self.world);
             if !classes.contains(&o.class.as_str()) {
-                return bad(Some("class"), format!(
-                    "object `{}` has class `{}`; the {} world knows {}",
-                    o.name,
-                    o.class,
-                    crate::world_name(self.world),
-                    classes.join(", ")
-                ));
+                return bad(
+                    Some("class"),
+                    format!(
+                        "object `{}` has class `{}`; the {} world knows {}",
+                        o.name,
+                        o.class,
+                        crate::world_name(self.world),
+                        classes.join(", ")
+                    ),
+                );
             }
             let attrs = crate::attributes(self.world);
             if let Some(a) = o.attributes.keys().find(|a| !attrs.contains(&a.as_str())) {
-                return Err((At::Attribute(i, a), format!(
-                    "object `{}` has attribute `{a}`; the {} world's attributes are {}",
-                    o.name,
-                    crate::world_name(self.world),
-                    attrs.join(", ")
-                )));
+                return Err((
+                    At::Attribute(i, a),
+                    format!(
+                        "object `{}` has attribute `{a}`; the {} world's attributes are {}",
+                        o.name,
+                        crate::world_name(self.world),
+                        attrs.join(", ")
+                    ),
+                ));
             }
             for (a, v) in &o.attributes {
                 let bad = |m: String| Err((At::Attribute(i, a), m));
@@ -246,10 +252,13 @@ impl Scenario {
         }
         let bad = |at: At<'static>, m: String| Err((at, m));
         if self.objects.len() > MAX_OBJECTS {
-            return bad(At::Object(MAX_OBJECTS, None), format!(
-                "{} objects are more than a scenario may have ({MAX_OBJECTS})",
-                self.objects.len()
-            ));
+            return bad(
+                At::Object(MAX_OBJECTS, None),
+                format!(
+                    "{} objects are more than a scenario may have ({MAX_OBJECTS})",
+                    self.objects.len()
+                ),
+            );
         }
         // The object the world's actions move: the first of the world's controlled class.
         let controlled_class = match self.world {
@@ -288,11 +297,14 @@ impl Scenario {
         }
         if let (Some(robot), Some(agent)) = (self.command.binding.get("Robot"), controlled) {
             if *robot != agent.name {
-                return Err((At::Binding("Robot"), format!(
-                    "the command binds Robot to `{robot}`, but the agent the actions move is \
+                return Err((
+                    At::Binding("Robot"),
+                    format!(
+                        "the command binds Robot to `{robot}`, but the agent the actions move is \
                      `{}` (the first object of class `{controlled_class}`)",
-                    agent.name
-                )));
+                        agent.name
+                    ),
+                ));
             }
         }
         if let Some(e) = &self.enemy {

@@ -128,7 +128,10 @@ fn a_broken_scenario_names_line_and_column() {
                [[object]]\nname = \"a\"\nclass = \"agent\"\n\
                [[object]]\nname = \"p\"\nclass = \"place\"\nx = nan\n";
     let err = Scenario::parse(two).unwrap_err().to_string();
-    assert!(err.starts_with("line 11, column 5: object `p`: x = NaN"), "{err}");
+    assert!(
+        err.starts_with("line 11, column 5: object `p`: x = NaN"),
+        "{err}"
+    );
     // ... a class, a duplicate name, and the enemy's table.
     let err = Scenario::parse(&two.replace("\"place\"", "\"planet\""))
         .unwrap_err()
@@ -138,9 +141,13 @@ fn a_broken_scenario_names_line_and_column() {
         .unwrap_err()
         .to_string();
     assert!(err.starts_with("line 9, column 8: two objects"), "{err}");
-    let enemy = two.replace("x = nan\n", "") + "[enemy]\nobject = \"p\"\ngoal = [0.0, 0.0]\nspeed = 1.0\n";
+    let enemy =
+        two.replace("x = nan\n", "") + "[enemy]\nobject = \"p\"\ngoal = [0.0, 0.0]\nspeed = 1.0\n";
     let err = Scenario::parse(&enemy).unwrap_err().to_string();
-    assert!(err.starts_with("line 12, column 10: the enemy `p`"), "{err}");
+    assert!(
+        err.starts_with("line 12, column 10: the enemy `p`"),
+        "{err}"
+    );
 }
 
 /// A scenario whose agent has `attribute = value` (TOML), in `world`.
