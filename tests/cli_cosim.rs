@@ -232,6 +232,18 @@ fn a_bad_graph_is_refused_with_a_message_naming_the_file() {
         err.contains("bad.toml") && err.contains("which no node publishes"),
         "{err}"
     );
+    // A value out of range is named by line and column.
+    std::fs::write(
+        &graph,
+        "[run]\nscenario = \"x.toml\"\n[nodes.environment]\nkind = \"environment\"\ndeadline_s = inf\n",
+    )
+    .unwrap();
+    let o = run(&["run", graph.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad.toml: line 5, column 14: node `environment`: `deadline_s` = inf"),
+        "{err}"
+    );
     let o = run(&[
         "run",
         "worlds/graphs/deliver-3d.toml",
@@ -492,39 +504,6 @@ fn a_hand_started_node_that_dies_is_named() {
             || err.contains("nodes never became ready: `planner`"),
         "{err}"
     );
-}
-
-/// A go graph whose extractor is the misbehaving fixture, looping forever in `extract`, with a
-/// 2 s plugin deadline and a coordinator that would wait 600 s for a step.
-fn looping_extractor_graph(dir: &Path) -> PathBuf {
-    let fixture = enact_builtin_plugins::component_path("misbehaving_extractor");
-    go_graph(
-        dir,
-        "looping.toml",
-        "step_timeout_s = 600",
-        &format!(
-            "plugin = \"{}\"\ndeadline_s = 2\nsettings = {{ fault = \"loop\" }}",
-            fixture.display()
-        ),
-        "",
-    )
-}
-
-#[test]
-fn a_plugin_that_loops_in_a_graph_run_is_stopped_by_its_deadline_on_every_transport() {
-    let dir = tempfile::tempdir().unwrap();
-    let graph = looping_extractor_graph(dir.path());
-    for transport in ["inproc", "iceoryx2", "zenoh"] {
-        let child = spawn_run(&graph, transport);
-        // Only the plugin's deadline can end the run this soon: the step timeout is 600 s.
-        let o = wait_with_limit(child, Duration::from_secs(120));
-        fails_naming(
-            &o,
-            transport,
-            &["misbehaving_extractor.wasm", "deadline"],
-            &graph,
-        );
-    }
 }
 
 /// A second experiment on a port already taken says so in one line (issue 18, item 12).

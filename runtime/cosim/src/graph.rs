@@ -236,42 +236,54 @@ impl Graph {
 
     /// Parses and checks a graph's text; `path` names it and anchors its relative paths.
     pub fn parse(path: &Path, text: &str) -> Result<Graph, CosimError> {
+        use enact_worlds::toml_at::{at, Key};
         let bad = |message: String| CosimError::Graph {
             path: path.to_path_buf(),
             message,
         };
+        // An error about the value at `keys`, with its line and column.
+        let bad_at = |keys: &[Key<'_>], message: String| bad(at(text, keys, message));
         let file: GraphFile = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
         let base = path.parent().unwrap_or(Path::new("."));
         let mut run = file.run;
         run.scenario = base.join(&run.scenario);
         run.verb = run.verb.map(|v| base.join(v));
         if run.horizon == 0 || run.horizon > MAX_HORIZON {
-            return Err(bad(format!(
-                "`run.horizon` = {}: give a number of steps from 1 to {MAX_HORIZON}",
-                run.horizon
-            )));
+            return Err(bad_at(
+                &[Key::Name("run"), Key::Name("horizon")],
+                format!(
+                    "`run.horizon` = {}: give a number of steps from 1 to {MAX_HORIZON}",
+                    run.horizon
+                ),
+            ));
         }
         for (name, value) in [
             ("step_timeout_s", run.step_timeout_s),
             ("startup_timeout_s", run.startup_timeout_s),
         ] {
             if !(value > 0.0 && value <= MAX_TIMEOUT_S) {
-                return Err(bad(format!(
-                    "`run.{name}` = {value}: give a number of seconds above 0 and at most \
+                return Err(bad_at(
+                    &[Key::Name("run"), Key::Name(name)],
+                    format!(
+                        "`run.{name}` = {value}: give a number of seconds above 0 and at most \
                      {MAX_TIMEOUT_S} (one day)"
-                )));
+                    ),
+                ));
             }
         }
         let mut nodes = file.nodes;
         for (name, node) in nodes.iter_mut() {
+            let node_key =
+                |field: &'static str| [Key::Name("nodes"), Key::Name(name), Key::Name(field)];
             if name.is_empty()
                 || !name
                     .chars()
                     .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
             {
-                return Err(bad(format!(
-                    "node name `{name}`: use letters, digits, `-` and `_`"
-                )));
+                return Err(bad_at(
+                    &[Key::Name("nodes"), Key::Name(name)],
+                    format!("node name `{name}`: use letters, digits, `-` and `_`"),
+                ));
             }
             for (field, renames, ports) in [
                 ("inputs", &node.inputs, node.kind.inputs()),
@@ -279,15 +291,24 @@ impl Graph {
             ] {
                 for port in renames.keys() {
                     if !ports.iter().any(|p| p.name() == port) {
-                        return Err(bad(format!(
-                            "node `{name}`: {field} has no port `{port}` (a {:?} has {})",
-                            node.kind,
-                            ports
-                                .iter()
-                                .map(|p| p.name())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        )));
+                        let keys = [
+                            Key::Name("nodes"),
+                            Key::Name(name),
+                            Key::Name(field),
+                            Key::Name(port),
+                        ];
+                        return Err(bad_at(
+                            &keys,
+                            format!(
+                                "node `{name}`: {field} has no port `{port}` (a {:?} has {})",
+                                node.kind,
+                                ports
+                                    .iter()
+                                    .map(|p| p.name())
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                        ));
                     }
                 }
             }
@@ -299,20 +320,32 @@ impl Graph {
             }
             if let Some(deadline) = node.deadline_s {
                 if !(deadline > 0.0 && deadline <= MAX_TIMEOUT_S) {
-                    return Err(bad(format!(
-                        "node `{name}`: `deadline_s` = {deadline}: give a number of seconds \
+                    return Err(bad_at(
+                        &node_key("deadline_s"),
+                        format!(
+                            "node `{name}`: `deadline_s` = {deadline}: give a number of seconds \
                          above 0 and at most {MAX_TIMEOUT_S}"
-                    )));
+                        ),
+                    ));
                 }
             }
             if node.sink.is_some() && node.kind != NodeKind::Viewer {
-                return Err(bad(format!("node `{name}`: only a viewer has a `sink`")));
+                return Err(bad_at(
+                    &node_key("sink"),
+                    format!("node `{name}`: only a viewer has a `sink`"),
+                ));
             }
             if (node.model.is_some() || node.relations.is_some()) && node.kind != NodeKind::Planner
             {
-                return Err(bad(format!(
-                    "node `{name}`: only a planner has a `model` or `relations`"
-                )));
+                let field = if node.model.is_some() {
+                    "model"
+                } else {
+                    "relations"
+                };
+                return Err(bad_at(
+                    &node_key(field),
+                    format!("node `{name}`: only a planner has a `model` or `relations`"),
+                ));
             }
         }
         let graph = Graph {

@@ -17,6 +17,7 @@
 pub mod error;
 pub mod fluents;
 pub mod scenario;
+pub mod toml_at;
 pub mod world2d;
 pub mod world3d;
 

@@ -366,48 +366,22 @@ enum At<'a> {
 impl At<'_> {
     /// The line and column (from 1) where what the error is about starts in `text`.
     fn locate(&self, text: &str) -> Option<(usize, usize)> {
-        use toml::de::{DeTable, DeValue};
-        let root = DeTable::parse(text).ok()?;
-        fn table<'a, 'i>(v: &'a DeValue<'i>) -> Option<&'a DeTable<'i>> {
-            match v {
-                DeValue::Table(t) => Some(t),
-                _ => None,
+        use crate::toml_at::{locate, Key};
+        match *self {
+            At::Root => None,
+            At::Object(i, key) => {
+                let mut path = vec![Key::Name("object"), Key::Index(i)];
+                path.extend(key.map(Key::Name));
+                locate(text, &path)
             }
+            At::Attribute(i, a) => {
+                locate(text, &[Key::Name("object"), Key::Index(i), Key::Name(a)])
+            }
+            At::Binding(role) => locate(
+                text,
+                &[Key::Name("command"), Key::Name("binding"), Key::Name(role)],
+            ),
+            At::Enemy(key) => locate(text, &[Key::Name("enemy"), Key::Name(key)]),
         }
-        let span = match *self {
-            At::Root => return None,
-            At::Object(i, _) | At::Attribute(i, _) => {
-                let DeValue::Array(objects) = root.get_ref().get("object")?.get_ref() else {
-                    return None;
-                };
-                let object = objects.get(i)?;
-                let name = match *self {
-                    At::Attribute(_, a) => Some(a),
-                    At::Object(_, key) => key,
-                    _ => None,
-                };
-                match name.and_then(|k| table(object.get_ref())?.get(k).map(|v| v.span())) {
-                    Some(span) => span,
-                    None => object.span(),
-                }
-            }
-            At::Binding(role) => {
-                let command = table(root.get_ref().get("command")?.get_ref())?;
-                let binding = command.get("binding")?;
-                table(binding.get_ref())?
-                    .get(role)
-                    .map_or(binding.span(), |v| v.span())
-            }
-            At::Enemy(key) => {
-                let enemy = root.get_ref().get("enemy")?;
-                table(enemy.get_ref())?
-                    .get(key)
-                    .map_or(enemy.span(), |v| v.span())
-            }
-        };
-        let before = text.get(..span.start)?;
-        let line = before.matches('\n').count() + 1;
-        let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-        Some((line, column))
     }
 }
