@@ -762,3 +762,80 @@ fn garbage_and_spoofed_zenoh_messages_are_dropped_and_the_run_completes() {
     );
     assert_eq!(attacked, without_timing(&run(&["run", graph, "--json"])));
 }
+
+/// A certificate authority (`ca.pem`), and a coordinator certificate for 127.0.0.1 and
+/// localhost signed by it (`coordinator.pem`, `coordinator.key`), written to `dir`; with
+/// `name`, the authority's file is called `{name}.pem`.
+fn certificates(dir: &Path, name: &str) -> [PathBuf; 3] {
+    use rcgen::{BasicConstraints, CertificateParams, CertifiedIssuer, IsCa, KeyPair};
+    let mut ca = CertificateParams::new(Vec::<String>::new()).unwrap();
+    ca.is_ca = IsCa::Ca(BasicConstraints::Unconstrained);
+    let ca = CertifiedIssuer::self_signed(ca, KeyPair::generate().unwrap()).unwrap();
+    let key = KeyPair::generate().unwrap();
+    let cert = CertificateParams::new(vec!["127.0.0.1".to_string(), "localhost".to_string()])
+        .unwrap()
+        .signed_by(&key, &ca)
+        .unwrap();
+    let paths = [
+        dir.join(format!("{name}.pem")),
+        dir.join(format!("{name}-coordinator.pem")),
+        dir.join(format!("{name}-coordinator.key")),
+    ];
+    std::fs::write(&paths[0], ca.pem()).unwrap();
+    std::fs::write(&paths[1], cert.pem()).unwrap();
+    std::fs::write(&paths[2], key.serialize_pem()).unwrap();
+    paths
+}
+
+/// zenoh over TLS (issue 18): the run, its nodes on `tls/` links, gives the same trace as in
+/// process; a node that trusts another authority cannot join it.
+#[test]
+fn a_zenoh_run_over_tls_gives_the_same_trace_and_refuses_an_untrusted_node() {
+    let dir = tempfile::tempdir().unwrap();
+    let [ca, cert, key] = certificates(dir.path(), "ca");
+    let tls = |args: &mut Command| {
+        args.arg("--tls-ca")
+            .arg(&ca)
+            .arg("--tls-cert")
+            .arg(&cert)
+            .arg("--tls-key")
+            .arg(&key);
+    };
+    let graph = "worlds/graphs/go-2d.toml";
+    let inproc = without_timing(&run(&["run", graph, "--json"]));
+    let mut command = enact();
+    command.args(["run", graph, "--transport", "zenoh", "--json"]);
+    tls(&mut command);
+    assert_eq!(without_timing(&command.output().unwrap()), inproc);
+
+    // A hand-started planner that trusts another authority is refused at the TLS handshake.
+    let [other_ca, _, _] = certificates(dir.path(), "other");
+    let endpoint = format!("tls/127.0.0.1:{}", free_port());
+    let mut coordinator = enact();
+    coordinator
+        .args(["run", graph, "--transport", "zenoh", "--listen", &endpoint])
+        .args(["--external", "planner", "--run-id", "tls-untrusted"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+    tls(&mut coordinator);
+    let mut coordinator = coordinator.spawn().unwrap();
+    wait_listening(&endpoint);
+    let node = enact()
+        .args(["node", graph, "--name", "planner", "--run", "tls-untrusted"])
+        .args(["--transport", "zenoh", "--connect", &endpoint])
+        .arg("--tls-ca")
+        .arg(&other_ca)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let o = wait_with_limit(node, Duration::from_secs(60));
+    let _ = coordinator.kill();
+    let _ = coordinator.wait();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("refused this peer: the TLS handshake or the credentials failed"),
+        "{err}"
+    );
+}

@@ -8,7 +8,9 @@
 pub mod message;
 pub mod transport;
 
-pub use transport::{fresh_run_id, Bus, Mailbox, Outlet, RunLock, TransportKind, ZenohSettings};
+pub use transport::{
+    fresh_run_id, Bus, Mailbox, Outlet, RunLock, Tls, TransportKind, ZenohSettings,
+};
 
 use thiserror::Error;
 

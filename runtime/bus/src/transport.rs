@@ -350,6 +350,37 @@ pub struct ZenohSettings {
     pub dictionary: Option<std::path::PathBuf>,
     /// Turn multicast scouting on (off by default: a closed network names its endpoints).
     pub multicast_scouting: bool,
+    /// TLS on `tls/HOST:PORT` endpoints: the certificates this process trusts and shows.
+    pub tls: Option<Tls>,
+}
+
+/// The files of zenoh's TLS transport (PEM). A client needs the authority that signed the
+/// router's certificate; a router (the run's or the experiment's coordinator) also its own
+/// certificate and private key. Clients check the router's name against its certificate.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Tls {
+    /// The certificate authority whose certificates are trusted.
+    pub ca: std::path::PathBuf,
+    /// A router's certificate (signed by `ca`).
+    pub certificate: Option<std::path::PathBuf>,
+    /// A router's private key.
+    pub key: Option<std::path::PathBuf>,
+}
+
+impl Tls {
+    /// zenoh's `transport.link.tls` table.
+    fn config(&self) -> serde_json::Value {
+        let path = |p: &std::path::Path| serde_json::Value::from(p.display().to_string());
+        let mut tls = serde_json::Map::new();
+        tls.insert("root_ca_certificate".into(), path(&self.ca));
+        if let Some(c) = &self.certificate {
+            tls.insert("listen_certificate".into(), path(c));
+        }
+        if let Some(k) = &self.key {
+            tls.insert("listen_private_key".into(), path(k));
+        }
+        serde_json::Value::Object(tls)
+    }
 }
 
 impl ZenohSettings {
@@ -363,7 +394,7 @@ impl ZenohSettings {
         if let Some(d) = &self.dictionary {
             auth.insert("dictionary_file".into(), d.display().to_string().into());
         }
-        let config = serde_json::json!({
+        let mut config = serde_json::json!({
             "mode": if self.router { "router" } else { "client" },
             "listen": { "endpoints": self.listen },
             "connect": { "endpoints": self.connect },
@@ -375,6 +406,9 @@ impl ZenohSettings {
             // No admin space and no plugins: this process exposes nothing but its topics.
             "adminspace": { "enabled": false },
         });
+        if let Some(tls) = &self.tls {
+            config["transport"]["link"] = serde_json::json!({ "tls": tls.config() });
+        }
         zenoh::Config::from_json5(&config.to_string()).map_err(BusError::zenoh("configuration"))
     }
 
@@ -388,7 +422,10 @@ impl ZenohSettings {
         };
         // A port already taken is said in one line, not in zenoh's words.
         for endpoint in &self.listen {
-            let Some(address) = endpoint.strip_prefix("tcp/") else {
+            let Some(address) = endpoint
+                .strip_prefix("tcp/")
+                .or_else(|| endpoint.strip_prefix("tls/"))
+            else {
                 continue;
             };
             if let Err(e) = std::net::TcpListener::bind(address) {
@@ -406,6 +443,7 @@ impl ZenohSettings {
                 .filter(|endpoint| {
                     endpoint
                         .strip_prefix("tcp/")
+                        .or_else(|| endpoint.strip_prefix("tls/"))
                         .and_then(|a| std::net::ToSocketAddrs::to_socket_addrs(a).ok())
                         .and_then(|mut addrs| addrs.next())
                         .is_some_and(|addr| {
@@ -418,13 +456,19 @@ impl ZenohSettings {
                 })
                 .collect();
             match (listening.first(), &self.credentials) {
+                (Some(endpoint), _) if endpoint.starts_with("tls/") => BusError::Refused(format!(
+                    "{endpoint} refused this peer: the TLS handshake or the credentials failed \
+                     (--tls-ca must name the authority that signed the coordinator's \
+                     certificate, whose names must include the host connected to) ({e})"
+                )),
                 (Some(endpoint), Some((user, _))) => BusError::Refused(format!(
                     "{endpoint} refused this peer: it does not accept user `{user}` with this \
                      password ({e})"
                 )),
                 (Some(endpoint), None) => BusError::Refused(format!(
                     "{endpoint} refused this peer: it asks for credentials (give --user, and the \
-                     password in ENACT_ZENOH_PASSWORD) ({e})"
+                     password in ENACT_ZENOH_PASSWORD), or it speaks TLS (connect to tls/... \
+                     with --tls-ca) ({e})"
                 )),
                 (None, _) => BusError::zenoh(what)(e),
             }

@@ -180,6 +180,7 @@ fn throughput() {
             program: env!("CARGO_BIN_EXE_enact").into(),
             users: None,
             idle_limit: Duration::from_secs(120),
+            tls: None,
         };
         let clock = Instant::now();
         let records = enact_cosim::distributed::run(&curves, &settings, &options, &|_, _, _| {})

@@ -46,11 +46,19 @@ fn main() {
     let cases: [(&str, &[&str], f64); 5] = [
         (
             "execute 3D deliver",
-            &["execute", "--scenario", "worlds/scenarios/3d/deliver/01.toml"],
+            &[
+                "execute",
+                "--scenario",
+                "worlds/scenarios/3d/deliver/01.toml",
+            ],
             0.3,
         ),
         ("plugins list", &["plugins", "list"], 0.2),
-        ("run go-2d inproc", &["run", "worlds/graphs/go-2d.toml"], 2.0),
+        (
+            "run go-2d inproc",
+            &["run", "worlds/graphs/go-2d.toml"],
+            2.0,
+        ),
         (
             "run go-2d iceoryx2",
             &["run", "worlds/graphs/go-2d.toml", "--transport", "iceoryx2"],

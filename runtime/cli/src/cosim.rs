@@ -35,6 +35,8 @@ pub struct RunArgs {
     /// The run's id, which hand-started nodes need (default: a fresh one, logged with -v).
     #[arg(long, value_name = "ID")]
     pub run_id: Option<String>,
+    #[command(flatten)]
+    pub tls: TlsArgs,
     /// Print the whole execution as JSON.
     #[arg(long)]
     pub json: bool,
@@ -64,6 +66,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             "`--external` needs a transport between processes (iceoryx2 or zenoh)"
         ));
     }
+    args.tls.fits(args.listen.as_deref(), "listen")?;
     let program = std::env::current_exe().context("cannot find the enact binary")?;
     let result = enact_cosim::run(
         &graph,
@@ -75,6 +78,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             users: args.users.clone(),
             external: args.external.clone(),
             rerun: args.rerun.sink()?,
+            tls: args.tls.router()?,
         },
     )
     .with_context(|| format!("running {} over {}", args.graph.display(), args.transport))?;
@@ -128,12 +132,90 @@ pub struct NodeArgs {
     pub connect: Option<String>,
     #[command(flatten)]
     pub credentials: CredentialArgs,
+    #[command(flatten)]
+    pub tls: TlsArgs,
     /// Replace the graph's seed (must match the coordinator's).
     #[arg(long)]
     pub seed: Option<u64>,
     /// Exit when stdin closes (set by `enact run` for the nodes it starts).
     #[arg(long, hide = true)]
     pub watch_stdin: bool,
+}
+
+/// zenoh's TLS transport (`tls/HOST:PORT` endpoints): the files, in PEM.
+#[derive(Args, Clone, Default)]
+pub struct TlsArgs {
+    /// zenoh over TLS: the certificate authority to trust (a coordinator also hands it to the
+    /// nodes or workers it starts).
+    #[arg(long, value_name = "FILE.pem")]
+    pub tls_ca: Option<PathBuf>,
+    /// zenoh over TLS, a coordinator: its certificate (signed by `--tls-ca`; its names must
+    /// include the host the others connect to).
+    #[arg(long, value_name = "FILE.pem", requires = "tls_key")]
+    pub tls_cert: Option<PathBuf>,
+    /// zenoh over TLS, a coordinator: its private key.
+    #[arg(long, value_name = "FILE.pem", requires = "tls_cert")]
+    pub tls_key: Option<PathBuf>,
+}
+
+impl TlsArgs {
+    /// Each file given must be a regular file this process can read, checked before zenoh
+    /// sees it (zenoh's own error names neither the option nor the file).
+    fn checked(path: &std::path::Path, option: &str) -> Result<PathBuf> {
+        enact_host::files::read_bounded(path, 1 << 20)
+            .map(|_| path.to_path_buf())
+            .map_err(|e| anyhow!("--{option} {}: {e}", path.display()))
+    }
+
+    /// Refuses TLS files with an endpoint that is not `tls/` (the traffic would go in clear)
+    /// and a `tls/` endpoint without them.
+    pub fn fits(&self, endpoint: Option<&str>, option: &str) -> Result<()> {
+        let Some(endpoint) = endpoint else {
+            return Ok(());
+        };
+        match (self.tls_ca.is_some(), endpoint.starts_with("tls/")) {
+            (true, false) => Err(anyhow!(
+                "--{option} {endpoint}: with --tls-ca the endpoint must be tls/HOST:PORT"
+            )),
+            (false, true) => Err(anyhow!(
+                "--{option} {endpoint}: a tls/ endpoint needs --tls-ca"
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// A coordinator's TLS: the authority, certificate and key together, or none.
+    pub fn router(&self) -> Result<Option<enact_cosim::Tls>> {
+        match (&self.tls_ca, &self.tls_cert, &self.tls_key) {
+            (None, None, None) => Ok(None),
+            (Some(ca), Some(cert), Some(key)) => Ok(Some(enact_cosim::Tls {
+                ca: Self::checked(ca, "tls-ca")?,
+                certificate: Some(Self::checked(cert, "tls-cert")?),
+                key: Some(Self::checked(key, "tls-key")?),
+            })),
+            _ => Err(anyhow!(
+                "a coordinator over TLS needs --tls-ca, --tls-cert and --tls-key together"
+            )),
+        }
+    }
+
+    /// A node's or worker's TLS: the authority it trusts.
+    pub fn client(&self) -> Result<Option<enact_cosim::Tls>> {
+        if self.tls_cert.is_some() || self.tls_key.is_some() {
+            return Err(anyhow!(
+                "--tls-cert and --tls-key are for the coordinator; a node or worker needs only --tls-ca"
+            ));
+        }
+        self.tls_ca
+            .as_deref()
+            .map(|ca| {
+                Ok(enact_cosim::Tls {
+                    ca: Self::checked(ca, "tls-ca")?,
+                    ..Default::default()
+                })
+            })
+            .transpose()
+    }
 }
 
 /// zenoh credentials, when the coordinator asks for them.
@@ -165,6 +247,8 @@ pub struct WorkerArgs {
     pub connect: String,
     #[command(flatten)]
     pub credentials: CredentialArgs,
+    #[command(flatten)]
+    pub tls: TlsArgs,
     /// Exit when stdin closes (set by the coordinator for the workers it starts).
     #[arg(long, hide = true)]
     pub watch_stdin: bool,
@@ -175,9 +259,11 @@ pub fn worker(args: &WorkerArgs) -> Result<()> {
     if args.watch_stdin {
         watch_stdin();
     }
+    args.tls.fits(Some(&args.connect), "connect")?;
     Ok(enact_cosim::distributed::work(&ZenohSettings {
         connect: vec![args.connect.clone()],
         credentials: args.credentials.pair(),
+        tls: args.tls.client()?,
         ..ZenohSettings::default()
     })?)
 }
@@ -210,9 +296,11 @@ pub fn node(args: &NodeArgs) -> Result<()> {
             let connect = args.connect.clone().ok_or_else(|| {
                 anyhow!("zenoh needs `--connect tcp/HOST:PORT` (the coordinator)")
             })?;
+            args.tls.fits(Some(&connect), "connect")?;
             let session = ZenohSettings {
                 connect: vec![connect],
                 credentials: args.credentials.pair(),
+                tls: args.tls.client()?,
                 ..ZenohSettings::default()
             }
             .open()?;

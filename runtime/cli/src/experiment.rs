@@ -106,6 +106,8 @@ pub struct RunArgs {
     #[arg(long, value_name = "FILE")]
     pub users: Option<PathBuf>,
     #[command(flatten)]
+    pub tls: crate::cosim::TlsArgs,
+    #[command(flatten)]
     pub rerun: RerunArgs,
 }
 
@@ -195,6 +197,9 @@ pub fn demonstrations(args: &DemonstrationsArgs) -> Result<()> {
 
 /// Runs an experiment's `curves` and writes its outputs, named after the experiment.
 fn run_experiment(experiment: &Experiment, mut curves: Vec<Curve>, args: &RunArgs) -> Result<()> {
+    if args.workers.is_some() {
+        args.tls.fits(Some(&args.listen), "listen")?;
+    }
     let distributed = match args.workers {
         Some(n) => Some(enact_cosim::distributed::CoordinatorOptions {
             listen: args.listen.clone(),
@@ -202,6 +207,7 @@ fn run_experiment(experiment: &Experiment, mut curves: Vec<Curve>, args: &RunArg
             program: std::env::current_exe().context("cannot find the enact binary")?,
             users: args.users.clone(),
             idle_limit: std::time::Duration::from_secs(120),
+            tls: args.tls.router()?,
         }),
         None => None,
     };

@@ -64,6 +64,8 @@ pub struct CoordinatorOptions {
     pub users: Option<PathBuf>,
     /// Give up when no worker has been connected for this long.
     pub idle_limit: Duration,
+    /// TLS on a `tls/HOST:PORT` endpoint (the local workers get its authority).
+    pub tls: Option<crate::Tls>,
 }
 
 /// A trajectory's records, or why the experiment stopped.
@@ -127,6 +129,7 @@ pub fn run(
         router: true,
         listen: vec![options.listen.clone()],
         dictionary: credentials.as_ref().map(|c| c.dictionary().to_path_buf()),
+        tls: options.tls.clone(),
         ..ZenohSettings::default()
     }
     .open()?;
@@ -174,6 +177,9 @@ pub fn run(
             .stdout(Stdio::null());
         if let Some(c) = &credentials {
             c.hand_to(&mut command);
+        }
+        if let Some(tls) = &options.tls {
+            command.arg("--tls-ca").arg(&tls.ca);
         }
         local
             .children

@@ -17,7 +17,7 @@ pub mod run;
 pub mod trace;
 pub mod wire;
 
-pub use enact_bus::{message, transport, BusError, TransportKind, ZenohSettings};
+pub use enact_bus::{message, transport, BusError, Tls, TransportKind, ZenohSettings};
 pub use graph::{Graph, NodeKind, Port};
 pub use run::{run, RunOptions, RunResult};
 

@@ -37,6 +37,9 @@ pub struct RunOptions {
     pub external: Vec<String>,
     /// Also stream the run to Rerun.
     pub rerun: Option<enact_viewer::Sink>,
+    /// zenoh: TLS (the coordinator's certificate and key, and the authority the nodes it
+    /// starts trust); the default endpoint is then `tls/127.0.0.1:PORT`.
+    pub tls: Option<crate::Tls>,
 }
 
 /// What a run gives.
@@ -174,6 +177,12 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
         }
         (None, _) => None,
     };
+    if options.tls.is_some() && options.transport != TransportKind::Zenoh {
+        return Err(CosimError::Graph {
+            path: graph.path.clone(),
+            message: "--tls-* is for zenoh runs: inproc and iceoryx2 never leave this host".into(),
+        });
+    }
     let mut inproc = None;
     let mut zenoh_endpoint = None;
     let mut bus: Box<dyn Bus> = match options.transport {
@@ -188,12 +197,16 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
         TransportKind::Zenoh => {
             let endpoint = match &options.zenoh_listen {
                 Some(e) => e.clone(),
-                None => format!("tcp/127.0.0.1:{}", free_loopback_port()?),
+                None => {
+                    let scheme = if options.tls.is_some() { "tls" } else { "tcp" };
+                    format!("{scheme}/127.0.0.1:{}", free_loopback_port()?)
+                }
             };
             let session = ZenohSettings {
                 router: true,
                 listen: vec![endpoint.clone()],
                 dictionary: credentials.as_ref().map(|c| c.dictionary().to_path_buf()),
+                tls: options.tls.clone(),
                 ..ZenohSettings::default()
             }
             .open()?;
@@ -235,6 +248,9 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
                 .stdout(Stdio::null());
             if let Some(e) = &zenoh_endpoint {
                 command.args(["--connect", e]);
+            }
+            if let Some(tls) = &options.tls {
+                command.arg("--tls-ca").arg(&tls.ca);
             }
             if let Some(c) = &credentials {
                 c.hand_to(&mut command);
