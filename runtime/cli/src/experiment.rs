@@ -29,7 +29,7 @@ pub struct ExperimentArgs {
 pub enum ExperimentCommand {
     /// Figure 2: learning curves of VFSM, ML and IRL (CSV, JSON, PNG, SVG, a planning-time
     /// table); the short form of `enact experiment experiments/figure2.toml`.
-    Figure2(Figure2Args),
+    Figure2(Box<Figure2Args>),
     /// How often the teacher's demonstrations succeed: per verb and scenario, the fraction of
     /// episode seeds whose demonstration the ground truth labels `success` (a Markdown table).
     Demonstrations(DemonstrationsArgs),
