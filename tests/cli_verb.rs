@@ -310,6 +310,27 @@ fn demo_teaches_composes_and_recognises() {
     for f in ["go.json", "go-via.json", "go.dot", "go-via.dot"] {
         assert!(out.path().join(f).exists(), "{f}");
     }
+    assert!(text.contains("A state's distance to acceptance is"), "{text}");
+
+    // The demo's last hint is a command that works as written (issue 21), and draws the machine
+    // without Graphviz: run in a folder of its own, with no `dot` on the PATH.
+    let hint = last_line(&o);
+    let command = hint
+        .split('`')
+        .nth(1)
+        .unwrap_or_else(|| panic!("no command in {hint:?}"));
+    let words: Vec<&str> = command.split_whitespace().collect();
+    assert_eq!(words[..3], ["enact", "verb", "show"], "{hint}");
+    let drawn = Command::new(common::bin())
+        .args(&words[1..])
+        .current_dir(out.path())
+        .env("PATH", "")
+        .output()
+        .unwrap();
+    assert!(drawn.status.success(), "{hint}: {}", stderr(&drawn));
+    let svg = fs::read_to_string(out.path().join("go.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("</svg>"), "{svg}");
+    assert!(svg.contains("DistanceDecreased"), "the edges' labels are drawn");
 }
 
 fn fails_with(o: &Output, needle: &str) {

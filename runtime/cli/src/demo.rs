@@ -122,6 +122,11 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     println!("\n== What the agent learned\n");
     let go_model = VerbModel::from_json(&verbs.save(go)?)?;
     print!("{}", verb::show_text(&go_model));
+    println!(
+        "  (A state's distance to acceptance is the fewest edges from it to success: the planner \
+         steers by it, and `-` means success cannot be reached from there. A track is one machine \
+         followed on its own; a verb defined with `while` or `avoid` has several.)"
+    );
 
     println!("\n== Defining a verb from it: {}\n", demo.definition);
     let via = verbs.compose(&demo.definition, &[go])?;
@@ -172,9 +177,16 @@ pub fn run(args: &DemoArgs) -> Result<()> {
             dir.display()
         );
     }
-    println!(
-        "\nNext: `enact verb show {go_name}.json --dot | dot -Tpng > {go_name}.png` draws a machine."
-    );
+    match out {
+        Some(dir) => println!(
+            "\nNext: `enact verb show {} --svg {go_name}.svg` draws the machine (no Graphviz needed).",
+            dir.join(format!("{go_name}.json")).display()
+        ),
+        None => println!(
+            "\nNext: `enact demo --out DIR` saves the models; `enact verb show DIR/{go_name}.json \
+             --svg {go_name}.svg` then draws one (no Graphviz needed)."
+        ),
+    }
     Ok(())
 }
 

@@ -207,9 +207,16 @@ pub fn show_text(model: &VerbModel) -> String {
 
 /// `enact verb show`: the text is rendered from the saved form; the DOT drawing comes from the
 /// engine.
-pub fn show(engine: &EngineChoice, path: &Path, as_dot: bool) -> Result<()> {
+pub fn show(engine: &EngineChoice, path: &Path, as_dot: bool, svg: Option<&Path>) -> Result<()> {
     let model = files::read_model(path)?;
-    if as_dot {
+    if let Some(out) = svg {
+        let mut verbs = Verbs::open(engine)?;
+        let v = backend::load_file(&mut verbs, path)?;
+        let drawing = svg_of_dot(&verbs.dot(v)?)
+            .with_context(|| format!("cannot draw {}", path.display()))?;
+        files::write_atomic(out, &drawing)?;
+        println!("drew {} in {}", model.signature(), out.display());
+    } else if as_dot {
         let mut verbs = Verbs::open(engine)?;
         let v = backend::load_file(&mut verbs, path)?;
         print!("{}", verbs.dot(v)?);
@@ -217,6 +224,26 @@ pub fn show(engine: &EngineChoice, path: &Path, as_dot: bool) -> Result<()> {
         print!("{}", show_text(&model));
     }
     Ok(())
+}
+
+/// An SVG drawing of a DOT graph, laid out by layout-rs (no Graphviz needed).
+pub fn svg_of_dot(dot: &str) -> Result<String> {
+    use layout::backends::svg::SVGWriter;
+    use layout::gv::{DotParser, GraphBuilder};
+    let graph = DotParser::new(dot)
+        .process()
+        .map_err(|e| anyhow!("its DOT text does not parse: {e}"))?;
+    // The layout code asserts its invariants; a graph it cannot lay out is an error here, not
+    // the end of the program.
+    std::panic::catch_unwind(|| {
+        let mut builder = GraphBuilder::new();
+        builder.visit_graph(&graph);
+        let mut visual = builder.get();
+        let mut svg = SVGWriter::new();
+        visual.do_it(false, false, false, &mut svg);
+        svg.finalize()
+    })
+    .map_err(|_| anyhow!("the layout failed"))
 }
 
 /// One verb of a [`Verbs`] as a [`VerbTracking`].
@@ -496,8 +523,11 @@ pub enum VerbCommand {
         /// The model.
         model: PathBuf,
         /// Print Graphviz DOT instead.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "svg")]
         dot: bool,
+        /// Draw the machine as SVG into this file (laid out by Enact itself: no Graphviz needed).
+        #[arg(long, value_name = "FILE.svg")]
+        svg: Option<PathBuf>,
     },
     /// Track one trace; the last line is its outcome.
     Check {
@@ -554,7 +584,7 @@ pub fn run(args: &VerbArgs) -> Result<()> {
             }),
             output,
         ),
-        VerbCommand::Show { model, dot } => show(&engine, model, *dot),
+        VerbCommand::Show { model, dot, svg } => show(&engine, model, *dot, svg.as_deref()),
         VerbCommand::Check { model, trace, json } => check(&engine, model, trace, *json),
         VerbCommand::Compose {
             definition,
