@@ -839,3 +839,57 @@ fn a_zenoh_run_over_tls_gives_the_same_trace_and_refuses_an_untrusted_node() {
         "{err}"
     );
 }
+
+/// `enact run --external` prints the run id and the exact command a node started by hand
+/// needs, and then each step as soon as it is complete, while the run goes on (issue 21).
+#[test]
+fn a_run_prints_what_a_hand_started_node_needs_and_each_step_as_it_happens() {
+    use std::io::BufRead;
+    let dir = tempfile::tempdir().unwrap();
+    // Seconds a step, so the run is still going when its first step is printed.
+    let graph = go_graph(
+        dir.path(),
+        "steady.toml",
+        "step_timeout_s = 600",
+        "",
+        "plugin = \"builtin:uct\"\nsettings = { iterations = \"20000\" }",
+    );
+    let mut coordinator = enact()
+        .args(["run", graph.to_str().unwrap(), "--transport", "zenoh"])
+        .args(["--external", "planner"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(coordinator.stdout.take().unwrap()).lines();
+    let mut next = || lines.next().unwrap().unwrap();
+    let header = next();
+    assert!(
+        header.starts_with("run ") && header.contains(" over zenoh: go(Robot,Target)"),
+        "{header}"
+    );
+    let waiting = next();
+    let command = waiting
+        .split('`')
+        .nth(3)
+        .unwrap_or_else(|| panic!("no command in {waiting:?}"));
+    let words: Vec<&str> = command.split_whitespace().collect();
+    assert_eq!(words[..2], ["enact", "node"], "{waiting}");
+    assert!(command.contains("--connect tcp/127.0.0.1:"), "{waiting}");
+    let mut node = enact()
+        .args(&words[1..])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let step = next();
+    assert!(step.starts_with("step  1: "), "{step}");
+    assert!(
+        coordinator.try_wait().unwrap().is_none(),
+        "the first step is printed while the run goes on"
+    );
+    let _ = coordinator.kill();
+    let _ = coordinator.wait();
+    let _ = node.kill();
+    let _ = node.wait();
+}

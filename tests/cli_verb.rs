@@ -310,7 +310,10 @@ fn demo_teaches_composes_and_recognises() {
     for f in ["go.json", "go-via.json", "go.dot", "go-via.dot"] {
         assert!(out.path().join(f).exists(), "{f}");
     }
-    assert!(text.contains("A state's distance to acceptance is"), "{text}");
+    assert!(
+        text.contains("A state's distance to acceptance is"),
+        "{text}"
+    );
 
     // The demo's last hint is a command that works as written (issue 21), and draws the machine
     // without Graphviz: run in a folder of its own, with no `dot` on the PATH.
@@ -330,7 +333,10 @@ fn demo_teaches_composes_and_recognises() {
     assert!(drawn.status.success(), "{hint}: {}", stderr(&drawn));
     let svg = fs::read_to_string(out.path().join("go.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("</svg>"), "{svg}");
-    assert!(svg.contains("DistanceDecreased"), "the edges' labels are drawn");
+    assert!(
+        svg.contains("DistanceDecreased"),
+        "the edges' labels are drawn"
+    );
 }
 
 fn fails_with(o: &Output, needle: &str) {

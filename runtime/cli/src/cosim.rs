@@ -5,7 +5,7 @@ use crate::files;
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use enact_cosim::transport::{Iceoryx2Bus, ZenohBus};
-use enact_cosim::{Graph, RunOptions, TransportKind, ZenohSettings};
+use enact_cosim::{Graph, RunEvent, RunOptions, TransportKind, ZenohSettings};
 use std::path::PathBuf;
 
 /// `enact run`: a graph of nodes (environment, extractor, tracker, planner, teacher, viewer)
@@ -68,6 +68,40 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
     args.tls.fits(args.listen.as_deref(), "listen")?;
     let program = std::env::current_exe().context("cannot find the enact binary")?;
+    // Without --json, the run is printed as it happens: what a hand-started node needs, then
+    // each step as soon as it is complete.
+    let (transport, graph_path, seed, nodes) = (
+        args.transport,
+        args.graph.clone(),
+        graph.run.seed,
+        graph.nodes.len(),
+    );
+    let progress = move |event: RunEvent<'_>| match event {
+        RunEvent::Started {
+            run_id,
+            endpoint,
+            external,
+            verb,
+            binding,
+        } => {
+            println!(
+                "run {run_id} over {transport}: {verb} with {binding} (seed {seed}), {nodes} nodes"
+            );
+            for name in external {
+                let connect = endpoint.map_or(String::new(), |e| format!(" --connect {e}"));
+                println!(
+                    "waiting for node `{name}`: start it with `enact node {} --name {name} --run {run_id} \
+                     --transport {transport}{connect}`",
+                    graph_path.display()
+                );
+            }
+        }
+        RunEvent::Step(s) => println!(
+            "{} planning {:>8.1} ms",
+            crate::execute::step_summary(s),
+            s.planning_ms
+        ),
+    };
     let result = enact_cosim::run(
         &graph,
         &RunOptions {
@@ -79,6 +113,11 @@ pub fn run(args: &RunArgs) -> Result<()> {
             external: args.external.clone(),
             rerun: args.rerun.sink()?,
             tls: args.tls.router()?,
+            progress: if args.json {
+                None
+            } else {
+                Some(enact_cosim::Progress(std::sync::Arc::new(progress)))
+            },
         },
     )
     .with_context(|| format!("running {} over {}", args.graph.display(), args.transport))?;
@@ -89,22 +128,6 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(execution)?);
         return Ok(());
-    }
-    println!(
-        "run {} over {}: {} with {} (seed {}), {} nodes",
-        result.run_id,
-        args.transport,
-        execution.verb,
-        execution.binding,
-        execution.seed,
-        graph.nodes.len()
-    );
-    for s in &execution.steps {
-        println!(
-            "{} planning {:>8.1} ms",
-            crate::execute::step_summary(s),
-            s.planning_ms
-        );
     }
     match result.label {
         Some(label) => println!("{} (teacher: {label})", execution.outcome),

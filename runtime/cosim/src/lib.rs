@@ -19,7 +19,7 @@ pub mod wire;
 
 pub use enact_bus::{message, transport, BusError, Tls, TransportKind, ZenohSettings};
 pub use graph::{Graph, NodeKind, Port};
-pub use run::{run, RunOptions, RunResult};
+pub use run::{run, Progress, RunEvent, RunOptions, RunResult};
 
 use std::path::PathBuf;
 use thiserror::Error;

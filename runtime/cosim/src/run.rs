@@ -40,6 +40,39 @@ pub struct RunOptions {
     /// zenoh: TLS (the coordinator's certificate and key, and the authority the nodes it
     /// starts trust); the default endpoint is then `tls/127.0.0.1:PORT`.
     pub tls: Option<crate::Tls>,
+    /// Told of the run as it happens: its start (with what a node started by hand needs), then
+    /// each step as soon as all its messages are in.
+    pub progress: Option<Progress>,
+}
+
+/// A callback of [`RunOptions::progress`].
+#[derive(Clone)]
+pub struct Progress(pub std::sync::Arc<dyn Fn(RunEvent<'_>) + Send + Sync>);
+
+impl std::fmt::Debug for Progress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Progress(..)")
+    }
+}
+
+/// What [`RunOptions::progress`] is told.
+#[derive(Clone, Debug)]
+pub enum RunEvent<'a> {
+    /// The nodes are started (or awaited, if external) and the coordinator listens.
+    Started {
+        /// The run's id (`enact node --run`).
+        run_id: &'a str,
+        /// zenoh: the endpoint nodes connect to (`enact node --connect`).
+        endpoint: Option<&'a str>,
+        /// The nodes to be started by hand.
+        external: &'a [String],
+        /// The verb and its binding, as `enact execute` prints them.
+        verb: String,
+        /// The objects bound to its roles.
+        binding: String,
+    },
+    /// A step, complete.
+    Step(&'a enact_exec::StepRecord),
 }
 
 /// What a run gives.
@@ -266,6 +299,15 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
     if let Some(e) = &zenoh_endpoint {
         tracing::info!(endpoint = %e, run = %run_id, "coordinator listening");
     }
+    if let Some(Progress(progress)) = &options.progress {
+        progress(RunEvent::Started {
+            run_id: &run_id,
+            endpoint: zenoh_endpoint.as_deref(),
+            external: &options.external,
+            verb: context.verb.signature().to_string(),
+            binding: context.binding.display(context.verb.signature()),
+        });
+    }
 
     // Everyone ready, then go.
     let mut ready = BTreeSet::new();
@@ -325,7 +367,16 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
             trace.push(ports[i - 1].0, envelope)?;
         }
     }
+    let mut reported = 0;
     let execution = loop {
+        if let Some(Progress(progress)) = &options.progress {
+            while reported < trace.complete_steps() {
+                reported += 1;
+                if let Some(step) = trace.so_far(reported).and_then(|e| e.steps.last().cloned()) {
+                    progress(RunEvent::Step(&step));
+                }
+            }
+        }
         if let Some(execution) = trace.execution() {
             if !has_teacher || trace.label().is_some() {
                 break execution;
