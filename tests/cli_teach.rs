@@ -599,6 +599,15 @@ episodes = 2
         out.contains("5 trajectories") && out.contains("mine.csv"),
         "{out}"
     );
+    // Both terminal tables say what they hold (issue 21).
+    assert!(
+        out.contains("success rate by episode") && out.contains("curve \\ episode"),
+        "{out}"
+    );
+    assert!(
+        out.contains("mean planning time per episode, in seconds"),
+        "{out}"
+    );
     let csv = std::fs::read_to_string(out_dir.join("mine.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv
         .lines()

@@ -334,11 +334,18 @@ fn run_experiment(experiment: &Experiment, mut curves: Vec<Curve>, args: &RunArg
         &args.out.join(format!("{name}.png")),
         &args.out.join(format!("{name}.svg")),
     )?;
+    let episodes = points.iter().map(|p| p.episode).max().unwrap_or(0);
+    println!(
+        "\nsuccess rate by episode (fraction of trajectories; ±1 sd and 95% intervals in {name}-curves.csv)"
+    );
+    let numbers: Vec<String> = (1..=episodes).map(|k| format!("{k:>4}")).collect();
+    println!("{:<30} {}", "curve \\ episode", numbers.join(" "));
     for c in &curves {
         let mine: Vec<_> = points.iter().filter(|p| p.curve == c.id).collect();
         let curve: Vec<String> = mine.iter().map(|p| format!("{:.2}", p.success)).collect();
         println!("{:<30} {}", c.id, curve.join(" "));
     }
+    println!("\nmean planning time per episode, in seconds (`all`: the sum over episodes)\n");
     println!("{table}");
     println!(
         "{} trajectories in {wall:.1} s on {}; wrote {name}.csv, {name}-curves.csv, {name}.json, {name}.png, {name}.svg and planning-time.md in {}",
