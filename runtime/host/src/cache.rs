@@ -23,6 +23,14 @@ use wasmtime::Engine;
 /// off.
 pub const CACHE_DIR_VAR: &str = "ENACT_CACHE_DIR";
 
+/// A component's SHA-256: its name in the disk cache and in a runtime's memory.
+pub type ContentHash = [u8; 32];
+
+/// The SHA-256 of a component's bytes.
+pub fn content_hash(bytes: &[u8]) -> ContentHash {
+    Sha256::digest(bytes).into()
+}
+
 /// A folder of compiled components (see the module's documentation).
 #[derive(Clone, Debug)]
 pub struct DiskCache {
@@ -61,7 +69,11 @@ impl DiskCache {
 
     /// The file that holds `bytes` compiled by `engine`.
     pub fn path_for(&self, engine: &Engine, bytes: &[u8]) -> PathBuf {
-        let content = Sha256::digest(bytes);
+        self.path_of(engine, &content_hash(bytes))
+    }
+
+    /// The file that holds the component of SHA-256 `content` compiled by `engine`.
+    fn path_of(&self, engine: &Engine, content: &ContentHash) -> PathBuf {
         let mut hasher = std::collections::hash_map::DefaultHasher::new();
         engine.precompile_compatibility_hash().hash(&mut hasher);
         let hex: String = content.iter().map(|b| format!("{b:02x}")).collect();
@@ -76,8 +88,9 @@ impl DiskCache {
         engine: &Engine,
         plugin: &str,
         bytes: &[u8],
+        content: &ContentHash,
     ) -> wasmtime::Result<(Component, Origin)> {
-        let path = self.path_for(engine, bytes);
+        let path = self.path_of(engine, content);
         let trusted = match self.prepare() {
             Ok(()) => true,
             Err(reason) => {

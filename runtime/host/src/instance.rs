@@ -5,7 +5,7 @@ use crate::bindings::enact::plugin::{combined_model, log, simulator};
 use crate::bindings::exports::enact::plugin::{
     fluent_extractor, planner, policy_learner, verb_learner, world_model,
 };
-use crate::cache::{DiskCache, Origin};
+use crate::cache::{content_hash, ContentHash, DiskCache, Origin};
 use crate::error::HostError;
 use crate::host_state::HostState;
 use crate::kind::Kind;
@@ -82,7 +82,7 @@ pub struct Runtime {
     engine: Engine,
     linker: Linker<HostState>,
     /// Compiled components by content hash: compiling is the slow part of loading.
-    compiled: std::sync::Mutex<std::collections::HashMap<u64, (Component, Origin)>>,
+    compiled: std::sync::Mutex<std::collections::HashMap<ContentHash, (Component, Origin)>>,
     /// Compiled components on disk, shared by every process of this user.
     disk: Option<DiskCache>,
     ticker: Arc<EpochTicker>,
@@ -223,17 +223,15 @@ impl Runtime {
     }
 
     fn compile(&self, plugin: &str, bytes: &[u8]) -> Result<(Component, Origin), HostError> {
-        use std::hash::{Hash, Hasher};
-        let mut h = std::collections::hash_map::DefaultHasher::new();
-        bytes.hash(&mut h);
-        let key = h.finish();
+        // One hash serves the map below and the disk cache's file name.
+        let key = content_hash(bytes);
         // A poisoned lock only means another thread panicked mid-insert; the map is still valid.
         let mut cache = self.compiled.lock().unwrap_or_else(|p| p.into_inner());
         if let Some(c) = cache.get(&key) {
             return Ok(c.clone());
         }
         let compiled = match &self.disk {
-            Some(disk) => disk.load_or_compile(&self.engine, plugin, bytes),
+            Some(disk) => disk.load_or_compile(&self.engine, plugin, bytes, &key),
             None => Component::new(&self.engine, bytes).map(|c| (c, Origin::Compiled)),
         }
         .map_err(|e| HostError::Compile {
