@@ -8,6 +8,10 @@
 //! most [`UctConfig::rollout_depth`] steps): the VFSM's Φ is flat within a stage, so without it
 //! a search of 500 simulations (a few plies) cannot see a contact ten steps ahead, and dithers
 //! between equally shaped plans. Bad directions end their rollout within a step or two.
+//! Where a rollout stops short of success (Φ rose, or its budget ran out), the rest of the
+//! horizon is valued as if the stage it stopped in were held to the end ([`held`]): valued at
+//! zero instead, every direction that leaves a stage after a step or two looked cheaper than
+//! driving on through a long stage to its goal (a target 2.5 m ahead was missed for it).
 //! Selection minimises
 //! `Q(s,a) − c·sqrt(ln n(s) / n(s,a))`; untried actions go first. The recommendation is the
 //! root action with the lowest mean cost among the most visited ones.
@@ -29,6 +33,9 @@ pub struct UctConfig {
     pub violation_cost: f64,
     /// Longest repeat-the-last-action rollout after a new node (0: none).
     pub rollout_depth: u32,
+    /// How often a rollout may switch to another action where its own would raise Φ (0: it
+    /// stops there).
+    pub rollout_switches: u32,
     /// Seed of the search's draws.
     pub seed: u64,
 }
@@ -42,6 +49,7 @@ impl Default for UctConfig {
             max_depth: 30,
             violation_cost: 10.0,
             rollout_depth: 15,
+            rollout_switches: 3,
             seed: 0,
         }
     }
@@ -129,8 +137,16 @@ pub fn uct<M: Mdp>(model: &mut M, config: UctConfig) -> Result<Plan, M::Error> {
                     tree.push(TreeNode::new(actions));
                     let c = tree.len() - 1;
                     tree[t].children[a] = Some(c);
-                    let budget = config.rollout_depth.min(config.max_depth - depth - 1);
-                    let tail = rollout(model, node, a as u32, phi, budget, &config, &mut draw)?;
+                    let horizon_left = config.max_depth - depth - 1;
+                    let budget = config.rollout_depth.min(horizon_left);
+                    let tail = rollout(
+                        model,
+                        node,
+                        (a as u32, phi),
+                        (budget, horizon_left),
+                        &config,
+                        &mut draw,
+                    )?;
                     if let Some(last) = path.last_mut() {
                         last.2 += config.gamma * tail;
                     }
@@ -176,20 +192,54 @@ pub fn uct<M: Mdp>(model: &mut M, config: UctConfig) -> Result<Plan, M::Error> {
     })
 }
 
-/// Repeats `action` from `node` while Φ does not rise; returns the discounted shaped cost.
+/// Repeats `action` from `node` (whose potential is `phi`) while Φ does not rise, for at most
+/// `budget` of the `horizon_left` steps; returns the discounted shaped cost, the steps it did not
+/// simulate valued by [`held`]. Where the repeated action would raise Φ, the rollout switches
+/// (at most [`UctConfig::rollout_switches`] times) to the first other action, in an order drawn
+/// from the search's seed, that does not: turning toward a target and then driving at it is one
+/// rollout, where the tree alone needs three plies (9³ nodes) to find it.
 fn rollout<M: Mdp>(
     model: &mut M,
     mut node: M::Node,
-    action: u32,
-    mut phi: f64,
-    budget: u32,
+    (mut action, mut phi): (u32, f64),
+    (budget, horizon_left): (u32, u32),
     config: &UctConfig,
     draw: &mut u64,
 ) -> Result<f64, M::Error> {
+    let actions = model.action_count();
     let (mut total, mut discount) = (0.0, 1.0);
-    for _ in 0..budget {
+    let (mut taken, mut switches) = (0, 0);
+    'steps: while taken < budget {
         *draw += 1;
-        let step = model.step(node, action, mix(config.seed, *draw))?;
+        let mut step = model.step(node, action, mix(config.seed, *draw))?;
+        if !step.succeeded() && step.heuristic.is_some_and(|h| f64::from(h) > phi) {
+            // The action leaves the stage: try the others once each, from a drawn offset.
+            if switches == config.rollout_switches || actions < 2 {
+                break 'steps;
+            }
+            switches += 1;
+            *draw += 1;
+            let offset = (mix(config.seed, *draw) % u64::from(actions)) as u32;
+            let mut found = None;
+            for k in 0..actions {
+                let other = (offset + k) % actions;
+                if other == action {
+                    continue;
+                }
+                *draw += 1;
+                let tried = model.step(node, other, mix(config.seed, *draw))?;
+                let keeps =
+                    tried.succeeded() || tried.heuristic.is_some_and(|h| f64::from(h) <= phi);
+                if keeps {
+                    found = Some((other, tried));
+                    break;
+                }
+            }
+            match found {
+                Some((other, tried)) => (action, step) = (other, tried),
+                None => break 'steps,
+            }
+        }
         let Some(h) = step.heuristic else {
             return Ok(total + discount * config.violation_cost);
         };
@@ -197,17 +247,50 @@ fn rollout<M: Mdp>(
         if step.succeeded() {
             return Ok(total - discount * phi);
         }
-        if h > phi {
-            // Leaving the stage: the shaped potential of the node reached stands in for the rest.
-            break;
-        }
         total += discount * (config.gamma * h - phi + 1.0);
         discount *= config.gamma;
         phi = h;
         node = step.next;
+        taken += 1;
         if step.terminal {
-            break;
+            return Ok(total);
         }
     }
-    Ok(total)
+    Ok(total + discount * held(phi, horizon_left - taken, config.gamma))
+}
+
+/// The shaped cost of holding a stage of potential `phi` for `steps` steps without success:
+/// `Σ_{k<steps} γ^k (γ·Φ − Φ + 1)`. What a cut-off rollout would still have paid had it found
+/// nothing better; with it, a path that leaves a stage costs what staying in it would.
+pub fn held(phi: f64, steps: u32, gamma: f64) -> f64 {
+    let per_step = gamma * phi - phi + 1.0;
+    let sum = if (1.0 - gamma).abs() < 1e-12 {
+        f64::from(steps)
+    } else {
+        (1.0 - gamma.powi(steps as i32)) / (1.0 - gamma)
+    };
+    per_step * sum
+}
+
+#[cfg(test)]
+mod tests {
+    use super::held;
+
+    #[test]
+    fn holding_a_stage_costs_its_discounted_steps() {
+        let by_sum = |phi: f64, steps: u32, gamma: f64| {
+            (0..steps)
+                .map(|k| gamma.powi(k as i32) * (gamma * phi - phi + 1.0))
+                .sum::<f64>()
+        };
+        for (phi, steps, gamma) in [(2.0, 15, 0.8), (1.0, 0, 0.9), (3.0, 29, 0.9), (2.0, 7, 1.0)] {
+            assert!((held(phi, steps, gamma) - by_sum(phi, steps, gamma)).abs() < 1e-9);
+        }
+        // Leaving a stage of potential 1 for one of potential 2 and holding that costs what
+        // holding the first would have, but for the potential left at the horizon (γ^N·ΔΦ):
+        // shaping makes no way of failing much cheaper than another.
+        let gamma: f64 = 0.8;
+        let leave = (gamma * 2.0 - 1.0 + 1.0) + gamma * held(2.0, 9, gamma);
+        assert!((leave - held(1.0, 10, gamma) - gamma.powi(10) * (2.0 - 1.0)).abs() < 1e-9);
+    }
 }

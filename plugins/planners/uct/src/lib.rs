@@ -1,6 +1,6 @@
 //! UCT (stochastic worlds) over the host's combined model, with potential-based shaping by Φ.
 //! Settings: `iterations` (500), `gamma` (0.8), `exploration` (1.0), `max-depth` (30),
-//! `rollout-depth` (15), `violation-cost` (10).
+//! `rollout-depth` (15), `rollout-switches` (3), `violation-cost` (10).
 
 use enact_planner_adapter::{to_wit, HostModel};
 use enact_planning::{uct, UctConfig};
@@ -23,6 +23,7 @@ impl Guest for Uct {
             "exploration",
             "max-depth",
             "rollout-depth",
+            "rollout-switches",
             "violation-cost",
         ];
         config::only(&settings, &keys).map_err(PluginError::InvalidConfig)?;
@@ -34,6 +35,8 @@ impl Guest for Uct {
             exploration: config::get(&settings, "exploration", d.exploration).map_err(e)?,
             max_depth: config::get(&settings, "max-depth", d.max_depth).map_err(e)?,
             rollout_depth: config::get(&settings, "rollout-depth", d.rollout_depth).map_err(e)?,
+            rollout_switches: config::get(&settings, "rollout-switches", d.rollout_switches)
+                .map_err(e)?,
             violation_cost: config::get(&settings, "violation-cost", d.violation_cost)
                 .map_err(e)?,
             seed: 0,
