@@ -893,3 +893,59 @@ fn a_run_prints_what_a_hand_started_node_needs_and_each_step_as_it_happens() {
     let _ = node.kill();
     let _ = node.wait();
 }
+
+/// Issue 21: a node started by hand that dies is named at once (its zenoh liveliness token goes
+/// with it), not after the step timeout, which is ten minutes here.
+#[test]
+fn a_killed_hand_started_node_is_named_at_once_not_after_the_step_timeout() {
+    use std::io::BufRead;
+    let dir = tempfile::tempdir().unwrap();
+    let graph = go_graph(
+        dir.path(),
+        "steady.toml",
+        "step_timeout_s = 600",
+        "",
+        "plugin = \"builtin:uct\"\nsettings = { iterations = \"20000\" }",
+    );
+    let mut coordinator = enact()
+        .args(["run", graph.to_str().unwrap(), "--transport", "zenoh"])
+        .args(["--external", "planner"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(coordinator.stdout.take().unwrap()).lines();
+    let mut next = || lines.next().unwrap().unwrap();
+    let _header = next();
+    let waiting = next();
+    let command = waiting
+        .split('`')
+        .nth(3)
+        .unwrap_or_else(|| panic!("no command in {waiting:?}"));
+    let words: Vec<&str> = command.split_whitespace().collect();
+    let mut node = enact()
+        .args(&words[1..])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let step = next();
+    assert!(step.starts_with("step  1: "), "{step}");
+    // Killed mid-run, as a crash would: no goodbye on the bus.
+    node.kill().unwrap();
+    let killed = std::time::Instant::now();
+    node.wait().unwrap();
+    let out = coordinator.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("node `planner` stopped after step")
+            && stderr.contains("zenoh liveliness token was withdrawn"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("no message for"), "{stderr}");
+    eprintln!(
+        "the coordinator named the killed node {:.2} s after the kill",
+        killed.elapsed().as_secs_f64()
+    );
+}

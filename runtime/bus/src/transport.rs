@@ -63,6 +63,42 @@ pub trait Bus {
     fn publisher(&mut self, topic: &str) -> Result<Box<dyn Outlet>, BusError>;
     /// One mailbox reading all of `topics`.
     fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, BusError>;
+    /// Announces this process as node `name` of the run for as long as the returned guard
+    /// lives, where the transport can tell others when it goes (zenoh: a liveliness token,
+    /// withdrawn by the router when the process or its link dies). `None`: this transport has
+    /// no such announcement; its coordinator watches its processes instead.
+    fn announce(&mut self, name: &str) -> Result<Option<Presence>, BusError> {
+        let _ = name;
+        Ok(None)
+    }
+    /// Watches the nodes announced in this run: [`Departures::next`] names each one that goes.
+    /// `None` where the transport has no announcements.
+    fn departures(&mut self) -> Result<Option<Departures>, BusError> {
+        Ok(None)
+    }
+}
+
+/// A node's announcement; dropping it withdraws it.
+pub struct Presence {
+    _token: Box<dyn std::any::Any + Send>,
+}
+
+/// The names of announced nodes that have gone, as they go.
+pub struct Departures {
+    rx: Receiver<String>,
+    _watch: Box<dyn std::any::Any + Send>,
+}
+
+impl Departures {
+    /// A node that has gone since the last call, if any (never blocks).
+    pub fn next(&mut self) -> Option<String> {
+        self.rx.try_recv().ok()
+    }
+}
+
+/// The key of node `name`'s announcement in a run.
+pub fn presence_key(run: &str, name: &str) -> String {
+    key(run, &format!("alive/{name}"))
 }
 
 /// The full key of a topic in a run.
@@ -541,6 +577,40 @@ impl Bus for ZenohBus {
             keep.push(Box::new(subscriber));
         }
         Ok(Box::new(ChannelMailbox { rx, _keep: keep }))
+    }
+    fn announce(&mut self, name: &str) -> Result<Option<Presence>, BusError> {
+        use zenoh::Wait;
+        let token = self
+            .session
+            .liveliness()
+            .declare_token(presence_key(&self.run, name))
+            .wait()
+            .map_err(BusError::zenoh(format!("announcing node `{name}`")))?;
+        Ok(Some(Presence {
+            _token: Box::new(token),
+        }))
+    }
+    fn departures(&mut self) -> Result<Option<Departures>, BusError> {
+        use zenoh::Wait;
+        let (tx, rx) = channel();
+        let prefix = presence_key(&self.run, "");
+        let watch = self
+            .session
+            .liveliness()
+            .declare_subscriber(presence_key(&self.run, "*"))
+            .callback(move |sample| {
+                if sample.kind() == zenoh::sample::SampleKind::Delete {
+                    let key = sample.key_expr().as_str();
+                    let name = key.strip_prefix(&prefix).unwrap_or(key);
+                    let _ = tx.send(name.to_string());
+                }
+            })
+            .wait()
+            .map_err(BusError::zenoh("watching the nodes' announcements"))?;
+        Ok(Some(Departures {
+            rx,
+            _watch: Box::new(watch),
+        }))
     }
 }
 

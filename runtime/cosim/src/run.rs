@@ -131,6 +131,24 @@ impl Nodes {
         None
     }
 
+    /// A node started by hand whose announcement was withdrawn (over zenoh: its process or
+    /// its link died). The nodes this coordinator started are watched as processes instead,
+    /// which says how they ended.
+    fn departed(&mut self, departures: &mut Option<enact_bus::Departures>) -> Option<(String, String)> {
+        let departures = departures.as_mut()?;
+        while let Some(name) = departures.next() {
+            if matches!(self.workers.get(&name), Some(Worker::External)) {
+                return Some((
+                    name,
+                    "left the run: its zenoh liveliness token was withdrawn (the process or its \
+                     link died)"
+                        .into(),
+                ));
+            }
+        }
+        None
+    }
+
     fn stop(&mut self, grace: Duration) {
         let until = Instant::now() + grace;
         for (_, worker) in std::mem::take(&mut self.workers) {
@@ -256,6 +274,7 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
     let mut topics = vec![CONTROL.to_string()];
     topics.extend(ports.iter().map(|(_, t)| t.clone()));
     let mut mailbox = bus.mailbox(&topics)?;
+    let mut departures = bus.departures()?;
     let mut control = ControlOutlet::open(bus.as_mut())?;
 
     let mut nodes = Nodes {
@@ -329,7 +348,7 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
             Some(other) => early.push(other),
             None => {}
         }
-        if let Some((node, how)) = nodes.dead() {
+        if let Some((node, how)) = nodes.dead().or_else(|| nodes.departed(&mut departures)) {
             let _ = control.send(&Control::Stop);
             return Err(CosimError::NodeDied {
                 node,
@@ -406,7 +425,7 @@ pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError>
             }
             None => {}
         }
-        if let Some((node, how)) = nodes.dead() {
+        if let Some((node, how)) = nodes.dead().or_else(|| nodes.departed(&mut departures)) {
             let _ = control.send(&Control::Stop);
             return Err(CosimError::NodeDied {
                 node,

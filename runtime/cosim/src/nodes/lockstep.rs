@@ -19,6 +19,9 @@ impl ControlOutlet {
 /// Runs one node of a graph until the run stops. Errors are reported on the control topic too,
 /// so the coordinator can name the node.
 pub fn run_node(graph: &Graph, name: &str, bus: &mut dyn Bus) -> Result<(), CosimError> {
+    // Over zenoh the coordinator learns at once when this process dies (its liveliness token
+    // goes with it), rather than from silence.
+    let _presence = bus.announce(name)?;
     let mut control = ControlOutlet::open(bus)?;
     let result = drive(graph, name, bus, &mut control);
     if let Err(e) = &result {
