@@ -949,3 +949,96 @@ fn a_killed_hand_started_node_is_named_at_once_not_after_the_step_timeout() {
         killed.elapsed().as_secs_f64()
     );
 }
+
+/// Issue 21: a Python client with only the official zenoh bindings follows a live run over
+/// zenoh by the documented wire format (`docs/cosim.md`, `clients/python/follow_run.py`), and
+/// what it decodes is the coordinator's own trace, step for step.
+#[test]
+fn a_python_zenoh_client_decodes_a_live_run_exactly_as_the_coordinator_records_it() {
+    use std::io::BufRead;
+    let dir = tempfile::tempdir().unwrap();
+    let graph = go_graph(dir.path(), "followed.toml", "", "", "");
+    let saved = dir.path().join("execution.json");
+    let mut coordinator = enact()
+        .args(["run", graph.to_str().unwrap(), "--transport", "zenoh"])
+        .args(["--external", "planner", "--save", saved.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(coordinator.stdout.take().unwrap()).lines();
+    let _header = lines.next().unwrap().unwrap();
+    let waiting = lines.next().unwrap().unwrap();
+    let command = waiting.split('`').nth(3).unwrap().to_string();
+    let words: Vec<&str> = command.split_whitespace().collect();
+    let after = |flag: &str| {
+        let i = words.iter().position(|w| *w == flag).unwrap();
+        words[i + 1].to_string()
+    };
+    let (run, endpoint) = (after("--run"), after("--connect"));
+    // The client subscribes before the run can start: the run waits for its planner.
+    let followed = dir.path().join("followed.json");
+    let mut client = Command::new("python3")
+        .arg(repo().join("clients/python/follow_run.py"))
+        .args(["--connect", &endpoint, "--run", &run])
+        .arg("--json")
+        .arg(&followed)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap();
+    let mut client_lines = std::io::BufReader::new(client.stdout.take().unwrap()).lines();
+    let hello = client_lines.next().unwrap().unwrap();
+    assert!(hello.starts_with("following run "), "{hello}");
+    // Let the subscription reach the router before the first message is sent.
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let mut node = enact()
+        .args(&words[1..])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let status = coordinator.wait().unwrap();
+    let _ = node.wait();
+    assert!(status.success());
+    let printed: Vec<String> = client_lines.map(Result::unwrap).collect();
+    assert!(client.wait().unwrap().success(), "{printed:?}");
+    assert!(
+        printed.iter().any(|l| l.starts_with("step  1: ")),
+        "{printed:?}"
+    );
+
+    let ours: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&saved).unwrap()).unwrap();
+    let theirs: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&followed).unwrap()).unwrap();
+    for field in [
+        "outcome",
+        "start_state",
+        "start_fluents",
+        "start_relational",
+    ] {
+        assert_eq!(theirs[field], ours[field], "{field}");
+    }
+    let (a, b) = (
+        theirs["steps"].as_array().unwrap(),
+        ours["steps"].as_array().unwrap(),
+    );
+    assert!(!b.is_empty());
+    assert_eq!(a.len(), b.len(), "steps");
+    for (s, t) in a.iter().zip(b) {
+        for field in [
+            "step",
+            "action",
+            "planning_ms",
+            "state",
+            "fluents",
+            "relational",
+            "active",
+            "outcome",
+            "heuristic",
+        ] {
+            assert_eq!(s[field], t[field], "step {}: {field}", t["step"]);
+        }
+    }
+}

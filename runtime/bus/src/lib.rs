@@ -81,7 +81,7 @@ pub enum BusError {
     PortInUse(String),
     /// A message could not be encoded.
     #[error("encoding a message: {0}")]
-    Encode(#[source] postcard::Error),
+    Encode(#[source] serde_json::Error),
     /// A message could not be decoded.
     #[error("a message on `{topic}` cannot be decoded: {source}")]
     Decode {
@@ -89,7 +89,7 @@ pub enum BusError {
         topic: String,
         /// Why.
         #[source]
-        source: postcard::Error,
+        source: serde_json::Error,
     },
 }
 

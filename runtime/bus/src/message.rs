@@ -2,7 +2,12 @@
 //! actions, fluents, propositions) are declared once in step 0's messages, and later steps
 //! carry only numbers.
 //!
-//! Messages are encoded with `postcard` (compact, varint integers, exact floats).
+//! Messages are JSON (UTF-8), so any zenoh client reads them without Enact's code: the key
+//! layout and every message's fields are in `docs/cosim.md`, and `clients/python/follow_run.py` follows
+//! a live run with the official Python bindings alone. Enums are externally tagged (serde's
+//! default): `{"State": {"state": [...], "vocabulary": null}}`, `"Go"`. Floats are written in
+//! their shortest exact form, so a state read back is bit for bit the state sent; a world
+//! must not publish NaN or infinities (the world node refuses them).
 
 use crate::BusError;
 use enact_vfsm::{Label, Outcome};
@@ -115,12 +120,12 @@ pub enum Control {
 
 /// Encodes a message.
 pub fn encode<T: Serialize>(message: &T) -> Result<Vec<u8>, BusError> {
-    postcard::to_allocvec(message).map_err(BusError::Encode)
+    serde_json::to_vec(message).map_err(BusError::Encode)
 }
 
 /// Decodes a message; `from` names the topic for the error.
 pub fn decode<'a, T: Deserialize<'a>>(bytes: &'a [u8], from: &str) -> Result<T, BusError> {
-    postcard::from_bytes(bytes).map_err(|source| BusError::Decode {
+    serde_json::from_slice(bytes).map_err(|source| BusError::Decode {
         topic: from.to_string(),
         source,
     })

@@ -553,6 +553,8 @@ impl Bus for ZenohBus {
             .congestion_control(zenoh::qos::CongestionControl::Block)
             // One message per step: send it now, do not batch.
             .express(true)
+            // Every message is JSON (`message.rs`); say so to other zenoh clients.
+            .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
             .wait()
             .map_err(BusError::zenoh(format!("publisher on `{topic}`")))?;
         Ok(Box::new(ZenohOutlet {

@@ -134,7 +134,10 @@ impl Nodes {
     /// A node started by hand whose announcement was withdrawn (over zenoh: its process or
     /// its link died). The nodes this coordinator started are watched as processes instead,
     /// which says how they ended.
-    fn departed(&mut self, departures: &mut Option<enact_bus::Departures>) -> Option<(String, String)> {
+    fn departed(
+        &mut self,
+        departures: &mut Option<enact_bus::Departures>,
+    ) -> Option<(String, String)> {
         let departures = departures.as_mut()?;
         while let Some(name) = departures.next() {
             if matches!(self.workers.get(&name), Some(Worker::External)) {

@@ -13,6 +13,7 @@ impl Behaviour for WorldNode {
         if step == 0 {
             let vocabulary = self.world.vocabulary()?;
             self.state = self.world.reset(self.seed)?;
+            finite(&self.state)?;
             return Ok(vec![(
                 Port::State,
                 Body::State {
@@ -32,6 +33,7 @@ impl Behaviour for WorldNode {
         self.state = self
             .world
             .step(&self.state, action, enact_worlds::step_seed(self.seed, t))?;
+        finite(&self.state)?;
         Ok(vec![(
             Port::State,
             Body::State {
@@ -39,5 +41,17 @@ impl Behaviour for WorldNode {
                 vocabulary: None,
             },
         )])
+    }
+}
+
+/// JSON has no NaN or infinity, and no verb can be tracked over them: a world that produces
+/// one is stopped here, named, rather than sending a state no reader can decode.
+fn finite(state: &[f64]) -> Result<(), CosimError> {
+    match state.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(CosimError::Plugin(format!(
+            "the world produced a state whose value {i} is {} (values must be finite numbers)",
+            state[i]
+        ))),
     }
 }
