@@ -208,16 +208,19 @@ fn rollout<M: Mdp>(
 ) -> Result<f64, M::Error> {
     let actions = model.action_count();
     let (mut total, mut discount) = (0.0, 1.0);
-    let (mut taken, mut switches) = (0, 0);
+    let (mut taken, mut switches, mut progressed) = (0, 0, false);
     'steps: while taken < budget {
         *draw += 1;
         let mut step = model.step(node, action, mix(config.seed, *draw))?;
         if !step.succeeded() && step.heuristic.is_some_and(|h| f64::from(h) > phi) {
-            // The action leaves the stage: try the others once each, from a drawn offset.
-            if switches == config.rollout_switches || actions < 2 {
+            // The action leaves the stage it brought the rollout to: try the others once
+            // each, from a drawn offset. Only after progress: an action that has reached no
+            // new stage is a bad direction, and its rollout ends here.
+            if !progressed || switches == config.rollout_switches || actions < 2 {
                 break 'steps;
             }
             switches += 1;
+            progressed = false;
             *draw += 1;
             let offset = (mix(config.seed, *draw) % u64::from(actions)) as u32;
             let mut found = None;
@@ -249,6 +252,7 @@ fn rollout<M: Mdp>(
         }
         total += discount * (config.gamma * h - phi + 1.0);
         discount *= config.gamma;
+        progressed |= h < phi;
         phi = h;
         node = step.next;
         taken += 1;
