@@ -1,0 +1,205 @@
+//! Issue 21: plugins written in Python. `plugins/python/build` turns each folder of
+//! `plugins/python/` into a component with componentize-py (installed by `./setup`); here the
+//! Python fluent extractor (`Near`, a relation the built-in extractor lacks) and the Python
+//! planner are checked, and carry out a verb defined over `Near` with `enact execute` and with
+//! `enact run` on every transport.
+
+mod common;
+
+use common::{ok, repo};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn enact(args: &[&str], dir: &Path) -> std::process::Output {
+    Command::new(common::bin())
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+/// Builds the Python components (kept in `target/python-plugins` while their sources are
+/// older) and returns (extractor, planner).
+fn python_components() -> (PathBuf, PathBuf) {
+    let out = repo().join("target/python-plugins");
+    let status = Command::new(repo().join("plugins/python/build"))
+        .arg(&out)
+        .status()
+        .expect("plugins/python/build (does ./setup's componentize-py run?)");
+    assert!(status.success(), "plugins/python/build failed");
+    (
+        out.join("near_extractor_py.wasm"),
+        out.join("rollout_planner_py.wasm"),
+    )
+}
+
+/// `approach(Robot,Target)`: succeed once `Near(Robot,Target)` holds, learned from one trace;
+/// and a scenario with a place 2.5 m ahead.
+fn approach(dir: &Path) -> (PathBuf, PathBuf) {
+    std::fs::write(
+        dir.join("near.jsonl"),
+        "{\"label\": \"success\", \"states\": [[], [\"Near(Robot,Target)\"]]}\n",
+    )
+    .unwrap();
+    ok(enact(
+        &[
+            "verb",
+            "learn",
+            "near.jsonl",
+            "--signature",
+            "approach(Robot,Target)",
+            "--output",
+            "approach.json",
+        ],
+        dir,
+    ));
+    std::fs::write(
+        dir.join("approach.toml"),
+        "world = \"2d\"\ndescription = \"a place 2.5 m ahead\"\n\
+         [command]\nverb = \"approach\"\nbinding = { Robot = \"agent\", Target = \"place1\" }\n\
+         [[object]]\nname = \"agent\"\nclass = \"agent\"\nx = 0.0\ny = 0.0\nheading = 0.0\n\
+         [[object]]\nname = \"place1\"\nclass = \"place\"\nx = 2.5\ny = 0.0\n",
+    )
+    .unwrap();
+    (dir.join("approach.json"), dir.join("approach.toml"))
+}
+
+#[test]
+fn python_plugins_are_checked_and_carry_out_a_verb_over_their_own_relation() {
+    let (extractor, planner) = python_components();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (x, p) = (extractor.to_str().unwrap(), planner.to_str().unwrap());
+
+    let checked = ok(enact(&["plugins", "check", x, "--config", "threshold=0.7"], d));
+    assert!(checked.contains("a fluent-extractor plugin"), "{checked}");
+    assert!(checked.contains("Near(robot,block), Near(block,robot)"), "{checked}");
+    let refused = enact(&["plugins", "check", x, "--config", "threshold=zero"], d);
+    assert!(!refused.status.success());
+    assert!(
+        common::stderr(&refused).contains("setting `threshold` = `zero` is not a number"),
+        "{}",
+        common::stderr(&refused)
+    );
+    let checked = ok(enact(&["plugins", "check", p], d));
+    assert!(checked.contains("a planner plugin"), "{checked}");
+
+    let (verb, scenario) = approach(d);
+    let executed = ok(enact(
+        &[
+            "execute",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--verb",
+            verb.to_str().unwrap(),
+            "--extractor-plugin",
+            x,
+            "--planner-plugin",
+            p,
+        ],
+        d,
+    ));
+    assert_eq!(executed.lines().last(), Some("success"), "{executed}");
+    assert!(executed.contains("Φ=0  success"), "{executed}");
+
+    // The same in a graph: the Python extractor observes, and is the planner's model of the
+    // relations too; the Python planner decides.
+    std::fs::write(
+        d.join("approach-graph.toml"),
+        format!(
+            "[run]\nscenario = \"approach.toml\"\nverb = \"approach.json\"\nseed = 2\n\
+             [nodes.environment]\nkind = \"environment\"\n\
+             [nodes.extractor]\nkind = \"extractor\"\nplugin = \"{x}\"\n\
+             [nodes.tracker]\nkind = \"tracker\"\n\
+             [nodes.planner]\nkind = \"planner\"\nplugin = \"{p}\"\nrelations = \"{x}\"\n"
+        ),
+    )
+    .unwrap();
+    let mut traces = Vec::new();
+    for transport in ["inproc", "iceoryx2", "zenoh"] {
+        let out = ok(enact(
+            &["run", "approach-graph.toml", "--transport", transport, "--json"],
+            d,
+        ));
+        let execution: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(execution["outcome"], "success", "{transport}: {out}");
+        let steps = execution["steps"].as_array().unwrap();
+        assert!(
+            steps.iter().all(|s| s["fluents"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|f| f.as_str().unwrap().starts_with("Near("))),
+            "{transport}: only the Python extractor's relations are observed"
+        );
+        let actions: Vec<&serde_json::Value> = steps.iter().map(|s| &s["action"]).collect();
+        traces.push(serde_json::to_string(&actions).unwrap());
+    }
+    assert!(
+        traces.windows(2).all(|w| w[0] == w[1]),
+        "the same actions on every transport: {traces:?}"
+    );
+}
+
+/// Fenced blocks as (info string, body).
+fn blocks(markdown: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let mut current: Option<(String, String)> = None;
+    for line in markdown.lines() {
+        match (&mut current, line.strip_prefix("```")) {
+            (None, Some(info)) => current = Some((info.trim().to_string(), String::new())),
+            (Some(_), Some(_)) => out.extend(current.take()),
+            (Some((_, body)), None) => {
+                body.push_str(line);
+                body.push('\n');
+            }
+            (None, None) => {}
+        }
+    }
+    out
+}
+
+/// Follows `docs/plugins-python.md` literally: writes the file it shows (the repository's
+/// Python extractor, unchanged), runs its commands and compares the output it promises.
+#[test]
+fn docs_plugins_python_md_builds_and_checks_the_python_extractor() {
+    let repo = repo().canonicalize().unwrap();
+    let doc = std::fs::read_to_string(repo.join("docs/plugins-python.md")).unwrap();
+    let blocks = blocks(&doc);
+    let dir = repo.join("target/docs-python-plugin-walkthrough");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (_, app) = blocks
+        .iter()
+        .find(|(info, _)| info == "python file=app.py")
+        .expect("the page shows app.py");
+    assert_eq!(
+        app,
+        &std::fs::read_to_string(repo.join("plugins/python/near-extractor/app.py")).unwrap()
+    );
+    std::fs::write(dir.join("app.py"), app).unwrap();
+    let commands: Vec<String> = blocks
+        .iter()
+        .filter(|(info, _)| info == "sh")
+        .flat_map(|(_, body)| body.lines().map(str::to_string).collect::<Vec<_>>())
+        .filter(|l| !l.trim().is_empty())
+        .collect();
+    assert_eq!(commands.len(), 2, "{commands:?}");
+    let expected = &blocks.iter().find(|(info, _)| info == "text").unwrap().1;
+    let mut last = String::new();
+    for line in &commands {
+        let line = line.replace("ENACT", repo.to_str().unwrap());
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let program = match words[0] {
+            "componentize-py" => "componentize-py",
+            "enact" => common::bin(),
+            other => panic!("the page runs an unexpected program `{other}`"),
+        };
+        let out = Command::new(program)
+            .args(&words[1..])
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        last = ok(out);
+    }
+    assert_eq!(last.trim(), expected.trim());
+}
