@@ -498,9 +498,11 @@ fn a_hand_started_node_that_dies_is_named() {
     let o = wait_with_limit(coordinator, Duration::from_secs(60));
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    // Killed while searching, or (on a loaded machine) before it had loaded its plugins.
+    // Killed while searching or loading its plugins (its liveliness token goes with it), or
+    // on a loaded machine before it had even connected.
     assert!(
-        err.contains("node `planner` has not sent its")
+        err.contains("node `planner` stopped")
+            && err.contains("its zenoh liveliness token was withdrawn")
             || err.contains("nodes never became ready: `planner`"),
         "{err}"
     );
@@ -842,9 +844,54 @@ fn a_zenoh_run_over_tls_gives_the_same_trace_and_refuses_an_untrusted_node() {
 
 /// `enact run --external` prints the run id and the exact command a node started by hand
 /// needs, and then each step as soon as it is complete, while the run goes on (issue 21).
+type Lines = std::io::Lines<std::io::BufReader<std::process::ChildStdout>>;
+
+/// `enact run GRAPH --transport zenoh --external planner EXTRA...`: the coordinator, the lines
+/// of its standard output after the two it starts with, and the words of the `enact node`
+/// command it prints for the planner (checked to connect over loopback).
+fn run_awaiting_planner(
+    graph: &Path,
+    extra: &[&str],
+    stderr: Stdio,
+) -> (Child, Lines, Vec<String>) {
+    use std::io::BufRead;
+    let mut coordinator = enact()
+        .args(["run", graph.to_str().unwrap(), "--transport", "zenoh"])
+        .args(["--external", "planner"])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(stderr)
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(coordinator.stdout.take().unwrap()).lines();
+    let header = lines.next().unwrap().unwrap();
+    assert!(
+        header.starts_with("run ") && header.contains(" over zenoh: go(Robot,Target)"),
+        "{header}"
+    );
+    let waiting = lines.next().unwrap().unwrap();
+    let command = waiting
+        .split('`')
+        .nth(3)
+        .unwrap_or_else(|| panic!("no command in {waiting:?}"));
+    let words: Vec<String> = command.split_whitespace().map(str::to_string).collect();
+    assert_eq!(words[..2], ["enact", "node"], "{waiting}");
+    assert!(command.contains("--connect tcp/127.0.0.1:"), "{waiting}");
+    (coordinator, lines, words)
+}
+
+/// Starts the node a coordinator asked for (`words`: its `enact node ...` command).
+fn start_node(words: &[String]) -> Child {
+    enact()
+        .args(&words[1..])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
 #[test]
 fn a_run_prints_what_a_hand_started_node_needs_and_each_step_as_it_happens() {
-    use std::io::BufRead;
     let dir = tempfile::tempdir().unwrap();
     // Seconds a step, so the run is still going when its first step is printed.
     let graph = go_graph(
@@ -854,34 +901,9 @@ fn a_run_prints_what_a_hand_started_node_needs_and_each_step_as_it_happens() {
         "",
         "plugin = \"builtin:uct\"\nsettings = { iterations = \"20000\" }",
     );
-    let mut coordinator = enact()
-        .args(["run", graph.to_str().unwrap(), "--transport", "zenoh"])
-        .args(["--external", "planner"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut lines = std::io::BufReader::new(coordinator.stdout.take().unwrap()).lines();
+    let (mut coordinator, mut lines, words) = run_awaiting_planner(&graph, &[], Stdio::null());
     let mut next = || lines.next().unwrap().unwrap();
-    let header = next();
-    assert!(
-        header.starts_with("run ") && header.contains(" over zenoh: go(Robot,Target)"),
-        "{header}"
-    );
-    let waiting = next();
-    let command = waiting
-        .split('`')
-        .nth(3)
-        .unwrap_or_else(|| panic!("no command in {waiting:?}"));
-    let words: Vec<&str> = command.split_whitespace().collect();
-    assert_eq!(words[..2], ["enact", "node"], "{waiting}");
-    assert!(command.contains("--connect tcp/127.0.0.1:"), "{waiting}");
-    let mut node = enact()
-        .args(&words[1..])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut node = start_node(&words);
     let step = next();
     assert!(step.starts_with("step  1: "), "{step}");
     assert!(
@@ -898,7 +920,6 @@ fn a_run_prints_what_a_hand_started_node_needs_and_each_step_as_it_happens() {
 /// with it), not after the step timeout, which is ten minutes here.
 #[test]
 fn a_killed_hand_started_node_is_named_at_once_not_after_the_step_timeout() {
-    use std::io::BufRead;
     let dir = tempfile::tempdir().unwrap();
     let graph = go_graph(
         dir.path(),
@@ -907,29 +928,9 @@ fn a_killed_hand_started_node_is_named_at_once_not_after_the_step_timeout() {
         "",
         "plugin = \"builtin:uct\"\nsettings = { iterations = \"20000\" }",
     );
-    let mut coordinator = enact()
-        .args(["run", graph.to_str().unwrap(), "--transport", "zenoh"])
-        .args(["--external", "planner"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut lines = std::io::BufReader::new(coordinator.stdout.take().unwrap()).lines();
-    let mut next = || lines.next().unwrap().unwrap();
-    let _header = next();
-    let waiting = next();
-    let command = waiting
-        .split('`')
-        .nth(3)
-        .unwrap_or_else(|| panic!("no command in {waiting:?}"));
-    let words: Vec<&str> = command.split_whitespace().collect();
-    let mut node = enact()
-        .args(&words[1..])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let step = next();
+    let (coordinator, mut lines, words) = run_awaiting_planner(&graph, &[], Stdio::piped());
+    let mut node = start_node(&words);
+    let step = lines.next().unwrap().unwrap();
     assert!(step.starts_with("step  1: "), "{step}");
     // Killed mid-run, as a crash would: no goodbye on the bus.
     node.kill().unwrap();
@@ -959,18 +960,8 @@ fn a_python_zenoh_client_decodes_a_live_run_exactly_as_the_coordinator_records_i
     let dir = tempfile::tempdir().unwrap();
     let graph = go_graph(dir.path(), "followed.toml", "", "", "");
     let saved = dir.path().join("execution.json");
-    let mut coordinator = enact()
-        .args(["run", graph.to_str().unwrap(), "--transport", "zenoh"])
-        .args(["--external", "planner", "--save", saved.to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut lines = std::io::BufReader::new(coordinator.stdout.take().unwrap()).lines();
-    let _header = lines.next().unwrap().unwrap();
-    let waiting = lines.next().unwrap().unwrap();
-    let command = waiting.split('`').nth(3).unwrap().to_string();
-    let words: Vec<&str> = command.split_whitespace().collect();
+    let (mut coordinator, _lines, words) =
+        run_awaiting_planner(&graph, &["--save", saved.to_str().unwrap()], Stdio::null());
     let after = |flag: &str| {
         let i = words.iter().position(|w| *w == flag).unwrap();
         words[i + 1].to_string()
@@ -992,12 +983,7 @@ fn a_python_zenoh_client_decodes_a_live_run_exactly_as_the_coordinator_records_i
     assert!(hello.starts_with("following run "), "{hello}");
     // Let the subscription reach the router before the first message is sent.
     std::thread::sleep(std::time::Duration::from_millis(500));
-    let mut node = enact()
-        .args(&words[1..])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut node = start_node(&words);
     let status = coordinator.wait().unwrap();
     let _ = node.wait();
     assert!(status.success());

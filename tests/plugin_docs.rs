@@ -1,6 +1,9 @@
 //! Follows `docs/plugins.md` literally: writes the files it shows, runs the commands it gives,
 //! and compares the output with what it promises. So the page cannot drift from what works.
 
+mod common;
+
+use common::blocks;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -10,24 +13,6 @@ fn repo() -> PathBuf {
         .join("../..")
         .canonicalize()
         .unwrap()
-}
-
-/// Fenced blocks as (info string, body).
-fn blocks(markdown: &str) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    let mut current: Option<(String, String)> = None;
-    for line in markdown.lines() {
-        match (&mut current, line.strip_prefix("```")) {
-            (None, Some(info)) => current = Some((info.trim().to_string(), String::new())),
-            (Some(_), Some(_)) => out.extend(current.take()),
-            (Some((_, body)), None) => {
-                body.push_str(line);
-                body.push('\n');
-            }
-            (None, None) => {}
-        }
-    }
-    out
 }
 
 #[test]

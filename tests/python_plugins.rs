@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{ok, repo};
+use common::{blocks, ok, repo};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -71,9 +71,15 @@ fn python_plugins_are_checked_and_carry_out_a_verb_over_their_own_relation() {
     let d = dir.path();
     let (x, p) = (extractor.to_str().unwrap(), planner.to_str().unwrap());
 
-    let checked = ok(enact(&["plugins", "check", x, "--config", "threshold=0.7"], d));
+    let checked = ok(enact(
+        &["plugins", "check", x, "--config", "threshold=0.7"],
+        d,
+    ));
     assert!(checked.contains("a fluent-extractor plugin"), "{checked}");
-    assert!(checked.contains("Near(robot,block), Near(block,robot)"), "{checked}");
+    assert!(
+        checked.contains("Near(robot,block), Near(block,robot)"),
+        "{checked}"
+    );
     let refused = enact(&["plugins", "check", x, "--config", "threshold=zero"], d);
     assert!(!refused.status.success());
     assert!(
@@ -118,7 +124,13 @@ fn python_plugins_are_checked_and_carry_out_a_verb_over_their_own_relation() {
     let mut traces = Vec::new();
     for transport in ["inproc", "iceoryx2", "zenoh"] {
         let out = ok(enact(
-            &["run", "approach-graph.toml", "--transport", transport, "--json"],
+            &[
+                "run",
+                "approach-graph.toml",
+                "--transport",
+                transport,
+                "--json",
+            ],
             d,
         ));
         let execution: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -139,24 +151,6 @@ fn python_plugins_are_checked_and_carry_out_a_verb_over_their_own_relation() {
         traces.windows(2).all(|w| w[0] == w[1]),
         "the same actions on every transport: {traces:?}"
     );
-}
-
-/// Fenced blocks as (info string, body).
-fn blocks(markdown: &str) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    let mut current: Option<(String, String)> = None;
-    for line in markdown.lines() {
-        match (&mut current, line.strip_prefix("```")) {
-            (None, Some(info)) => current = Some((info.trim().to_string(), String::new())),
-            (Some(_), Some(_)) => out.extend(current.take()),
-            (Some((_, body)), None) => {
-                body.push_str(line);
-                body.push('\n');
-            }
-            (None, None) => {}
-        }
-    }
-    out
 }
 
 /// Follows `docs/plugins-python.md` literally: writes the file it shows (the repository's

@@ -71,7 +71,7 @@ pub trait Bus {
         let _ = name;
         Ok(None)
     }
-    /// Watches the nodes announced in this run: [`Departures::next`] names each one that goes.
+    /// Watches the nodes announced in this run: [`Departures::gone`] names each one that goes.
     /// `None` where the transport has no announcements.
     fn departures(&mut self) -> Result<Option<Departures>, BusError> {
         Ok(None)
@@ -91,7 +91,7 @@ pub struct Departures {
 
 impl Departures {
     /// A node that has gone since the last call, if any (never blocks).
-    pub fn next(&mut self) -> Option<String> {
+    pub fn gone(&mut self) -> Option<String> {
         self.rx.try_recv().ok()
     }
 }

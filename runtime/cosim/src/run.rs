@@ -139,7 +139,7 @@ impl Nodes {
         departures: &mut Option<enact_bus::Departures>,
     ) -> Option<(String, String)> {
         let departures = departures.as_mut()?;
-        while let Some(name) = departures.next() {
+        while let Some(name) = departures.gone() {
             if matches!(self.workers.get(&name), Some(Worker::External)) {
                 return Some((
                     name,
