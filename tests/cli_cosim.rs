@@ -844,6 +844,18 @@ fn a_zenoh_run_over_tls_gives_the_same_trace_and_refuses_an_untrusted_node() {
 
 /// `enact run --external` prints the run id and the exact command a node started by hand
 /// needs, and then each step as soon as it is complete, while the run goes on (issue 21).
+/// A go graph whose planner takes seconds a step, so a run is still going when its first step
+/// is printed, and whose step timeout (ten minutes) no test waits for.
+fn steady_graph(dir: &Path) -> PathBuf {
+    go_graph(
+        dir,
+        "steady.toml",
+        "step_timeout_s = 600",
+        "",
+        "plugin = \"builtin:uct\"\nsettings = { iterations = \"20000\" }",
+    )
+}
+
 type Lines = std::io::Lines<std::io::BufReader<std::process::ChildStdout>>;
 
 /// `enact run GRAPH --transport zenoh --external planner EXTRA...`: the coordinator, the lines
@@ -893,14 +905,7 @@ fn start_node(words: &[String]) -> Child {
 #[test]
 fn a_run_prints_what_a_hand_started_node_needs_and_each_step_as_it_happens() {
     let dir = tempfile::tempdir().unwrap();
-    // Seconds a step, so the run is still going when its first step is printed.
-    let graph = go_graph(
-        dir.path(),
-        "steady.toml",
-        "step_timeout_s = 600",
-        "",
-        "plugin = \"builtin:uct\"\nsettings = { iterations = \"20000\" }",
-    );
+    let graph = steady_graph(dir.path());
     let (mut coordinator, mut lines, words) = run_awaiting_planner(&graph, &[], Stdio::null());
     let mut next = || lines.next().unwrap().unwrap();
     let mut node = start_node(&words);
@@ -921,13 +926,7 @@ fn a_run_prints_what_a_hand_started_node_needs_and_each_step_as_it_happens() {
 #[test]
 fn a_killed_hand_started_node_is_named_at_once_not_after_the_step_timeout() {
     let dir = tempfile::tempdir().unwrap();
-    let graph = go_graph(
-        dir.path(),
-        "steady.toml",
-        "step_timeout_s = 600",
-        "",
-        "plugin = \"builtin:uct\"\nsettings = { iterations = \"20000\" }",
-    );
+    let graph = steady_graph(dir.path());
     let (coordinator, mut lines, words) = run_awaiting_planner(&graph, &[], Stdio::piped());
     let mut node = start_node(&words);
     let step = lines.next().unwrap().unwrap();
