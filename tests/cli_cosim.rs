@@ -1027,3 +1027,116 @@ fn a_python_zenoh_client_decodes_a_live_run_exactly_as_the_coordinator_records_i
         }
     }
 }
+
+/// A lexicon entry without its wall-clock fields (the only ones that may differ between runs).
+fn lexicon_entry(dir: &Path, verb: &str) -> serde_json::Value {
+    let path = dir.join(format!("{verb}.verb.json"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for e in v["episodes"].as_array_mut().unwrap() {
+        e["planning_ms"] = 0.into();
+    }
+    v
+}
+
+#[test]
+fn a_teaching_graph_gives_the_lexicon_of_enact_teach_on_every_transport() {
+    let dir = tempfile::tempdir().unwrap();
+    let lexicon = |name: &str| dir.path().join(name).display().to_string();
+    let graph = "worlds/graphs/teach-go-2d.toml";
+    let episodes = "6";
+    let out = run(&[
+        "teach",
+        "go",
+        "--world",
+        "2d",
+        "--seed",
+        "0",
+        "--episodes",
+        episodes,
+        "--lexicon",
+        &lexicon("teach"),
+    ]);
+    common::ok(out);
+    let taught = lexicon_entry(&dir.path().join("teach"), "go");
+    let labels: Vec<&str> = taught["episodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["label"].as_str().unwrap())
+        .collect();
+    // A run that taught nothing would compare equal too: this one learned and demonstrated.
+    assert_eq!(labels.len(), 6);
+    assert!(
+        labels.contains(&"success") && labels.contains(&"incomplete"),
+        "{labels:?}"
+    );
+    for transport in ["inproc", "iceoryx2", "zenoh"] {
+        let out = run(&[
+            "run",
+            graph,
+            "--transport",
+            transport,
+            "--episodes",
+            episodes,
+            "--lexicon",
+            &lexicon(transport),
+        ]);
+        let text = common::ok(out);
+        assert!(
+            text.contains("episode   6") && text.contains("taught `go` for 6 episodes"),
+            "{transport}: {text}"
+        );
+        assert_eq!(
+            lexicon_entry(&dir.path().join(transport), "go"),
+            taught,
+            "{transport}: the teaching graph's lexicon against `enact teach`'s"
+        );
+    }
+    // Either one resumes what the other began: three episodes by `enact teach`, three more by
+    // the graph, give the same lexicon as six by either.
+    let half = lexicon("half");
+    common::ok(run(&[
+        "teach",
+        "go",
+        "--world",
+        "2d",
+        "--seed",
+        "0",
+        "--episodes",
+        "3",
+        "--lexicon",
+        &half,
+    ]));
+    let text = common::ok(run(&[
+        "run",
+        graph,
+        "--episodes",
+        episodes,
+        "--lexicon",
+        &half,
+    ]));
+    assert!(text.contains("episodes 4 to 6"), "{text}");
+    assert_eq!(lexicon_entry(&dir.path().join("half"), "go"), taught);
+    // A verb taught with another protocol is not silently resumed with this one.
+    let always = lexicon("always");
+    common::ok(run(&[
+        "teach",
+        "go",
+        "--world",
+        "2d",
+        "--episodes",
+        "1",
+        "--demonstrate",
+        "always",
+        "--lexicon",
+        &always,
+    ]));
+    let out = run(&["run", graph, "--episodes", "2", "--lexicon", &always]);
+    assert!(!out.status.success());
+    assert!(
+        common::stderr(&out).contains("taught with demonstrations always, not after-failure"),
+        "{}",
+        common::stderr(&out)
+    );
+}

@@ -18,6 +18,9 @@ use serde::{Deserialize, Serialize};
 pub struct Envelope {
     /// The step: 0 is the start state; an action at step `k` leads to state `k + 1`.
     pub step: u32,
+    /// The teaching episode it belongs to (1-based; 0, left out, in a run of one execution).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub episode: u32,
     /// What the node produced.
     pub body: Body,
 }
@@ -95,6 +98,51 @@ pub enum Body {
         /// The label.
         label: Label,
     },
+    /// A teaching graph's teacher, after its label: what the learner learns from.
+    Lesson {
+        /// The agent's execution, one relational state (proposition names over the verb's
+        /// roles, sorted) per step from the start state on.
+        execution: Vec<Vec<String>>,
+        /// Its label.
+        label: Label,
+        /// The teacher's demonstration in the same scenario, when it gave one.
+        demonstration: Option<Demonstration>,
+    },
+    /// A teaching graph's learner, after a lesson: the verb model it learned.
+    Model {
+        /// The model, in the verb-model JSON format (`enact verb show` reads it).
+        model: String,
+        /// Its machine's number of states.
+        states: u32,
+    },
+}
+
+/// A demonstration, as a lesson carries it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Demonstration {
+    /// One relational state per step, as [`Body::Lesson`]'s `execution`.
+    pub states: Vec<Vec<String>>,
+    /// The ground truth's label of it: a demonstration that is not a success teaches nothing.
+    pub label: Label,
+}
+
+/// One teaching episode, as the coordinator of a teaching graph hands it to every node.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeSpec {
+    /// 1-based.
+    pub episode: u32,
+    /// The scenario's name (`go/06`).
+    pub name: String,
+    /// The scenario file's text.
+    pub scenario: String,
+    /// The execution's seed (world noise, planner draws).
+    pub seed: u64,
+    /// The verb model the agent executes, as learned so far (verb-model JSON).
+    pub verb: String,
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 /// Control messages, on the run's control topic.
@@ -116,6 +164,21 @@ pub enum Control {
     },
     /// The run is over (or aborted): nodes exit.
     Stop,
+    /// A teaching graph: the next episode. Nodes build their part for it and answer
+    /// `Prepared`; the coordinator repeats it until all have.
+    Episode(EpisodeSpec),
+    /// A node is built for an episode and waits for `Start`.
+    Prepared {
+        /// The node.
+        node: String,
+        /// The episode.
+        episode: u32,
+    },
+    /// Every node is prepared: the episode's step 0 may begin.
+    Start {
+        /// The episode.
+        episode: u32,
+    },
 }
 
 /// Encodes a message.

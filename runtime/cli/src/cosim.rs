@@ -43,6 +43,14 @@ pub struct RunArgs {
     /// Save the execution as JSON.
     #[arg(long, value_name = "FILE")]
     pub save: Option<PathBuf>,
+    /// A teaching graph: the lexicon folder the verb is taught into (as `enact teach
+    /// --lexicon`).
+    #[arg(long, default_value = "lexicon")]
+    pub lexicon: PathBuf,
+    /// A teaching graph: how many episodes the verb should have had in all (default: the
+    /// graph's, else one per scenario); a run that stopped resumes where it stopped.
+    #[arg(long)]
+    pub episodes: Option<u32>,
     #[command(flatten)]
     pub rerun: RerunArgs,
 }
@@ -76,6 +84,16 @@ pub fn run(args: &RunArgs) -> Result<()> {
         graph.run.seed,
         graph.nodes.len(),
     );
+    let awaited = move |run_id: &str, endpoint: Option<&str>, external: &[String]| {
+        for name in external {
+            let connect = endpoint.map_or(String::new(), |e| format!(" --connect {e}"));
+            println!(
+                "waiting for node `{name}`: start it with `enact node {} --name {name} --run {run_id} \
+                 --transport {transport}{connect}`",
+                graph_path.display()
+            );
+        }
+    };
     let progress = move |event: RunEvent<'_>| match event {
         RunEvent::Started {
             run_id,
@@ -87,40 +105,55 @@ pub fn run(args: &RunArgs) -> Result<()> {
             println!(
                 "run {run_id} over {transport}: {verb} with {binding} (seed {seed}), {nodes} nodes"
             );
-            for name in external {
-                let connect = endpoint.map_or(String::new(), |e| format!(" --connect {e}"));
-                println!(
-                    "waiting for node `{name}`: start it with `enact node {} --name {name} --run {run_id} \
-                     --transport {transport}{connect}`",
-                    graph_path.display()
-                );
-            }
+            awaited(run_id, endpoint, external);
         }
         RunEvent::Step(s) => println!(
             "{} planning {:>8.1} ms",
             crate::execute::step_summary(s),
             s.planning_ms
         ),
+        RunEvent::Teaching {
+            run_id,
+            endpoint,
+            external,
+            verb,
+            from,
+            until,
+        } => {
+            println!(
+                "teaching run {run_id} over {transport}: {verb}, episodes {} to {until} (seed {seed}), {nodes} nodes",
+                from + 1
+            );
+            awaited(run_id, endpoint, external);
+        }
+        RunEvent::Episode(e) => println!("{}", crate::teach::episode_line(e)),
     };
-    let result = enact_cosim::run(
-        &graph,
-        &RunOptions {
-            transport: args.transport,
-            program,
-            run_id: args.run_id.clone(),
-            zenoh_listen: args.listen.clone(),
-            users: args.users.clone(),
-            external: args.external.clone(),
-            rerun: args.rerun.sink()?,
-            tls: args.tls.router()?,
-            progress: if args.json {
-                None
-            } else {
-                Some(enact_cosim::Progress(std::sync::Arc::new(progress)))
-            },
+    let options = RunOptions {
+        transport: args.transport,
+        program,
+        run_id: args.run_id.clone(),
+        zenoh_listen: args.listen.clone(),
+        users: args.users.clone(),
+        external: args.external.clone(),
+        rerun: args.rerun.sink()?,
+        tls: args.tls.router()?,
+        progress: if args.json {
+            None
+        } else {
+            Some(enact_cosim::Progress(std::sync::Arc::new(progress)))
         },
-    )
-    .with_context(|| format!("running {} over {}", args.graph.display(), args.transport))?;
+    };
+    if graph.teach.is_some() {
+        return teach_graph(args, &graph, &options);
+    }
+    if args.episodes.is_some() {
+        return Err(anyhow!(
+            "{}: `--episodes` is for a teaching graph (one with a `[teach]` section)",
+            args.graph.display()
+        ));
+    }
+    let result = enact_cosim::run(&graph, &options)
+        .with_context(|| format!("running {} over {}", args.graph.display(), args.transport))?;
     let execution = &result.execution;
     if let Some(path) = &args.save {
         files::write_atomic(path, &(serde_json::to_string_pretty(execution)? + "\n"))?;
@@ -133,6 +166,41 @@ pub fn run(args: &RunArgs) -> Result<()> {
         Some(label) => println!("{} (teacher: {label})", execution.outcome),
         None => println!("{}", execution.outcome),
     }
+    Ok(())
+}
+
+/// `enact run` of a teaching graph: the verb taught episode after episode, into the lexicon.
+fn teach_graph(args: &RunArgs, graph: &Graph, options: &RunOptions) -> Result<()> {
+    if args.save.is_some() || args.json {
+        return Err(anyhow!(
+            "{}: a teaching graph saves its episodes in the lexicon (`--lexicon`); `--save` and \
+             `--json` are for a run of one execution",
+            args.graph.display()
+        ));
+    }
+    let lexicon = enact_teach::Lexicon::open(&args.lexicon)?;
+    let result = enact_cosim::teaching::teach(graph, options, &lexicon, args.episodes)
+        .with_context(|| {
+            format!(
+                "teaching with {} over {}",
+                args.graph.display(),
+                args.transport
+            )
+        })?;
+    let successes = result
+        .entry
+        .episodes
+        .iter()
+        .rev()
+        .take(result.taught as usize)
+        .filter(|e| e.label == enact_vfsm::Label::Success)
+        .count();
+    let verb = result.entry.name()?;
+    println!(
+        "taught `{verb}` for {} episodes ({successes} successful this run); the lexicon is in {}",
+        result.taught,
+        lexicon.dir().display()
+    );
     Ok(())
 }
 

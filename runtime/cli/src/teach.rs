@@ -46,6 +46,11 @@ pub struct TeachArgs {
     /// the lexicon keeps its own.
     #[arg(long, value_name = "LEARNER", value_parser = enact_vfsm::Learner::parse)]
     pub learner: Option<enact_vfsm::Learner>,
+    /// When the teacher demonstrates: `after-failure` (Algorithm 2, the default for a new
+    /// verb) or `always` (after every episode, as the authors' experiments did). A resumed
+    /// run keeps its own.
+    #[arg(long, value_name = "WHEN", value_parser = enact_teach::Demonstrations::parse)]
+    pub demonstrate: Option<enact_teach::Demonstrations>,
     #[command(flatten)]
     pub rerun: RerunArgs,
 }
@@ -108,7 +113,8 @@ impl TeachingRecording {
     }
 }
 
-fn episode_line(e: &Episode) -> String {
+/// One episode's line, as `enact teach` and a teaching graph's `enact run` print it.
+pub(crate) fn episode_line(e: &Episode) -> String {
     format!(
         "episode {:>3}  {:<14} {:<10} planning {:>8.1} ms  {:>2} steps  machine {:>3} states{}",
         e.episode,
@@ -138,6 +144,9 @@ pub fn teach(args: &TeachArgs) -> Result<()> {
         args.seed,
         args.learner,
     )?;
+    if let Some(when) = args.demonstrate {
+        session = session.demonstrating(when)?;
+    }
     let mut recording = TeachingRecording::open(&args.rerun.sink()?, world)?;
     let keep_model = recording.is_some();
     if args.interactive {

@@ -21,7 +21,14 @@ pub struct RunContext {
 impl RunContext {
     /// Reads the graph's scenario and verb.
     pub fn load(graph: &Graph) -> Result<RunContext, CosimError> {
-        let path = &graph.run.scenario;
+        let path = graph
+            .run
+            .scenario
+            .as_ref()
+            .ok_or_else(|| CosimError::Graph {
+                path: graph.path.clone(),
+                message: "a teaching graph's nodes take their scenario from each episode".into(),
+            })?;
         let scenario_text =
             enact_host::files::read_text_bounded(path, 1 << 20).map_err(|e| CosimError::Graph {
                 path: graph.path.clone(),
@@ -46,6 +53,32 @@ impl RunContext {
             }
             None => enact_exec::ground_truth::load(scenario.world, &scenario.command.verb)?,
         };
+        Self::assemble(graph, scenario_text, scenario, verb)
+    }
+
+    /// A teaching episode's scenario and the verb as learned so far.
+    pub fn episode(
+        graph: &Graph,
+        episode: &crate::message::EpisodeSpec,
+    ) -> Result<RunContext, CosimError> {
+        let scenario = Scenario::parse(&episode.scenario).map_err(|e| {
+            CosimError::Protocol(format!(
+                "episode {}: scenario {}: {e}",
+                episode.episode, episode.name
+            ))
+        })?;
+        let verb = VerbModel::from_json(&episode.verb).map_err(|e| {
+            CosimError::Protocol(format!("episode {}: the verb model: {e}", episode.episode))
+        })?;
+        Self::assemble(graph, episode.scenario.clone(), scenario, verb)
+    }
+
+    fn assemble(
+        graph: &Graph,
+        scenario_text: String,
+        scenario: Scenario,
+        verb: VerbModel,
+    ) -> Result<RunContext, CosimError> {
         let binding = Binding::parse(
             &scenario.command.binding_pairs().join(","),
             verb.signature(),

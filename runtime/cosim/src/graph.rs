@@ -40,6 +40,8 @@ pub enum NodeKind {
     Teacher,
     /// A Rerun sink.
     Viewer,
+    /// A teaching graph's learner: relearns the verb from each episode's lesson.
+    Learner,
 }
 
 /// The kinds of message a topic carries.
@@ -58,6 +60,10 @@ pub enum Port {
     Plan,
     /// The teacher's label.
     Label,
+    /// A teaching graph's lesson: the labelled execution and the teacher's demonstration.
+    Lesson,
+    /// A teaching graph's learned verb model.
+    Model,
 }
 
 impl Port {
@@ -70,18 +76,27 @@ impl Port {
             Port::Action => "action",
             Port::Plan => "plan",
             Port::Label => "label",
+            Port::Lesson => "lesson",
+            Port::Model => "model",
         }
     }
 
-    /// Every port, in the order of a step.
-    pub const ALL: [Port; 6] = [
+    /// Every port, in the order of a step (a teaching episode's lesson and model last).
+    pub const ALL: [Port; 8] = [
         Port::State,
         Port::Fluents,
         Port::Stage,
         Port::Action,
         Port::Plan,
         Port::Label,
+        Port::Lesson,
+        Port::Model,
     ];
+
+    /// Whether the port carries a teaching episode's messages (not one step's).
+    pub fn is_teaching(self) -> bool {
+        matches!(self, Port::Lesson | Port::Model)
+    }
 }
 
 impl NodeKind {
@@ -100,6 +115,7 @@ impl NodeKind {
                 Port::Action,
                 Port::Plan,
             ],
+            NodeKind::Learner => &[Port::Lesson],
         }
     }
 
@@ -110,8 +126,9 @@ impl NodeKind {
             NodeKind::Extractor => &[Port::Fluents],
             NodeKind::Tracker => &[Port::Stage],
             NodeKind::Planner => &[Port::Action, Port::Plan],
-            NodeKind::Teacher => &[Port::Label],
+            NodeKind::Teacher => &[Port::Label, Port::Lesson],
             NodeKind::Viewer => &[],
+            NodeKind::Learner => &[Port::Model],
         }
     }
 }
@@ -120,12 +137,14 @@ impl NodeKind {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunSettings {
-    /// The scenario file (relative to the graph file).
-    pub scenario: PathBuf,
+    /// The scenario file (relative to the graph file); a teaching graph's scenarios are its
+    /// `[teach]` section's instead.
+    #[serde(default)]
+    pub scenario: Option<PathBuf>,
     /// A verb model file (relative to the graph file); the verb's ground truth when absent.
     #[serde(default)]
     pub verb: Option<PathBuf>,
-    /// The run's seed.
+    /// The run's seed (a teaching graph's: the teaching run's, as `enact teach --seed`).
     #[serde(default)]
     pub seed: u64,
     /// Most steps (the paper: 30).
@@ -183,10 +202,49 @@ pub struct NodeSpec {
     pub outputs: BTreeMap<String, String>,
 }
 
+/// A teaching graph's `[teach]` section: the verb taught, episode after episode, as
+/// `enact teach` teaches it.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TeachText {
+    verb: String,
+    world: String,
+    #[serde(default)]
+    episodes: Option<u32>,
+    #[serde(default)]
+    scenarios: Option<PathBuf>,
+    #[serde(default)]
+    learner: Option<String>,
+    #[serde(default)]
+    demonstrate: Option<String>,
+}
+
+/// What a teaching graph teaches (its `[teach]` section, checked).
+#[derive(Clone, Debug)]
+pub struct Teaching {
+    /// The verb (its ground truth teaches).
+    pub verb: String,
+    /// The world.
+    pub world: enact_worlds::WorldKind,
+    /// Episodes in all (`None`: one per scenario).
+    pub episodes: Option<u32>,
+    /// A folder of scenarios (resolved against the graph file); `None`: the verb's built-in set.
+    pub scenarios: Option<PathBuf>,
+    /// The learner of a new verb.
+    pub learner: enact_vfsm::Learner,
+    /// When the teacher demonstrates.
+    pub demonstrations: enact_teach::Demonstrations,
+}
+
+/// The most episodes a teaching graph may ask for.
+pub const MAX_EPISODES: u32 = 10_000;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct GraphFile {
     run: RunSettings,
+    #[serde(default)]
+    teach: Option<TeachText>,
     nodes: BTreeMap<String, NodeSpec>,
 }
 
@@ -197,6 +255,8 @@ pub struct Graph {
     pub path: PathBuf,
     /// The run settings, paths resolved.
     pub run: RunSettings,
+    /// A teaching graph's verb and episodes (`None`: the graph runs one execution).
+    pub teach: Option<Teaching>,
     /// The nodes by name.
     pub nodes: BTreeMap<String, NodeSpec>,
 }
@@ -246,8 +306,67 @@ impl Graph {
         let file: GraphFile = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
         let base = path.parent().unwrap_or(Path::new("."));
         let mut run = file.run;
-        run.scenario = base.join(&run.scenario);
+        run.scenario = run.scenario.map(|p| base.join(p));
         run.verb = run.verb.map(|v| base.join(v));
+        let teach = match file.teach {
+            None => {
+                if run.scenario.is_none() {
+                    return Err(bad(
+                        "`run.scenario` is missing: name the scenario file the run executes \
+                         in (or add a `[teach]` section to teach a verb over many)"
+                            .into(),
+                    ));
+                }
+                None
+            }
+            Some(t) => {
+                let key = |field: &'static str| [Key::Name("teach"), Key::Name(field)];
+                if run.scenario.is_some() || run.verb.is_some() {
+                    let field = if run.scenario.is_some() {
+                        "scenario"
+                    } else {
+                        "verb"
+                    };
+                    return Err(bad_at(
+                        &[Key::Name("run"), Key::Name(field)],
+                        format!(
+                            "`run.{field}`: a teaching graph takes its scenarios and its verb \
+                             from `[teach]` (the verb as learned so far)"
+                        ),
+                    ));
+                }
+                let world = enact_teach::lexicon::parse_world(&t.world)
+                    .map_err(|e| bad_at(&key("world"), format!("`teach.world`: {e}")))?;
+                enact_exec::ground_truth::load(world, &t.verb).map_err(|e| {
+                    bad_at(&key("verb"), format!("`teach.verb` = {:?}: {e}", t.verb))
+                })?;
+                if let Some(n) = t.episodes.filter(|&n| n == 0 || n > MAX_EPISODES) {
+                    return Err(bad_at(
+                        &key("episodes"),
+                        format!("`teach.episodes` = {n}: give 1 to {MAX_EPISODES}"),
+                    ));
+                }
+                let learner = match &t.learner {
+                    Some(l) => enact_vfsm::Learner::parse(l)
+                        .map_err(|e| bad_at(&key("learner"), format!("`teach.learner`: {e}")))?,
+                    None => enact_vfsm::Learner::default(),
+                };
+                let demonstrations = match &t.demonstrate {
+                    Some(d) => enact_teach::Demonstrations::parse(d).map_err(|e| {
+                        bad_at(&key("demonstrate"), format!("`teach.demonstrate`: {e}"))
+                    })?,
+                    None => enact_teach::Demonstrations::default(),
+                };
+                Some(Teaching {
+                    verb: t.verb,
+                    world,
+                    episodes: t.episodes,
+                    scenarios: t.scenarios.map(|p| base.join(p)),
+                    learner,
+                    demonstrations,
+                })
+            }
+        };
         if run.horizon == 0 || run.horizon > MAX_HORIZON {
             return Err(bad_at(
                 &[Key::Name("run"), Key::Name("horizon")],
@@ -351,9 +470,11 @@ impl Graph {
         let graph = Graph {
             path: path.to_path_buf(),
             run,
+            teach,
             nodes,
         };
         graph.check_topics().map_err(bad)?;
+        graph.check_teaching().map_err(bad)?;
         Ok(graph)
     }
 
@@ -402,6 +523,27 @@ impl Graph {
             }
         }
         Ok(())
+    }
+
+    /// A teaching graph has a teacher and a learner and no viewer (yet); any other graph has
+    /// no learner.
+    fn check_teaching(&self) -> Result<(), String> {
+        let has = |kind| self.node_of(kind).is_some();
+        match &self.teach {
+            None if has(NodeKind::Learner) => Err(
+                "a learner node is for a teaching graph: add a `[teach]` section naming the verb, \
+                 or remove the learner"
+                    .into(),
+            ),
+            Some(_) if !has(NodeKind::Teacher) || !has(NodeKind::Learner) => {
+                Err("a teaching graph (`[teach]`) needs a teacher node and a learner node".into())
+            }
+            Some(_) if has(NodeKind::Viewer) => Err(
+                "a teaching graph cannot have a viewer node yet: a viewer shows one execution"
+                    .into(),
+            ),
+            _ => Ok(()),
+        }
     }
 
     /// The topic a node reads a port from.
@@ -476,7 +618,7 @@ kind = "planner"
     #[test]
     fn defaults_connect_the_four_required_nodes() {
         let g = parse(BASE).unwrap();
-        assert_eq!(g.run.scenario, Path::new("dir/s.toml"));
+        assert_eq!(g.run.scenario.as_deref(), Some(Path::new("dir/s.toml")));
         assert_eq!(g.run.horizon, 30);
         assert_eq!(g.input_topic("pl", Port::Stage), "stage");
         assert_eq!(g.published_topic(Port::Fluents).as_deref(), Some("fluents"));
@@ -568,5 +710,73 @@ kind = "planner"
             let err = parse(&text).unwrap_err();
             assert!(err.contains("from 1 to 10000"), "{err}");
         }
+    }
+
+    const TEACHING: &str = r#"
+[run]
+seed = 4
+[teach]
+verb = "go"
+world = "2d"
+episodes = 3
+learner = "signature:0.5"
+demonstrate = "always"
+[nodes.env]
+kind = "environment"
+[nodes.ex]
+kind = "extractor"
+[nodes.tr]
+kind = "tracker"
+[nodes.pl]
+kind = "planner"
+[nodes.te]
+kind = "teacher"
+[nodes.le]
+kind = "learner"
+"#;
+
+    #[test]
+    fn a_teaching_graph_names_its_verb_and_has_a_teacher_and_a_learner() {
+        let g = parse(TEACHING).unwrap();
+        let t = g.teach.as_ref().unwrap();
+        assert_eq!((t.verb.as_str(), t.episodes), ("go", Some(3)));
+        assert_eq!(t.demonstrations, enact_teach::Demonstrations::Always);
+        assert_eq!(g.published_topic(Port::Lesson).as_deref(), Some("lesson"));
+        assert_eq!(g.input_topic("le", Port::Lesson), "lesson");
+        let no_learner = TEACHING.replace("[nodes.le]\nkind = \"learner\"\n", "");
+        assert!(parse(&no_learner)
+            .unwrap_err()
+            .contains("needs a teacher node and a learner node"));
+        let learner_alone =
+            format!("{BASE}[nodes.te]\nkind = \"teacher\"\n[nodes.le]\nkind = \"learner\"\n");
+        assert!(parse(&learner_alone)
+            .unwrap_err()
+            .contains("a learner node is for a teaching graph"));
+        let scenario = TEACHING.replace("seed = 4", "seed = 4\nscenario = \"s.toml\"");
+        assert!(parse(&scenario)
+            .unwrap_err()
+            .contains("a teaching graph takes its scenarios"));
+        for (from, to, needle) in [
+            ("verb = \"go\"", "verb = \"fly\"", "`teach.verb` = \"fly\""),
+            ("episodes = 3", "episodes = 0", "`teach.episodes` = 0"),
+            (
+                "learner = \"signature:0.5\"",
+                "learner = \"magic\"",
+                "`teach.learner`",
+            ),
+            (
+                "demonstrate = \"always\"",
+                "demonstrate = \"never\"",
+                "after-failure",
+            ),
+            ("world = \"2d\"", "world = \"4d\"", "`teach.world`"),
+        ] {
+            let err = parse(&TEACHING.replace(from, to)).unwrap_err();
+            assert!(err.contains(needle) && err.contains("dir/g.toml"), "{err}");
+        }
+        let no_scenario = BASE.replace("scenario = \"s.toml\"", "");
+        assert!(parse(&no_scenario)
+            .unwrap_err()
+            .contains("`run.scenario` is missing"));
     }
 }

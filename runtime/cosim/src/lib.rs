@@ -6,7 +6,8 @@
 //! with all of its inputs for `k`. The same graph runs on any [`transport`] (threads of one
 //! process, iceoryx2 shared memory between processes, zenoh between hosts) and gives the same
 //! trace ([`trace`]). The transports and messages are `enact-bus`'s, re-exported here. The
-//! coordinator of a run is in [`run`]; distributed learning experiments are in [`distributed`].
+//! coordinator of a run is in [`run`]; a teaching graph's, which teaches a verb episode after
+//! episode, in [`teaching`]; distributed learning experiments are in [`distributed`].
 
 pub mod context;
 pub mod credentials;
@@ -14,6 +15,7 @@ pub mod distributed;
 pub mod graph;
 pub mod nodes;
 pub mod run;
+pub mod teaching;
 pub mod trace;
 pub mod wire;
 

@@ -4,7 +4,7 @@
 
 use crate::context::RunContext;
 use crate::graph::{Graph, NodeKind, Port};
-use crate::message::{Control, Envelope};
+use crate::message::{Body, Control, Envelope, EpisodeSpec};
 use crate::nodes::{run_node, ControlOutlet, CONTROL};
 use crate::trace::{LiveView, TraceBuilder};
 use crate::transport::{Bus, Iceoryx2Bus, InprocBus, TransportKind, ZenohBus, ZenohSettings};
@@ -73,6 +73,23 @@ pub enum RunEvent<'a> {
     },
     /// A step, complete.
     Step(&'a enact_exec::StepRecord),
+    /// A teaching run's nodes are started (or awaited, if external).
+    Teaching {
+        /// The run's id (`enact node --run`).
+        run_id: &'a str,
+        /// zenoh: the endpoint nodes connect to (`enact node --connect`).
+        endpoint: Option<&'a str>,
+        /// The nodes to be started by hand.
+        external: &'a [String],
+        /// The verb taught.
+        verb: String,
+        /// Episodes it had before this run.
+        from: u32,
+        /// Episodes it will have after it.
+        until: u32,
+    },
+    /// A teaching episode, learned and saved.
+    Episode(&'a enact_teach::Episode),
 }
 
 /// What a run gives.
@@ -208,265 +225,478 @@ fn describe_exit(status: std::process::ExitStatus) -> String {
 
 /// Runs a graph once.
 pub fn run(graph: &Graph, options: &RunOptions) -> Result<RunResult, CosimError> {
-    let context = RunContext::load(graph)?;
-    let run_id = options
-        .run_id
-        .clone()
-        .unwrap_or_else(crate::transport::fresh_run_id);
-    // Held until the run ends: another run under this id on this host is refused.
-    let _run_lock = match options.transport {
-        TransportKind::Inproc => None,
-        _ => Some(crate::transport::RunLock::acquire(&run_id)?),
-    };
-    let credentials = match (&options.users, options.transport) {
-        (Some(users), TransportKind::Zenoh) => {
-            Some(crate::credentials::Credentials::with_local(users)?)
-        }
-        (Some(_), _) => {
-            return Err(CosimError::Graph {
-                path: graph.path.clone(),
-                message: "--users is for zenoh runs: inproc and iceoryx2 never leave this host"
-                    .into(),
-            })
-        }
-        (None, _) => None,
-    };
-    if options.tls.is_some() && options.transport != TransportKind::Zenoh {
+    if graph.teach.is_some() {
         return Err(CosimError::Graph {
             path: graph.path.clone(),
-            message: "--tls-* is for zenoh runs: inproc and iceoryx2 never leave this host".into(),
+            message: "this is a teaching graph (`[teach]`): it runs with `enact run` as a \
+                      teaching run (enact_cosim::teaching::teach)"
+                .into(),
         });
     }
-    let mut inproc = None;
-    let mut zenoh_endpoint = None;
-    let mut bus: Box<dyn Bus> = match options.transport {
-        TransportKind::Inproc => {
-            let b = InprocBus::new(&run_id);
-            inproc = Some(b.clone());
-            Box::new(b)
-        }
-        TransportKind::Iceoryx2 => {
-            Box::new(Iceoryx2Bus::open(&run_id, &format!("{run_id}-run"), true)?)
-        }
-        TransportKind::Zenoh => {
-            let endpoint = match &options.zenoh_listen {
-                Some(e) => e.clone(),
-                None => {
-                    let scheme = if options.tls.is_some() { "tls" } else { "tcp" };
-                    format!("{scheme}/127.0.0.1:{}", free_loopback_port()?)
-                }
-            };
-            let session = ZenohSettings {
-                router: true,
-                listen: vec![endpoint.clone()],
-                dictionary: credentials.as_ref().map(|c| c.dictionary().to_path_buf()),
-                tls: options.tls.clone(),
-                ..ZenohSettings::default()
-            }
-            .open()?;
-            zenoh_endpoint = Some(endpoint);
-            Box::new(ZenohBus::new(&run_id, session))
-        }
-    };
-
-    // Subscribe before anything can be sent.
-    let ports: Vec<(Port, String)> = Port::ALL
-        .iter()
-        .filter_map(|&p| graph.published_topic(p).map(|t| (p, t)))
-        .collect();
-    let mut topics = vec![CONTROL.to_string()];
-    topics.extend(ports.iter().map(|(_, t)| t.clone()));
-    let mut mailbox = bus.mailbox(&topics)?;
-    let mut departures = bus.departures()?;
-    let mut control = ControlOutlet::open(bus.as_mut())?;
-
-    let mut nodes = Nodes {
-        workers: BTreeMap::new(),
-    };
-    for name in graph.nodes.keys() {
-        let worker = if options.external.contains(name) {
-            Worker::External
-        } else if let Some(b) = &inproc {
-            let (graph, name, mut b) = (graph.clone(), name.clone(), b.clone());
-            Worker::Thread(std::thread::spawn(move || run_node(&graph, &name, &mut b)))
-        } else {
-            let mut command = Command::new(&options.program);
-            command
-                .arg("node")
-                .arg(&graph.path)
-                .args(["--name", name, "--run", &run_id])
-                .args(["--transport", &options.transport.to_string()])
-                // The node exits when this pipe closes: a coordinator that dies takes its
-                // nodes with it.
-                .arg("--watch-stdin")
-                .stdin(Stdio::piped())
-                .stdout(Stdio::null());
-            if let Some(e) = &zenoh_endpoint {
-                command.args(["--connect", e]);
-            }
-            if let Some(tls) = &options.tls {
-                command.arg("--tls-ca").arg(&tls.ca);
-            }
-            if let Some(c) = &credentials {
-                c.hand_to(&mut command);
-            }
-            let child = command.spawn().map_err(|e| CosimError::Io {
-                what: format!("cannot start node `{name}` ({})", options.program.display()),
-                source: e,
-            })?;
-            Worker::Process(child)
-        };
-        nodes.workers.insert(name.clone(), worker);
-    }
-    if let Some(e) = &zenoh_endpoint {
-        tracing::info!(endpoint = %e, run = %run_id, "coordinator listening");
-    }
+    let context = RunContext::load(graph)?;
+    let mut coordinator = Coordinator::start(graph, options)?;
     if let Some(Progress(progress)) = &options.progress {
         progress(RunEvent::Started {
-            run_id: &run_id,
-            endpoint: zenoh_endpoint.as_deref(),
+            run_id: &coordinator.run_id,
+            endpoint: coordinator.endpoint.as_deref(),
             external: &options.external,
             verb: context.verb.signature().to_string(),
             binding: context.binding.display(context.verb.signature()),
         });
     }
-
-    // Everyone ready, then go.
-    let mut ready = BTreeSet::new();
-    let started = Instant::now();
-    let startup = Duration::from_secs_f64(graph.run.startup_timeout_s);
-    let mut early: Vec<(usize, Vec<u8>)> = Vec::new();
-    while ready.len() < graph.nodes.len() {
-        match mailbox.recv(Duration::from_millis(100))? {
-            Some((0, bytes)) => match crate::wire::accept::<Control>(&bytes, CONTROL) {
-                Some(Control::Ready { node }) if graph.nodes.contains_key(&node) => {
-                    ready.insert(node);
-                }
-                Some(Control::Failed { node, error }) if graph.nodes.contains_key(&node) => {
-                    let _ = control.send(&Control::Stop);
-                    return Err(CosimError::NodeFailed { node, error });
-                }
-                _ => {}
-            },
-            Some(other) => early.push(other),
-            None => {}
-        }
-        if let Some((node, how)) = nodes.dead().or_else(|| nodes.departed(&mut departures)) {
-            let _ = control.send(&Control::Stop);
-            return Err(CosimError::NodeDied {
-                node,
-                how,
-                step: None,
-            });
-        }
-        if started.elapsed() > startup {
-            let missing: Vec<&String> =
-                graph.nodes.keys().filter(|n| !ready.contains(*n)).collect();
-            let _ = control.send(&Control::Stop);
-            return Err(CosimError::Protocol(format!(
-                "nodes never became ready: {}",
-                missing
-                    .iter()
-                    .map(|n| format!("`{n}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
-        }
-    }
-    control.send(&Control::Go)?;
-    tracing::info!(run = %run_id, transport = %options.transport, nodes = graph.nodes.len(), "run started");
-
-    let mut trace = TraceBuilder::new(&context, graph.run.seed);
-    let mut recording = match &options.rerun {
+    coordinator.await_ready()?;
+    let recording = match &options.rerun {
         Some(sink) => Some(LiveView::open(sink, &context)?),
         None => None,
     };
-    let has_teacher = graph.node_of(NodeKind::Teacher).is_some();
-    let step_timeout = Duration::from_secs_f64(graph.run.step_timeout_s);
-    let mut last_progress = Instant::now();
-    for (i, bytes) in early {
-        if let Some(envelope) = crate::wire::accept::<Envelope>(&bytes, &topics[i]) {
-            trace.push(ports[i - 1].0, envelope)?;
-        }
-    }
-    let mut reported = 0;
-    let execution = loop {
-        if let Some(Progress(progress)) = &options.progress {
-            while reported < trace.complete_steps() {
-                reported += 1;
-                if let Some(step) = trace.so_far(reported).and_then(|e| e.steps.last().cloned()) {
-                    progress(RunEvent::Step(&step));
-                }
+    let outcome = coordinator.execute(&context, graph.run.seed, 0, recording, true)?;
+    coordinator.finish()?;
+    Ok(RunResult {
+        run_id: coordinator.run_id.clone(),
+        execution: outcome.execution,
+        label: outcome.label,
+    })
+}
+
+/// What one execution through the graph gave.
+pub(crate) struct Outcome {
+    /// The execution, as `enact execute` records it.
+    pub(crate) execution: Execution,
+    /// The teacher's label, when the graph has a teacher.
+    pub(crate) label: Option<Label>,
+    /// A teaching episode's lesson (the teacher's) and model (the learner's).
+    pub(crate) lesson: Option<Body>,
+    pub(crate) model: Option<Body>,
+}
+
+/// The coordinator's side of a run: the bus, the nodes it started, and what it has heard.
+pub(crate) struct Coordinator<'g> {
+    graph: &'g Graph,
+    options: &'g RunOptions,
+    pub(crate) run_id: String,
+    /// zenoh: the endpoint nodes connect to.
+    pub(crate) endpoint: Option<String>,
+    mailbox: Box<dyn crate::transport::Mailbox>,
+    departures: Option<enact_bus::Departures>,
+    control: ControlOutlet,
+    nodes: Nodes,
+    /// The mailbox's topics: the control topic, then each published port's.
+    topics: Vec<String>,
+    ports: Vec<(Port, String)>,
+    /// Data that came before it was awaited.
+    early: Vec<(usize, Vec<u8>)>,
+    // Kept open for the run: the bus (the inproc nodes share it) and, off-process, the lock
+    // that refuses a second run under this id on this host.
+    _bus: Box<dyn Bus>,
+    _run_lock: Option<crate::transport::RunLock>,
+}
+
+impl<'g> Coordinator<'g> {
+    /// Opens the bus and starts (or awaits, if external) every node.
+    pub(crate) fn start(
+        graph: &'g Graph,
+        options: &'g RunOptions,
+    ) -> Result<Coordinator<'g>, CosimError> {
+        let run_id = options
+            .run_id
+            .clone()
+            .unwrap_or_else(crate::transport::fresh_run_id);
+        // Held until the run ends: another run under this id on this host is refused.
+        let run_lock = match options.transport {
+            TransportKind::Inproc => None,
+            _ => Some(crate::transport::RunLock::acquire(&run_id)?),
+        };
+        let credentials = match (&options.users, options.transport) {
+            (Some(users), TransportKind::Zenoh) => {
+                Some(crate::credentials::Credentials::with_local(users)?)
             }
-        }
-        if let Some(execution) = trace.execution() {
-            if !has_teacher || trace.label().is_some() {
-                break execution;
+            (Some(_), _) => {
+                return Err(CosimError::Graph {
+                    path: graph.path.clone(),
+                    message: "--users is for zenoh runs: inproc and iceoryx2 never leave this \
+                              host"
+                        .into(),
+                })
             }
-        }
-        match mailbox.recv(Duration::from_millis(50))? {
-            Some((0, bytes)) => {
-                if let Some(Control::Failed { node, error }) =
-                    crate::wire::accept::<Control>(&bytes, CONTROL)
-                {
-                    if graph.nodes.contains_key(&node) {
-                        let _ = control.send(&Control::Stop);
-                        return Err(CosimError::NodeFailed { node, error });
-                    }
-                    tracing::warn!(%node, "ignored a failure report from a node not in the graph");
-                }
-            }
-            Some((i, bytes)) => {
-                let Some(envelope) = crate::wire::accept::<Envelope>(&bytes, &topics[i]) else {
-                    continue;
-                };
-                trace.push(ports[i - 1].0, envelope)?;
-                last_progress = Instant::now();
-                if let Some(r) = recording.as_mut() {
-                    r.update(&trace);
-                }
-            }
-            None => {}
-        }
-        if let Some((node, how)) = nodes.dead().or_else(|| nodes.departed(&mut departures)) {
-            let _ = control.send(&Control::Stop);
-            return Err(CosimError::NodeDied {
-                node,
-                how,
-                step: Some(trace.complete_steps()),
+            (None, _) => None,
+        };
+        if options.tls.is_some() && options.transport != TransportKind::Zenoh {
+            return Err(CosimError::Graph {
+                path: graph.path.clone(),
+                message: "--tls-* is for zenoh runs: inproc and iceoryx2 never leave this host"
+                    .into(),
             });
         }
-        if last_progress.elapsed() > step_timeout {
-            let _ = control.send(&Control::Stop);
-            let waiting = match trace.awaited(has_teacher) {
-                Some((step, port)) => {
-                    let node = graph
-                        .nodes
-                        .iter()
-                        .find(|(_, n)| n.kind.outputs().contains(&port))
-                        .map_or("?", |(name, _)| name.as_str());
-                    format!(
-                        "node `{node}` has not sent its {} for step {step}",
-                        port.name()
-                    )
+        let mut inproc = None;
+        let mut zenoh_endpoint = None;
+        let mut bus: Box<dyn Bus> = match options.transport {
+            TransportKind::Inproc => {
+                let b = InprocBus::new(&run_id);
+                inproc = Some(b.clone());
+                Box::new(b)
+            }
+            TransportKind::Iceoryx2 => {
+                Box::new(Iceoryx2Bus::open(&run_id, &format!("{run_id}-run"), true)?)
+            }
+            TransportKind::Zenoh => {
+                let endpoint = match &options.zenoh_listen {
+                    Some(e) => e.clone(),
+                    None => {
+                        let scheme = if options.tls.is_some() { "tls" } else { "tcp" };
+                        format!("{scheme}/127.0.0.1:{}", free_loopback_port()?)
+                    }
+                };
+                let session = ZenohSettings {
+                    router: true,
+                    listen: vec![endpoint.clone()],
+                    dictionary: credentials.as_ref().map(|c| c.dictionary().to_path_buf()),
+                    tls: options.tls.clone(),
+                    ..ZenohSettings::default()
                 }
-                None => "every message is in".to_string(),
+                .open()?;
+                zenoh_endpoint = Some(endpoint);
+                Box::new(ZenohBus::new(&run_id, session))
+            }
+        };
+
+        // Subscribe before anything can be sent.
+        let ports: Vec<(Port, String)> = Port::ALL
+            .iter()
+            .filter_map(|&p| graph.published_topic(p).map(|t| (p, t)))
+            .collect();
+        let mut topics = vec![CONTROL.to_string()];
+        topics.extend(ports.iter().map(|(_, t)| t.clone()));
+        let mailbox = bus.mailbox(&topics)?;
+        let departures = bus.departures()?;
+        let control = ControlOutlet::open(bus.as_mut())?;
+
+        let mut nodes = Nodes {
+            workers: BTreeMap::new(),
+        };
+        for name in graph.nodes.keys() {
+            let worker = if options.external.contains(name) {
+                Worker::External
+            } else if let Some(b) = &inproc {
+                let (graph, name, mut b) = (graph.clone(), name.clone(), b.clone());
+                Worker::Thread(std::thread::spawn(move || run_node(&graph, &name, &mut b)))
+            } else {
+                let mut command = Command::new(&options.program);
+                command
+                    .arg("node")
+                    .arg(&graph.path)
+                    .args(["--name", name, "--run", &run_id])
+                    .args(["--transport", &options.transport.to_string()])
+                    // The node exits when this pipe closes: a coordinator that dies takes its
+                    // nodes with it.
+                    .arg("--watch-stdin")
+                    .stdin(Stdio::piped())
+                    .stdout(Stdio::null());
+                if let Some(e) = &zenoh_endpoint {
+                    command.args(["--connect", e]);
+                }
+                if let Some(tls) = &options.tls {
+                    command.arg("--tls-ca").arg(&tls.ca);
+                }
+                if let Some(c) = &credentials {
+                    c.hand_to(&mut command);
+                }
+                let child = command.spawn().map_err(|e| CosimError::Io {
+                    what: format!("cannot start node `{name}` ({})", options.program.display()),
+                    source: e,
+                })?;
+                Worker::Process(child)
             };
-            return Err(CosimError::Protocol(format!(
-                "no message for {:.0} s: {waiting}; the run stopped",
-                step_timeout.as_secs_f64()
-            )));
+            nodes.workers.insert(name.clone(), worker);
         }
-    };
-    control.send(&Control::Stop)?;
-    nodes.stop(Duration::from_secs(10));
-    if let Some(mut r) = recording {
-        r.update(&trace);
-        r.finish()?;
+        if let Some(e) = &zenoh_endpoint {
+            tracing::info!(endpoint = %e, run = %run_id, "coordinator listening");
+        }
+        Ok(Coordinator {
+            graph,
+            options,
+            run_id,
+            endpoint: zenoh_endpoint,
+            mailbox,
+            departures,
+            control,
+            nodes,
+            topics,
+            ports,
+            early: Vec::new(),
+            _bus: bus,
+            _run_lock: run_lock,
+        })
     }
-    Ok(RunResult {
-        run_id,
-        execution,
-        label: trace.label(),
-    })
+
+    /// Stops the run's nodes and returns `error`.
+    fn abort(&mut self, error: CosimError) -> CosimError {
+        let _ = self.control.send(&Control::Stop);
+        error
+    }
+
+    /// A node that died or left, as the error that stops the run.
+    fn casualty(&mut self, step: Option<u32>) -> Option<CosimError> {
+        let (node, how) = self
+            .nodes
+            .dead()
+            .or_else(|| self.nodes.departed(&mut self.departures))?;
+        Some(self.abort(CosimError::NodeDied { node, how, step }))
+    }
+
+    /// A control message naming a node of the graph that failed.
+    fn failure(&mut self, message: &Control) -> Option<CosimError> {
+        match message {
+            Control::Failed { node, error } if self.graph.nodes.contains_key(node) => {
+                Some(self.abort(CosimError::NodeFailed {
+                    node: node.clone(),
+                    error: error.clone(),
+                }))
+            }
+            Control::Failed { node, .. } => {
+                tracing::warn!(%node, "ignored a failure report from a node not in the graph");
+                None
+            }
+            _ => None,
+        }
+    }
+
+    /// Waits until every node is ready, then says go.
+    pub(crate) fn await_ready(&mut self) -> Result<(), CosimError> {
+        let mut ready = BTreeSet::new();
+        let started = Instant::now();
+        let startup = Duration::from_secs_f64(self.graph.run.startup_timeout_s);
+        while ready.len() < self.graph.nodes.len() {
+            match self.mailbox.recv(Duration::from_millis(100))? {
+                Some((0, bytes)) => match crate::wire::accept::<Control>(&bytes, CONTROL) {
+                    Some(Control::Ready { node }) if self.graph.nodes.contains_key(&node) => {
+                        ready.insert(node);
+                    }
+                    Some(other) => {
+                        if let Some(e) = self.failure(&other) {
+                            return Err(e);
+                        }
+                    }
+                    None => {}
+                },
+                Some(other) => self.early.push(other),
+                None => {}
+            }
+            if let Some(e) = self.casualty(None) {
+                return Err(e);
+            }
+            if started.elapsed() > startup {
+                let missing = self.missing(&ready);
+                return Err(self.abort(CosimError::Protocol(format!(
+                    "nodes never became ready: {missing}"
+                ))));
+            }
+        }
+        self.control.send(&Control::Go)?;
+        tracing::info!(run = %self.run_id, transport = %self.options.transport, nodes = self.graph.nodes.len(), "run started");
+        Ok(())
+    }
+
+    fn missing(&self, ready: &BTreeSet<String>) -> String {
+        self.graph
+            .nodes
+            .keys()
+            .filter(|n| !ready.contains(*n))
+            .map(|n| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// A teaching graph: hands every node the next episode (repeated until all have it) and
+    /// starts it once all are prepared.
+    pub(crate) fn prepare(&mut self, episode: &EpisodeSpec) -> Result<(), CosimError> {
+        let mut prepared = BTreeSet::new();
+        let started = Instant::now();
+        let startup = Duration::from_secs_f64(self.graph.run.startup_timeout_s);
+        let mut last_sent: Option<Instant> = None;
+        while prepared.len() < self.graph.nodes.len() {
+            if last_sent.is_none_or(|t| t.elapsed() > Duration::from_millis(250)) {
+                self.control.send(&Control::Episode(episode.clone()))?;
+                last_sent = Some(Instant::now());
+            }
+            match self.mailbox.recv(Duration::from_millis(50))? {
+                Some((0, bytes)) => match crate::wire::accept::<Control>(&bytes, CONTROL) {
+                    Some(Control::Prepared { node, episode: k })
+                        if k == episode.episode && self.graph.nodes.contains_key(&node) =>
+                    {
+                        prepared.insert(node);
+                    }
+                    Some(other) => {
+                        if let Some(e) = self.failure(&other) {
+                            return Err(e);
+                        }
+                    }
+                    None => {}
+                },
+                // What the previous episode left on the bus is of no use now.
+                Some(_) | None => {}
+            }
+            if let Some(e) = self.casualty(None) {
+                return Err(e);
+            }
+            if started.elapsed() > startup {
+                let missing = self.missing(&prepared);
+                return Err(self.abort(CosimError::Protocol(format!(
+                    "episode {}: nodes never became ready for it: {missing}",
+                    episode.episode
+                ))));
+            }
+        }
+        self.control.send(&Control::Start {
+            episode: episode.episode,
+        })?;
+        Ok(())
+    }
+
+    /// Collects one execution (episode `episode`; 0 in a run of one) until it has ended, the
+    /// teacher has labelled it and, teaching, the learner has learned from it. Steps are
+    /// reported when `report_steps`.
+    pub(crate) fn execute(
+        &mut self,
+        context: &RunContext,
+        seed: u64,
+        episode: u32,
+        mut recording: Option<LiveView>,
+        report_steps: bool,
+    ) -> Result<Outcome, CosimError> {
+        let graph = self.graph;
+        let mut trace = TraceBuilder::new(context, seed);
+        let has_teacher = graph.node_of(NodeKind::Teacher).is_some();
+        let teaching = graph.teach.is_some();
+        let step_timeout = Duration::from_secs_f64(graph.run.step_timeout_s);
+        let mut last_progress = Instant::now();
+        let (mut lesson, mut model) = (None, None);
+        // A teaching episode's lesson and model are not part of the trace.
+        fn take(
+            trace: &mut TraceBuilder,
+            lesson: &mut Option<Body>,
+            model: &mut Option<Body>,
+            port: Port,
+            envelope: Envelope,
+        ) -> Result<(), CosimError> {
+            match port {
+                Port::Lesson => *lesson = Some(envelope.body),
+                Port::Model => *model = Some(envelope.body),
+                port => trace.push(port, envelope)?,
+            }
+            Ok(())
+        }
+        for (i, bytes) in std::mem::take(&mut self.early) {
+            if let Some(envelope) = crate::wire::accept::<Envelope>(&bytes, &self.topics[i]) {
+                if envelope.episode == episode {
+                    take(
+                        &mut trace,
+                        &mut lesson,
+                        &mut model,
+                        self.ports[i - 1].0,
+                        envelope,
+                    )?;
+                }
+            }
+        }
+        let mut reported = 0;
+        let execution = loop {
+            if let (Some(Progress(progress)), true) = (&self.options.progress, report_steps) {
+                while reported < trace.complete_steps() {
+                    reported += 1;
+                    if let Some(step) = trace.so_far(reported).and_then(|e| e.steps.last().cloned())
+                    {
+                        progress(RunEvent::Step(&step));
+                    }
+                }
+            }
+            if let Some(execution) = trace.execution() {
+                let labelled = !has_teacher || trace.label().is_some();
+                let learned = !teaching || model.is_some();
+                if labelled && learned {
+                    break execution;
+                }
+            }
+            match self.mailbox.recv(Duration::from_millis(50))? {
+                Some((0, bytes)) => {
+                    if let Some(message) = crate::wire::accept::<Control>(&bytes, CONTROL) {
+                        if let Some(e) = self.failure(&message) {
+                            return Err(e);
+                        }
+                    }
+                }
+                Some((i, bytes)) => {
+                    let Some(envelope) = crate::wire::accept::<Envelope>(&bytes, &self.topics[i])
+                    else {
+                        continue;
+                    };
+                    if envelope.episode != episode {
+                        continue;
+                    }
+                    take(
+                        &mut trace,
+                        &mut lesson,
+                        &mut model,
+                        self.ports[i - 1].0,
+                        envelope,
+                    )?;
+                    last_progress = Instant::now();
+                    if let Some(r) = recording.as_mut() {
+                        r.update(&trace);
+                    }
+                }
+                None => {}
+            }
+            if let Some(e) = self.casualty(Some(trace.complete_steps())) {
+                return Err(e);
+            }
+            if last_progress.elapsed() > step_timeout {
+                let waiting = match trace.awaited(has_teacher) {
+                    Some((step, port)) => {
+                        let node = graph
+                            .nodes
+                            .iter()
+                            .find(|(_, n)| n.kind.outputs().contains(&port))
+                            .map_or("?", |(name, _)| name.as_str());
+                        format!(
+                            "node `{node}` has not sent its {} for step {step}",
+                            port.name()
+                        )
+                    }
+                    None if teaching => {
+                        let (port, kind) = match lesson {
+                            None => (Port::Lesson, NodeKind::Teacher),
+                            Some(_) => (Port::Model, NodeKind::Learner),
+                        };
+                        format!(
+                            "node `{}` has not sent its {} for episode {episode}",
+                            graph.node_of(kind).unwrap_or("?"),
+                            port.name()
+                        )
+                    }
+                    None => "every message is in".to_string(),
+                };
+                return Err(self.abort(CosimError::Protocol(format!(
+                    "no message for {:.0} s: {waiting}; the run stopped",
+                    step_timeout.as_secs_f64()
+                ))));
+            }
+        };
+        if let Some(mut r) = recording {
+            r.update(&trace);
+            r.finish()?;
+        }
+        Ok(Outcome {
+            execution,
+            label: trace.label(),
+            lesson,
+            model,
+        })
+    }
+
+    /// Ends the run: every node is told to stop and given time to.
+    pub(crate) fn finish(&mut self) -> Result<(), CosimError> {
+        self.control.send(&Control::Stop)?;
+        self.nodes.stop(Duration::from_secs(10));
+        Ok(())
+    }
 }

@@ -8,7 +8,7 @@
 //! over the old file, and the folder synced. A process killed at any moment leaves the old file
 //! or the new one, never a mix, so the lexicon always loads with every completed step in it.
 
-use crate::protocol::{Episode, LabelledTrace};
+use crate::protocol::{Demonstrations, Episode, LabelledTrace};
 use crate::TeachError;
 use enact_vfsm::model::SavedVerbModel;
 use enact_vfsm::{compose, Definition, Signature, VerbModel};
@@ -32,6 +32,9 @@ pub struct Progress {
     pub seed: u64,
     /// Episodes completed.
     pub completed: u32,
+    /// When the teacher demonstrates (a resumed run keeps its own).
+    #[serde(default, skip_serializing_if = "Demonstrations::is_default")]
+    pub demonstrations: Demonstrations,
 }
 
 /// One verb of the lexicon, as its file holds it.
@@ -87,6 +90,31 @@ impl LexiconEntry {
     /// The world.
     pub fn world(&self) -> Result<WorldKind, TeachError> {
         parse_world(&self.world)
+    }
+
+    /// Episodes taught so far.
+    pub fn completed(&self) -> u32 {
+        self.progress.as_ref().map_or(0, |p| p.completed)
+    }
+
+    /// Records a taught episode: the model after it, the traces it taught, its numbers, and
+    /// where the teaching run stands (the run's `seed`, episode `episode.episode` done).
+    pub fn record_episode(
+        &mut self,
+        model: Option<&VerbModel>,
+        traces: &[LabelledTrace],
+        episode: Episode,
+        seed: u64,
+        demonstrations: Demonstrations,
+    ) {
+        self.model = model.map(VerbModel::to_saved);
+        self.traces.extend(traces.iter().cloned());
+        self.progress = Some(Progress {
+            seed,
+            completed: episode.episode,
+            demonstrations,
+        });
+        self.episodes.push(episode);
     }
 }
 

@@ -28,7 +28,7 @@ pub mod teacher;
 pub use enact_exec::Engine;
 pub use lexicon::{Lexicon, LexiconEntry};
 pub use method::{Method, MethodKind};
-pub use protocol::{Episode, EpisodeSource};
+pub use protocol::{Demonstrations, Episode, EpisodeSource};
 pub use scenarios::Task;
 pub use session::{Judge, Person, Prompter, TeachingSession};
 pub use teacher::Teacher;

@@ -1,11 +1,66 @@
 //! One teaching episode of Algorithm 2: the agent executes the verb in a scenario, the teacher
 //! labels the execution, the learner updates on it, and if it was not a success the teacher
-//! demonstrates in the same scenario and the learner updates on the demonstration.
+//! demonstrates in the same scenario and the learner updates on the demonstration (or, in the
+//! authors' experiments, after every episode: [`Demonstrations`]).
 
 use enact_exec::Execution;
 use enact_planning::seeds;
 use enact_vfsm::Label;
 use serde::{Deserialize, Serialize};
+
+/// When the teacher demonstrates.
+///
+/// Algorithm 2 of the paper demonstrates after a failure; the authors' experimenter of 2011
+/// demonstrated after every episode, successes included. The two give different curves where
+/// the agent succeeds by detours: its own successes teach the detour, and only demonstrations
+/// after them keep the direct way in the examples.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Demonstrations {
+    /// After a label other than `success` (Algorithm 2).
+    #[default]
+    AfterFailure,
+    /// After every episode (the authors' experimenter).
+    Always,
+}
+
+impl Demonstrations {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Demonstrations::AfterFailure => "after-failure",
+            Demonstrations::Always => "always",
+        }
+    }
+
+    /// Reads `after-failure` or `always`.
+    pub fn parse(text: &str) -> Result<Demonstrations, String> {
+        match text.trim() {
+            "after-failure" => Ok(Demonstrations::AfterFailure),
+            "always" => Ok(Demonstrations::Always),
+            other => Err(format!(
+                "`{other}`: the teacher demonstrates `after-failure` (Algorithm 2) or `always` \
+                 (the authors' experiments)"
+            )),
+        }
+    }
+
+    /// Whether the teacher demonstrates after an execution labelled `label`.
+    pub fn after(self, label: Label) -> bool {
+        self == Demonstrations::Always || label != Label::Success
+    }
+
+    /// Whether this is the default (files leave it out).
+    pub fn is_default(&self) -> bool {
+        *self == Demonstrations::AfterFailure
+    }
+}
+
+impl std::fmt::Display for Demonstrations {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// Where a labelled trace came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

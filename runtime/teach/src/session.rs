@@ -2,13 +2,15 @@
 //!
 //! The loop is the same whoever teaches: the agent executes the verb in the next scenario, the
 //! [`Judge`] labels the execution, the learner updates on it, and after anything but a success
-//! the judge may demonstrate; every episode is saved in the lexicon before the next begins, so a
+//! the judge may demonstrate (after every episode, with [`Demonstrations::Always`]); every episode is saved in the lexicon before the next begins, so a
 //! stopped session resumes where it stopped. The automatic teacher ([`Teacher`]), a person at a
 //! terminal ([`Person`]) and a graph's teacher node are judges; the command line only says who.
 
-use crate::lexicon::{LexiconEntry, Progress};
+use crate::lexicon::LexiconEntry;
 use crate::method::{ComponentVfsm, Example, Method, Vfsm};
-use crate::protocol::{episode_seed, scenario_index, EpisodeResult, EpisodeSource, LabelledTrace};
+use crate::protocol::{
+    episode_seed, scenario_index, Demonstrations, EpisodeResult, EpisodeSource, LabelledTrace,
+};
 use crate::rollout::{action_names, play_actions};
 use crate::scenarios::{self, Task};
 use crate::teacher::Teacher;
@@ -19,7 +21,7 @@ use enact_vfsm::{Label, Learner, Signature, VerbModel};
 use enact_worlds::WorldKind;
 use std::path::Path;
 
-/// A demonstration after a failed episode.
+/// A demonstration after an episode.
 pub struct Demonstration {
     /// What was shown, step by step.
     pub execution: Execution,
@@ -40,8 +42,9 @@ pub trait Judge {
         execution: &Execution,
     ) -> Result<Option<Label>, TeachError>;
 
-    /// A demonstration in the same scenario (with the episode's seed) after a label other than
-    /// success, or `None` to show nothing.
+    /// A demonstration in the same scenario (with the episode's seed) after the agent's
+    /// execution was labelled `label` (a failure, or anything when the session demonstrates
+    /// always), or `None` to show nothing.
     fn demonstrate(
         &mut self,
         task: &Task,
@@ -85,14 +88,16 @@ impl Judge for &Teacher {
     }
 }
 
-/// One episode with any judge: execute, judge, learn, and after a failure demonstrate and learn
-/// the demonstration if it succeeded. `None` when the judge ended the session.
+/// One episode with any judge: execute, judge, learn, and after a failure (or always, as
+/// `demonstrations` says) demonstrate and learn the demonstration if it succeeded. `None` when
+/// the judge ended the session.
 pub fn teach_episode(
     method: &mut dyn Method,
     judge: &mut dyn Judge,
     task: &Task,
     episode: u32,
     seed: u64,
+    demonstrations: Demonstrations,
 ) -> Result<Option<EpisodeResult>, TeachError> {
     let execution = method.execute(task, seed)?;
     let Some(label) = judge.judge(episode, task, &execution)? else {
@@ -117,7 +122,7 @@ pub fn teach_episode(
     };
     let mut traces = vec![trace(EpisodeSource::Execution, label, states)];
     let mut demonstration = None;
-    if label != Label::Success {
+    if demonstrations.after(label) {
         if let Some(demo) = judge.demonstrate(task, seed, label)? {
             demonstration = Some(demo.label);
             // A failed demonstration teaches nothing (its teacher could not do it either).
@@ -159,9 +164,10 @@ pub fn run_episode(
     task: &Task,
     episode: u32,
     seed: u64,
+    demonstrations: Demonstrations,
 ) -> Result<EpisodeResult, TeachError> {
     let mut judge = teacher;
-    teach_episode(method, &mut judge, task, episode, seed)?
+    teach_episode(method, &mut judge, task, episode, seed, demonstrations)?
         .ok_or_else(|| TeachError::Invalid("the automatic teacher never ends a session".into()))
 }
 
@@ -172,50 +178,30 @@ fn end_state(execution: &Execution) -> &[f64] {
         .map_or(&execution.start_state, |s| &s.state)
 }
 
-/// One verb of a lexicon being taught.
-pub struct TeachingSession<'l> {
-    lexicon: &'l Lexicon,
-    entry: LexiconEntry,
-    method: Box<dyn Method>,
-    tasks: Vec<Task>,
-    seed: u64,
+/// A verb opened for teaching, by a session here or by a teaching graph's coordinator: its
+/// lexicon entry, the model as learned so far, and the teaching run's seed and protocol.
+pub struct OpenedVerb {
+    /// The entry (a new one if the lexicon has no such verb).
+    pub entry: LexiconEntry,
+    /// The model as learned so far (empty, with the asked-for learner, for a new verb).
+    pub model: VerbModel,
+    /// The teaching run's seed: a resumed run's own, else the one asked for.
+    pub seed: u64,
+    /// When the teacher demonstrates: a resumed run's own, else after a failure.
+    pub demonstrations: Demonstrations,
 }
 
-/// What a session reports after each episode.
-pub struct EpisodeReport<'a> {
-    /// The episode, its traces and the agent's execution.
-    pub result: &'a EpisodeResult,
-    /// The model the agent executed with (when the session was asked to keep it).
-    pub model_before: Option<&'a VerbModel>,
-}
-
-impl<'l> TeachingSession<'l> {
-    /// Opens `verb` in the lexicon, or starts it from the verb's ground-truth signature, to be
-    /// taught in `world` over the built-in scenarios of the verb or those of `scenarios`. A
-    /// new teaching run takes `seed`; a resumed one keeps its own.
+impl OpenedVerb {
+    /// Opens `verb` in the lexicon, or starts it from its ground-truth signature in `world`
+    /// with `learner` (`None`: core paths). A verb already in the lexicon keeps its learner
+    /// (asking for another is refused) and its run's seed.
     pub fn open(
-        lexicon: &'l Lexicon,
+        lexicon: &Lexicon,
         verb: &str,
         world: WorldKind,
-        engine: Engine,
-        scenarios: Option<&Path>,
-        seed: u64,
-    ) -> Result<TeachingSession<'l>, TeachError> {
-        Self::open_learning(lexicon, verb, world, engine, scenarios, seed, None)
-    }
-
-    /// [`TeachingSession::open`], with the learner of a new verb (`None`: core paths). A verb
-    /// already in the lexicon keeps the learner it was taught with; asking for another is
-    /// refused.
-    pub fn open_learning(
-        lexicon: &'l Lexicon,
-        verb: &str,
-        world: WorldKind,
-        engine: Engine,
-        scenarios: Option<&Path>,
-        seed: u64,
         learner: Option<Learner>,
-    ) -> Result<TeachingSession<'l>, TeachError> {
+        seed: u64,
+    ) -> Result<OpenedVerb, TeachError> {
         let world_name = enact_worlds::world_name(world);
         let stored = lexicon.get(verb)?;
         let entry = match &stored {
@@ -257,6 +243,90 @@ impl<'l> TeachingSession<'l> {
                 learner.unwrap_or_default(),
             ),
         };
+        let (seed, demonstrations) = match &entry.progress {
+            Some(p) if p.completed > 0 => {
+                if p.seed != seed {
+                    tracing::warn!("resuming a teaching run with seed {}, not {seed}", p.seed);
+                }
+                (p.seed, p.demonstrations)
+            }
+            _ => (seed, Demonstrations::default()),
+        };
+        Ok(OpenedVerb {
+            entry,
+            model,
+            seed,
+            demonstrations,
+        })
+    }
+}
+
+/// The protocol a teaching run goes on with: `asked` for a new run; a resumed run's own, and
+/// asking it for another is refused (its episodes so far followed its own).
+pub fn resumed_demonstrations(
+    entry: &LexiconEntry,
+    asked: Demonstrations,
+    verb: &str,
+) -> Result<Demonstrations, TeachError> {
+    match &entry.progress {
+        Some(p) if p.completed > 0 && p.demonstrations != asked => {
+            Err(TeachError::Invalid(format!(
+                "the lexicon's `{verb}` was taught with demonstrations {}, not {asked}; go on \
+                 with its own or teach it under another lexicon",
+                p.demonstrations
+            )))
+        }
+        _ => Ok(asked),
+    }
+}
+
+/// One verb of a lexicon being taught.
+pub struct TeachingSession<'l> {
+    lexicon: &'l Lexicon,
+    entry: LexiconEntry,
+    method: Box<dyn Method>,
+    tasks: Vec<Task>,
+    seed: u64,
+    demonstrations: Demonstrations,
+}
+
+/// What a session reports after each episode.
+pub struct EpisodeReport<'a> {
+    /// The episode, its traces and the agent's execution.
+    pub result: &'a EpisodeResult,
+    /// The model the agent executed with (when the session was asked to keep it).
+    pub model_before: Option<&'a VerbModel>,
+}
+
+impl<'l> TeachingSession<'l> {
+    /// Opens `verb` in the lexicon, or starts it from the verb's ground-truth signature, to be
+    /// taught in `world` over the built-in scenarios of the verb or those of `scenarios`. A
+    /// new teaching run takes `seed`; a resumed one keeps its own.
+    pub fn open(
+        lexicon: &'l Lexicon,
+        verb: &str,
+        world: WorldKind,
+        engine: Engine,
+        scenarios: Option<&Path>,
+        seed: u64,
+    ) -> Result<TeachingSession<'l>, TeachError> {
+        Self::open_learning(lexicon, verb, world, engine, scenarios, seed, None)
+    }
+
+    /// [`TeachingSession::open`], with the learner of a new verb (`None`: core paths). A verb
+    /// already in the lexicon keeps the learner it was taught with; asking for another is
+    /// refused.
+    pub fn open_learning(
+        lexicon: &'l Lexicon,
+        verb: &str,
+        world: WorldKind,
+        engine: Engine,
+        scenarios: Option<&Path>,
+        seed: u64,
+        learner: Option<Learner>,
+    ) -> Result<TeachingSession<'l>, TeachError> {
+        let opened = OpenedVerb::open(lexicon, verb, world, learner, seed)?;
+        let (entry, model) = (opened.entry, opened.model);
         let method: Box<dyn Method> = match engine {
             Engine::Wasm => Box::new(ComponentVfsm::new(world, &model)?),
             Engine::Native => Box::new(Vfsm::new(world, model)),
@@ -265,27 +335,32 @@ impl<'l> TeachingSession<'l> {
             Some(dir) => scenarios::from_dir(dir, world)?,
             None => scenarios::builtin(world, verb)?,
         };
-        let session_seed = match &entry.progress {
-            Some(p) if p.completed > 0 => {
-                if p.seed != seed {
-                    tracing::warn!("resuming a teaching run with seed {}, not {seed}", p.seed);
-                }
-                p.seed
-            }
-            _ => seed,
-        };
         Ok(TeachingSession {
             lexicon,
             entry,
             method,
             tasks,
-            seed: session_seed,
+            seed: opened.seed,
+            demonstrations: opened.demonstrations,
         })
+    }
+
+    /// When the teacher demonstrates. A new run takes `demonstrations`; a resumed one keeps
+    /// its own, and asking for another is refused (its episodes so far followed its own).
+    pub fn demonstrating(mut self, demonstrations: Demonstrations) -> Result<Self, TeachError> {
+        self.demonstrations =
+            resumed_demonstrations(&self.entry, demonstrations, &self.signature().name)?;
+        Ok(self)
+    }
+
+    /// When the teacher demonstrates in this session.
+    pub fn demonstrations(&self) -> Demonstrations {
+        self.demonstrations
     }
 
     /// Episodes taught so far, in earlier sessions too.
     pub fn completed(&self) -> u32 {
-        self.entry.progress.as_ref().map_or(0, |p| p.completed)
+        self.entry.completed()
     }
 
     /// The scenarios taught over.
@@ -322,17 +397,24 @@ impl<'l> TeachingSession<'l> {
                 true => self.method.model()?,
                 false => None,
             };
-            let Some(result) = teach_episode(self.method.as_mut(), judge, task, k + 1, seed)?
+            let Some(result) = teach_episode(
+                self.method.as_mut(),
+                judge,
+                task,
+                k + 1,
+                seed,
+                self.demonstrations,
+            )?
             else {
                 break;
             };
-            self.entry.model = self.method.model()?.map(|m| m.to_saved());
-            self.entry.traces.extend(result.traces.iter().cloned());
-            self.entry.episodes.push(result.episode.clone());
-            self.entry.progress = Some(Progress {
-                seed: self.seed,
-                completed: k + 1,
-            });
+            self.entry.record_episode(
+                self.method.model()?.as_ref(),
+                &result.traces,
+                result.episode.clone(),
+                self.seed,
+                self.demonstrations,
+            );
             // Saved before the next episode begins.
             self.lexicon.put(&self.entry)?;
             taught += 1;

@@ -7,6 +7,7 @@ pub(super) fn build(
     name: &str,
     spec: &NodeSpec,
     context: &RunContext,
+    episode: Option<&crate::message::EpisodeSpec>,
 ) -> Result<Box<dyn Behaviour>, CosimError> {
     let mut sandbox = Sandbox::default();
     if let Some(deadline) = spec.deadline_s {
@@ -99,6 +100,30 @@ pub(super) fn build(
             )?,
             propositions: Vec::new(),
             states: Vec::new(),
+            lesson: match (episode, &graph.teach) {
+                (Some(e), Some(teach)) => Some((
+                    enact_teach::Task::parse(&e.name, &e.scenario)?,
+                    e.seed,
+                    teach.demonstrations,
+                )),
+                _ => None,
+            },
+        }),
+        NodeKind::Learner => Box::new(LearnerNode {
+            learner: match source(plugin, "builtin:vfsm-learner") {
+                PluginSource::Native => LearnerEngine::Native(context.verb.clone()),
+                other => {
+                    let learner = VerbLearner::new(
+                        &plugins.load(&other)?,
+                        plugins.sandbox.clone(),
+                        pairs(&spec.settings),
+                    )?;
+                    LearnerEngine::Component(Arc::new(ComponentVerb::load(
+                        learner,
+                        &context.verb.to_json(),
+                    )?))
+                }
+            },
         }),
         NodeKind::Viewer => {
             let words: Vec<String> = spec

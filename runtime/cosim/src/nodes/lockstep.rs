@@ -47,7 +47,7 @@ pub(super) fn drive(
         .nodes
         .get(name)
         .ok_or_else(|| CosimError::Protocol(format!("the graph has no node `{name}`")))?;
-    let context = RunContext::load(graph)?;
+    let teaching = graph.teach.is_some();
     let inputs: Vec<Port> = spec
         .kind
         .inputs()
@@ -63,10 +63,41 @@ pub(super) fn drive(
     for &port in spec.kind.outputs() {
         outlets.insert(port, bus.publisher(&graph.output_topic(name, port))?);
     }
-    // Plugins are compiled before the node says it is ready, so step 0 is not slower than the rest.
-    let mut behaviour = build(graph, name, spec, &context)?;
     let startup = Duration::from_secs_f64(graph.run.startup_timeout_s);
-    let mut early = wait_for_go(name, control, mailbox.as_mut(), startup)?.into_iter();
+    // A run of one execution builds its part from the graph and waits for `Go`; a teaching
+    // graph's node joins, then builds its part for each episode the coordinator hands it.
+    let (mut behaviour, mut episode, early) = if teaching {
+        let Some(first) = join(name, control, mailbox.as_mut(), startup)? else {
+            return Ok(());
+        };
+        let Some((behaviour, early)) = prepare(
+            graph,
+            name,
+            spec,
+            &first,
+            control,
+            mailbox.as_mut(),
+            startup,
+        )?
+        else {
+            return Ok(());
+        };
+        (behaviour, first.episode, early)
+    } else {
+        let context = RunContext::load(graph)?;
+        // Plugins are compiled before the node says it is ready, so step 0 is not slower than
+        // the rest.
+        let behaviour = build(graph, name, spec, &context, None)?;
+        (
+            behaviour,
+            0,
+            wait_for_go(name, control, mailbox.as_mut(), startup)?,
+        )
+    };
+    let mut early = early.into_iter();
+    // A viewer shows each message as it comes and a learner learns each lesson as it comes:
+    // neither is held to the steps.
+    let reactive = matches!(spec.kind, NodeKind::Viewer | NodeKind::Learner);
 
     // The environment reads the previous step's action; everything else reads its own step.
     let lag = |p: Port| u32::from(spec.kind == NodeKind::Environment && p == Port::Action);
@@ -80,7 +111,7 @@ pub(super) fn drive(
         let ready = needed
             .iter()
             .all(|&p| pending.contains_key(&(step - lag(p), p)));
-        if ready && !finished && spec.kind != NodeKind::Viewer {
+        if ready && !finished && !reactive {
             let mut have = Inputs::new();
             for &p in &needed {
                 if let Some(e) = pending.remove(&(step - lag(p), p)) {
@@ -93,13 +124,21 @@ pub(super) fn drive(
             let outputs = behaviour.act(step, &have)?;
             tracing::debug!(node = name, step, outputs = outputs.len(), "acted");
             for (port, body) in outputs {
-                let envelope = Envelope { step, body };
+                let envelope = Envelope {
+                    step,
+                    episode,
+                    body,
+                };
                 if let Some(outlet) = outlets.get_mut(&port) {
                     outlet.send(&encode(&envelope)?)?;
                 }
             }
-            // After the last action nothing more comes for this node; it waits for `Stop`.
+            // After the last action nothing more comes for this node; it waits for `Stop` (or,
+            // teaching, the next episode), patient from now.
             finished = ends;
+            if ends {
+                last_input = Instant::now();
+            }
             step += 1;
             continue;
         }
@@ -108,23 +147,52 @@ pub(super) fn drive(
             None => mailbox.recv(Duration::from_millis(200))?,
         };
         match next {
-            Some((CONTROL_SLOT, bytes)) => {
-                if let Some(Control::Stop) = crate::wire::accept::<Control>(&bytes, CONTROL) {
+            Some((CONTROL_SLOT, bytes)) => match crate::wire::accept::<Control>(&bytes, CONTROL) {
+                Some(Control::Stop) => {
                     behaviour.finish()?;
                     return Ok(());
                 }
-            }
+                // The next teaching episode (repeats of the current one are ignored).
+                Some(Control::Episode(next)) if teaching && next.episode != episode => {
+                    behaviour.finish()?;
+                    let Some((built, data)) =
+                        prepare(graph, name, spec, &next, control, mailbox.as_mut(), startup)?
+                    else {
+                        return Ok(());
+                    };
+                    behaviour = built;
+                    early = data.into_iter();
+                    episode = next.episode;
+                    pending.clear();
+                    step = 0;
+                    finished = false;
+                    last_input = Instant::now();
+                }
+                _ => {}
+            },
             Some((i, bytes)) => {
                 last_input = Instant::now();
                 let port = inputs[i - 1];
                 let Some(envelope) = crate::wire::accept::<Envelope>(&bytes, &topics[i]) else {
                     continue;
                 };
+                if envelope.episode != episode {
+                    tracing::debug!(node = name, topic = %topics[i], episode = envelope.episode, "dropped a message of another episode");
+                    continue;
+                }
                 tracing::debug!(node = name, topic = %topics[i], step = envelope.step, "received");
-                if spec.kind == NodeKind::Viewer {
-                    // A viewer shows each message as it comes; it never holds the run back.
+                if reactive {
                     let step = envelope.step;
-                    behaviour.act(step, &Inputs::from([(port, envelope)]))?;
+                    for (port, body) in behaviour.act(step, &Inputs::from([(port, envelope)]))? {
+                        let envelope = Envelope {
+                            step,
+                            episode,
+                            body,
+                        };
+                        if let Some(outlet) = outlets.get_mut(&port) {
+                            outlet.send(&encode(&envelope)?)?;
+                        }
+                    }
                 } else {
                     pending.insert((envelope.step, port), envelope);
                 }
@@ -142,6 +210,85 @@ pub(super) fn drive(
                 )));
             }
             None => {}
+        }
+    }
+}
+
+/// A teaching graph's node joins: it announces itself until the coordinator says go, then
+/// waits for the first episode. `None` when the run stops first.
+fn join(
+    name: &str,
+    control: &mut ControlOutlet,
+    mailbox: &mut dyn Mailbox,
+    startup: Duration,
+) -> Result<Option<EpisodeSpec>, CosimError> {
+    // Nothing but control messages matters before an episode is built.
+    wait_for_go(name, control, mailbox, startup)?;
+    let started = Instant::now();
+    loop {
+        match mailbox.recv(Duration::from_millis(100))? {
+            Some((CONTROL_SLOT, bytes)) => match crate::wire::accept::<Control>(&bytes, CONTROL) {
+                Some(Control::Episode(e)) => return Ok(Some(e)),
+                Some(Control::Stop) => return Ok(None),
+                _ => {}
+            },
+            Some(_) | None => {}
+        }
+        if started.elapsed() > startup {
+            return Err(CosimError::Protocol(format!(
+                "no episode from the coordinator within the graph's startup_timeout_s ({:.0} s)",
+                startup.as_secs_f64()
+            )));
+        }
+    }
+}
+
+/// Builds the node's part for a teaching episode (the episode's scenario and seed, the verb as
+/// learned so far), then says so until the coordinator starts the episode. Data that arrives
+/// first is returned, not dropped. `None` when the run stops first.
+fn prepare(
+    graph: &Graph,
+    name: &str,
+    spec: &NodeSpec,
+    episode: &EpisodeSpec,
+    control: &mut ControlOutlet,
+    mailbox: &mut dyn Mailbox,
+    startup: Duration,
+) -> Result<Option<(Box<dyn Behaviour>, Vec<(usize, Vec<u8>)>)>, CosimError> {
+    let context = RunContext::episode(graph, episode)?;
+    let mut seeded = graph.clone();
+    seeded.run.seed = episode.seed;
+    let behaviour = build(&seeded, name, spec, &context, Some(episode))?;
+    let mut early = Vec::new();
+    let started = Instant::now();
+    loop {
+        control.send(&Control::Prepared {
+            node: name.to_string(),
+            episode: episode.episode,
+        })?;
+        let until = Instant::now() + Duration::from_millis(100);
+        while Instant::now() < until {
+            match mailbox.recv(Duration::from_millis(20))? {
+                Some((CONTROL_SLOT, bytes)) => {
+                    match crate::wire::accept::<Control>(&bytes, CONTROL) {
+                        Some(Control::Start { episode: k }) if k == episode.episode => {
+                            return Ok(Some((behaviour, early)))
+                        }
+                        Some(Control::Stop) => return Ok(None),
+                        _ => {}
+                    }
+                }
+                Some(data) => early.push(data),
+                None => {}
+            }
+        }
+        if started.elapsed() > startup {
+            return Err(CosimError::Protocol(format!(
+                "the coordinator did not start episode {} within the graph's startup_timeout_s \
+                 ({:.0} s)",
+                episode.episode,
+                startup.as_secs_f64()
+            )));
         }
     }
 }

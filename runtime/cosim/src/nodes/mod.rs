@@ -9,6 +9,7 @@
 mod build;
 mod declarations;
 mod extractor;
+mod learner;
 mod lockstep;
 mod planner;
 mod plugins;
@@ -23,6 +24,7 @@ pub use lockstep::{run_node, ControlOutlet};
 use build::*;
 use declarations::*;
 use extractor::*;
+use learner::*;
 use planner::*;
 use plugins::*;
 use teacher::*;
@@ -32,7 +34,7 @@ use world::*;
 
 use crate::context::{render_observed, RunContext};
 use crate::graph::{Graph, NodeKind, NodeSpec, PluginSource, Port};
-use crate::message::{encode, Body, Control, Envelope, FluentDecl, VocabularyDecl};
+use crate::message::{encode, Body, Control, Envelope, EpisodeSpec, FluentDecl, VocabularyDecl};
 use crate::transport::{Bus, Mailbox, Outlet};
 use crate::CosimError;
 use enact_components::{ComponentPlanner, ComponentRelations, ComponentVerb, ComponentWorld};
@@ -43,7 +45,7 @@ use enact_exec::{
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, VerbLearner, WorldModel};
 use enact_planning::{AstarConfig, UctConfig};
-use enact_vfsm::{ActiveSet, Binding, BitSet, Outcome};
+use enact_vfsm::{ActiveSet, Binding, BitSet, Label, Outcome, VerbModel};
 use enact_worlds::fluents::GroundFluent;
 use enact_worlds::Vocabulary;
 use std::collections::BTreeMap;

@@ -1,4 +1,5 @@
-//! The teacher node: the judge of the finished trace.
+//! The teacher node: the judge of the finished trace, and in a teaching graph the one who
+//! demonstrates and hands the learner its lesson.
 
 use super::*;
 
@@ -6,6 +7,8 @@ pub(super) struct TeacherNode {
     pub(super) teacher: enact_teach::Teacher,
     pub(super) propositions: Vec<String>,
     pub(super) states: Vec<Vec<String>>,
+    /// A teaching graph's episode: the scenario to demonstrate in, its seed, and when to.
+    pub(super) lesson: Option<(enact_teach::Task, u64, enact_teach::Demonstrations)>,
 }
 
 impl Behaviour for TeacherNode {
@@ -26,7 +29,30 @@ impl Behaviour for TeacherNode {
         match inputs.get(&Port::Action).map(|e| &e.body) {
             Some(Body::Action { action: None }) => {
                 let label = self.teacher.label(&self.states)?;
-                Ok(vec![(Port::Label, Body::Label { label })])
+                let mut out = vec![(Port::Label, Body::Label { label })];
+                if let Some((task, seed, when)) = &self.lesson {
+                    // As `enact teach`'s automatic teacher: demonstrate after a failure (or
+                    // always), and say how the demonstration went.
+                    let demonstration = match when.after(label) {
+                        true => {
+                            let demo = self.teacher.demonstrate(task, *seed)?;
+                            Some(crate::message::Demonstration {
+                                states: demo.execution.trace().states,
+                                label: demo.label,
+                            })
+                        }
+                        false => None,
+                    };
+                    out.push((
+                        Port::Lesson,
+                        Body::Lesson {
+                            execution: std::mem::take(&mut self.states),
+                            label,
+                            demonstration,
+                        },
+                    ));
+                }
+                Ok(out)
             }
             Some(Body::Action { .. }) => Ok(Vec::new()),
             _ => Err(missing(Port::Action)),

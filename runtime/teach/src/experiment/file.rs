@@ -5,6 +5,8 @@
 //! trajectories = 15         # per curve, unless a curve says otherwise
 //! seed = 0
 //! # episodes = 10           # default: the size of each curve's scenario set
+//! # demonstrate = "always"  # after every episode (the authors' experiments); default:
+//!                           # "after-failure" (Algorithm 2); a curve may say otherwise
 //!
 //! [[curve]]
 //! verb = "go"
@@ -28,6 +30,7 @@
 
 use super::{Curve, ScenarioFile, ScenarioSet};
 use crate::method::MethodKind;
+use crate::protocol::Demonstrations;
 use crate::TeachError;
 use serde::Deserialize;
 use std::collections::HashSet;
@@ -67,6 +70,7 @@ struct FileText {
     trajectories: Option<u32>,
     seed: Option<u64>,
     episodes: Option<u32>,
+    demonstrate: Option<String>,
     #[serde(default, rename = "curve")]
     curves: Vec<CurveText>,
 }
@@ -85,6 +89,7 @@ struct CurveText {
     trajectories: Option<u32>,
     episodes: Option<u32>,
     seed: Option<u64>,
+    demonstrate: Option<String>,
 }
 
 impl Experiment {
@@ -124,6 +129,10 @@ impl Experiment {
         }
         let trajectories = runs("trajectories", file.trajectories)?.unwrap_or(15);
         let episodes = runs("episodes", file.episodes)?;
+        let demonstrate = match &file.demonstrate {
+            Some(d) => Demonstrations::parse(d).map_err(|e| bad(format!("demonstrate = {e}")))?,
+            None => Demonstrations::default(),
+        };
         let mut ids = HashSet::new();
         let mut curves = Vec::new();
         for (i, c) in file.curves.into_iter().enumerate() {
@@ -206,6 +215,12 @@ impl Experiment {
                     .map_err(|e| at(e.to_string()))?,
                 episodes: runs("episodes", c.episodes).map_err(|e| at(e.to_string()))?,
                 seed: c.seed,
+                demonstrate: match &c.demonstrate {
+                    Some(d) => {
+                        Demonstrations::parse(d).map_err(|e| at(format!("demonstrate = {e}")))?
+                    }
+                    None => demonstrate,
+                },
             };
             if let Some(d) = &curve.definition {
                 // A definition that does not parse, or composes something else, fails here,
@@ -315,6 +330,19 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("defines `meet`, not `go-via`"), "{e}");
+        let e = parse("demonstrate = \"sometimes\"\n[[curve]]\nverb = \"go\"\nworld = \"2d\"\nmethod = \"vfsm\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("demonstrate = `sometimes`"), "{e}");
+        let always = parse("demonstrate = \"always\"\n[[curve]]\nverb = \"go\"\nworld = \"2d\"\nmethod = \"vfsm\"\n[[curve]]\nverb = \"go\"\nworld = \"2d\"\nmethod = \"ml\"\ndemonstrate = \"after-failure\"\n").unwrap();
+        assert_eq!(
+            always
+                .curves
+                .iter()
+                .map(|c| c.demonstrate)
+                .collect::<Vec<_>>(),
+            [Demonstrations::Always, Demonstrations::AfterFailure]
+        );
         let e =
             parse("name = \"../x\"\n[[curve]]\nverb = \"go\"\nworld = \"2d\"\nmethod = \"vfsm\"\n")
                 .unwrap_err()

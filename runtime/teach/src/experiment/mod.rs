@@ -11,7 +11,7 @@
 
 use crate::baselines::{Baseline, Engine};
 use crate::method::{composed, Method, MethodKind, Vfsm};
-use crate::protocol::{episode_seed, scenario_index};
+use crate::protocol::{episode_seed, scenario_index, Demonstrations};
 use crate::scenarios::{builtin, Task};
 use crate::session::run_episode;
 use crate::teacher::Teacher;
@@ -62,6 +62,10 @@ pub struct Curve {
     /// The seed its trajectories' seeds are drawn from (`None`: the experiment's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
+    /// When the teacher demonstrates: after a failure (Algorithm 2, the default) or after
+    /// every episode (the authors' experiments).
+    #[serde(default, skip_serializing_if = "Demonstrations::is_default")]
+    pub demonstrate: Demonstrations,
 }
 
 /// A folder of scenarios, read: each file's name and text travel with the curve.
@@ -318,7 +322,14 @@ pub fn run_trajectory(
     for k in 0..n {
         let task: &Task = &tasks[scenario_index(seed, k, tasks.len())];
         let eseed = episode_seed(seed, k);
-        let result = run_episode(method.as_mut(), &teacher, task, k + 1, eseed)?;
+        let result = run_episode(
+            method.as_mut(),
+            &teacher,
+            task,
+            k + 1,
+            eseed,
+            curve.demonstrate,
+        )?;
         let e = &result.episode;
         let record =
             |scenario: &str, seed, label, planning_ms, steps, machine_size, demonstration| Record {
