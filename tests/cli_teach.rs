@@ -116,6 +116,16 @@ fn define_composes_from_the_lexicon_and_improves_with_teaching() {
     ok(teach_go("2d", Some("3"), &lex, &[]));
     let after = size(&ok(enact(&["lexicon", "list", "--lexicon", s(&lex)])));
     assert_ne!(before, after, "go-via did not change when go was taught");
+    // The lexicon's own files are models to every command that reads one: the learned go,
+    // and go-via composed from it.
+    for (file, signature) in [
+        ("go", "verb go(Robot,Target)"),
+        ("go-via", "verb go-via(R,W,T)"),
+    ] {
+        let path = lex.join(format!("{file}.verb.json"));
+        let shown = ok(enact(&["verb", "show", s(&path), "--engine", "native"]));
+        assert!(shown.starts_with(signature), "{shown}");
+    }
     // A bad definition leaves the saved one alone.
     let o = enact(&["define", "go-via(R,W,T) = go(R,W,T)", "--lexicon", s(&lex)]);
     assert!(!o.status.success());

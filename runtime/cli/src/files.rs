@@ -90,6 +90,25 @@ pub fn ground_steps(trace: &Located<TraceRecord>) -> Result<Vec<Vec<Atom>>> {
 /// Reads a saved verb model.
 pub fn read_model(path: &Path) -> Result<VerbModel> {
     let text = read(path)?;
+    // A lexicon's own file (`lexicon/go.verb.json`) names its model too: the learned one, or
+    // for a composed verb the one composed from its parts in the same lexicon.
+    let format = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v.get("format").and_then(|f| f.as_str()).map(String::from));
+    if format.as_deref() == Some(enact_teach::lexicon::FORMAT) {
+        let entry: enact_teach::LexiconEntry =
+            serde_json::from_str(&text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        let name = entry
+            .name()
+            .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+        return enact_teach::Lexicon::open(dir)
+            .and_then(|l| l.model(&name))
+            .map_err(|e| anyhow!("{}: {e}", path.display()));
+    }
     VerbModel::from_json(&text).map_err(|e| anyhow!("{}: {e}", path.display()))
 }
 

@@ -518,8 +518,9 @@ impl<'g> Coordinator<'g> {
                 self.control.send(&Control::Episode(episode.clone()))?;
                 last_sent = Some(Instant::now());
             }
-            match self.mailbox.recv(Duration::from_millis(50))? {
-                Some((0, bytes)) => match crate::wire::accept::<Control>(&bytes, CONTROL) {
+            // What the previous episode left on the bus is of no use now.
+            if let Some((0, bytes)) = self.mailbox.recv(Duration::from_millis(50))? {
+                match crate::wire::accept::<Control>(&bytes, CONTROL) {
                     Some(Control::Prepared { node, episode: k })
                         if k == episode.episode && self.graph.nodes.contains_key(&node) =>
                     {
@@ -531,9 +532,7 @@ impl<'g> Coordinator<'g> {
                         }
                     }
                     None => {}
-                },
-                // What the previous episode left on the bus is of no use now.
-                Some(_) | None => {}
+                }
             }
             if let Some(e) = self.casualty(None) {
                 return Err(e);

@@ -111,7 +111,7 @@ pub(super) fn build(
         }),
         NodeKind::Learner => Box::new(LearnerNode {
             learner: match source(plugin, "builtin:vfsm-learner") {
-                PluginSource::Native => LearnerEngine::Native(context.verb.clone()),
+                PluginSource::Native => LearnerEngine::Native(Box::new(context.verb.clone())),
                 other => {
                     let learner = VerbLearner::new(
                         &plugins.load(&other)?,

@@ -11,7 +11,7 @@ pub(super) struct LearnerNode {
 /// Where learning happens: the component, or the model linked in (`plugin = "native"`).
 pub(super) enum LearnerEngine {
     Component(Arc<ComponentVerb>),
-    Native(VerbModel),
+    Native(Box<VerbModel>),
 }
 
 impl Behaviour for LearnerNode {

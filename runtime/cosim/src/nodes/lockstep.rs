@@ -226,13 +226,12 @@ fn join(
     wait_for_go(name, control, mailbox, startup)?;
     let started = Instant::now();
     loop {
-        match mailbox.recv(Duration::from_millis(100))? {
-            Some((CONTROL_SLOT, bytes)) => match crate::wire::accept::<Control>(&bytes, CONTROL) {
+        if let Some((CONTROL_SLOT, bytes)) = mailbox.recv(Duration::from_millis(100))? {
+            match crate::wire::accept::<Control>(&bytes, CONTROL) {
                 Some(Control::Episode(e)) => return Ok(Some(e)),
                 Some(Control::Stop) => return Ok(None),
                 _ => {}
-            },
-            Some(_) | None => {}
+            }
         }
         if started.elapsed() > startup {
             return Err(CosimError::Protocol(format!(
@@ -242,6 +241,9 @@ fn join(
         }
     }
 }
+
+/// A node's part built for an episode, and the data that came before the episode started.
+type Prepared = (Box<dyn Behaviour>, Vec<(usize, Vec<u8>)>);
 
 /// Builds the node's part for a teaching episode (the episode's scenario and seed, the verb as
 /// learned so far), then says so until the coordinator starts the episode. Data that arrives
@@ -254,7 +256,7 @@ fn prepare(
     control: &mut ControlOutlet,
     mailbox: &mut dyn Mailbox,
     startup: Duration,
-) -> Result<Option<(Box<dyn Behaviour>, Vec<(usize, Vec<u8>)>)>, CosimError> {
+) -> Result<Option<Prepared>, CosimError> {
     let context = RunContext::episode(graph, episode)?;
     let mut seeded = graph.clone();
     seeded.run.seed = episode.seed;

@@ -295,6 +295,10 @@ mod tests {
             .map(String::from),
         );
         assert_eq!(ids, expected);
+        assert!(figure
+            .curves
+            .iter()
+            .all(|c| c.demonstrate == Demonstrations::Always));
         let boot = &figure.curves[19];
         assert_eq!(boot.taught.as_deref(), Some("go"));
         assert!(boot.definition.is_some() && boot.scenarios.is_none());
