@@ -251,3 +251,72 @@ fn graph_runs_over_iceoryx2_stop_every_kind_that_loops_or_sleeps() {
 fn graph_runs_over_zenoh_stop_every_kind_that_loops_or_sleeps() {
     graph_runs_stop_every_kind("zenoh", false);
 }
+
+/// A teaching graph whose learner node loads the fixture as its verb learner.
+fn teaching_graph_with(dir: &Path, settings: &[(String, String); 3]) -> PathBuf {
+    let table = settings
+        .iter()
+        .map(|(k, v)| format!("{k} = \"{v}\""))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut text =
+        "[run]\nseed = 5\nstep_timeout_s = 600\n[teach]\nverb = \"go\"\nworld = \"2d\"\n\
+                    episodes = 1\n"
+            .to_string();
+    for n in [
+        "environment",
+        "extractor",
+        "tracker",
+        "planner",
+        "teacher",
+        "learner",
+    ] {
+        text += &format!("[nodes.{n}]\nkind = \"{n}\"\n");
+    }
+    text += &format!(
+        "plugin = \"{}\"\ndeadline_s = 2\nsettings = {{ {table} }}\n",
+        fixture().display()
+    );
+    let path = dir.join(format!("teach-{}-{}.toml", settings[1].1, settings[2].1));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_teaching_graphs_learner_that_loops_or_sleeps_is_stopped_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let learner = &KINDS[2];
+    for transport in ["inproc", "zenoh"] {
+        for (fault, at, call) in faults(learner) {
+            if transport != "inproc" && (fault == "loop") != (at == "call") {
+                continue;
+            }
+            let graph = teaching_graph_with(dir.path(), &settings(learner.kind, fault, at));
+            let what = format!("teaching run over {transport}: learner {fault} in {call}");
+            let lexicon = dir.path().join(format!("lexicon-{transport}-{fault}-{at}"));
+            let (o, took) = run_limited(
+                Command::new(bin()).args([
+                    "run",
+                    graph.to_str().unwrap(),
+                    "--transport",
+                    transport,
+                    "--lexicon",
+                    lexicon.to_str().unwrap(),
+                ]),
+                &what,
+            );
+            stopped_by_deadline(&o, took, &what, call);
+            assert!(
+                String::from_utf8_lossy(&o.stderr).contains("node `learner`"),
+                "{what}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            // Nothing was learned, so nothing was saved.
+            assert!(!lexicon.join("go.verb.json").exists(), "{what}");
+            common::wait_none_matching(
+                &graph.display().to_string(),
+                &format!("{what}: nodes left behind"),
+            );
+        }
+    }
+}

@@ -166,32 +166,53 @@ pub fn demonstrations(args: &DemonstrationsArgs) -> Result<()> {
     );
     println!("| verb | world | scenario | succeeded | first attempt | attempts |");
     println!("|---|---|---|---|---|---|");
+    let mut work = Vec::new();
     for (world, verb) in verbs {
+        let tasks = enact_teach::scenarios::builtin(world, &verb)?;
+        work.push((world, verb, tasks));
+    }
+    // Planned demonstrations (deliver in 3D) take seconds each: the bar (on stderr, on a
+    // terminal) says how far the survey is.
+    let total: u64 = work
+        .iter()
+        .map(|(_, _, tasks)| tasks.len() as u64 * u64::from(args.episodes))
+        .sum();
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} demonstrations, {elapsed} ({eta} left)")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    for (world, verb, tasks) in work {
         let world_name = enact_worlds::world_name(world);
         let teacher = Teacher::builtin(world, &verb)?;
-        let tasks = enact_teach::scenarios::builtin(world, &verb)?;
-        let rows = teacher::survey(&teacher, &tasks, args.seed, args.episodes, threads)
-            .with_context(|| format!("demonstrating {verb} in the {world_name} world"))?;
-        for r in &rows {
-            println!(
-                "| {verb} | {world_name} | {} | {}/{} | {}/{} | {} |",
-                r.scenario, r.succeeded, r.asked, r.first_attempt, r.asked, r.attempts
+        let rows = teacher::survey(&teacher, &tasks, args.seed, args.episodes, threads, &|| {
+            bar.inc(1)
+        })
+        .with_context(|| format!("demonstrating {verb} in the {world_name} world"))?;
+        // Rows go to stdout between the bar's redraws.
+        bar.suspend(|| {
+            for r in &rows {
+                println!(
+                    "| {verb} | {world_name} | {} | {}/{} | {}/{} | {} |",
+                    r.scenario, r.succeeded, r.asked, r.first_attempt, r.asked, r.attempts
+                );
+            }
+            let sum = |f: fn(&teacher::SurveyRow) -> u32| rows.iter().map(f).sum::<u32>();
+            let (succeeded, asked, first) = (
+                sum(|r| r.succeeded),
+                sum(|r| r.asked),
+                sum(|r| r.first_attempt),
             );
-        }
-        let sum = |f: fn(&teacher::SurveyRow) -> u32| rows.iter().map(f).sum::<u32>();
-        let (succeeded, asked, first) = (
-            sum(|r| r.succeeded),
-            sum(|r| r.asked),
-            sum(|r| r.first_attempt),
-        );
-        let percent = |n: u32| 100.0 * f64::from(n) / f64::from(asked.max(1));
-        println!(
-            "| **{verb}** | {world_name} | all | **{succeeded}/{asked} ({:.0}%)** | {first}/{asked} ({:.0}%) | {} |",
-            percent(succeeded),
-            percent(first),
-            sum(|r| r.attempts)
-        );
+            let percent = |n: u32| 100.0 * f64::from(n) / f64::from(asked.max(1));
+            println!(
+                "| **{verb}** | {world_name} | all | **{succeeded}/{asked} ({:.0}%)** | {first}/{asked} ({:.0}%) | {} |",
+                percent(succeeded),
+                percent(first),
+                sum(|r| r.attempts)
+            );
+        });
     }
+    bar.finish_and_clear();
     Ok(())
 }
 

@@ -205,13 +205,15 @@ pub struct SurveyRow {
 }
 
 /// Asks the teacher for a demonstration in every task with each of the first `episodes`
-/// episode seeds of the teaching run seeded `seed`, on `threads` threads.
+/// episode seeds of the teaching run seeded `seed`, on `threads` threads; `done` is called
+/// after each demonstration (for a progress bar).
 pub fn survey(
     teacher: &Teacher,
     tasks: &[Task],
     seed: u64,
     episodes: u32,
     threads: usize,
+    done: &(dyn Fn() + Sync),
 ) -> Result<Vec<SurveyRow>, TeachError> {
     let verb = teacher.truth.signature().name.clone();
     let jobs: Vec<(usize, u32)> = (0..tasks.len())
@@ -221,6 +223,7 @@ pub fn survey(
     crate::parallel::work_queue(&jobs, threads, |&(t, k)| {
         let outcome = teacher.demonstrate(&tasks[t], crate::protocol::episode_seed(seed, k));
         let failed = outcome.is_err();
+        done();
         results
             .lock()
             .unwrap_or_else(|p| p.into_inner())

@@ -7,7 +7,7 @@ use enact_worlds::WorldKind;
 fn all_demonstrated(world: WorldKind, verb: &str, episodes: u32) {
     let teacher = Teacher::builtin(world, verb).unwrap();
     let tasks = enact_teach::scenarios::builtin(world, verb).unwrap();
-    let rows = survey(&teacher, &tasks, 0, episodes, 2).unwrap();
+    let rows = survey(&teacher, &tasks, 0, episodes, 2, &|| {}).unwrap();
     assert_eq!(rows.len(), tasks.len());
     for r in rows {
         assert_eq!(r.asked, episodes);
