@@ -62,7 +62,8 @@ enum Command {
     /// experiments (`figure2`, `demonstrations`).
     Experiment(Box<experiment::ExperimentArgs>),
     /// Run a graph of nodes (environment, extractor, tracker, planner, teacher, viewer) in
-    /// lockstep over a transport, and print the execution.
+    /// lockstep over a transport, and print the execution; a teaching graph (`[teach]`, with a
+    /// learner node) teaches a verb episode after episode into the lexicon.
     Run(cosim::RunArgs),
     /// Join a distributed experiment (`enact experiment ... --workers N`) and run its learning
     /// trajectories until it is done.
