@@ -119,3 +119,37 @@ fn a_learned_model_whose_roles_do_not_fit_is_refused() {
         "{err}"
     );
 }
+
+#[test]
+fn execute_prints_each_step_as_it_happens() {
+    use std::io::BufRead;
+    // A search of 50,000 simulations a step takes far longer than reading two lines: the
+    // first step is on the terminal while the second is still being planned.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_enact"))
+        .args([
+            "execute",
+            "--scenario",
+            "worlds/scenarios/2d/go/09.toml",
+            "--engine",
+            "native",
+            "--iterations",
+            "50000",
+        ])
+        .current_dir(repo())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(child.stdout.take().unwrap()).lines();
+    let header = lines.next().unwrap().unwrap();
+    assert!(header.starts_with("executing go(Robot,Target)"), "{header}");
+    let first = lines.next().unwrap().unwrap();
+    assert!(first.starts_with("step  1:"), "{first}");
+    let still_running = child.try_wait().unwrap().is_none();
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(
+        still_running,
+        "the run ended before its first step was read"
+    );
+}

@@ -172,6 +172,30 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
         }
         None => None,
     };
+    let header = |so_far: &Execution| {
+        format!(
+            "executing {} with {} in {} (seed {}); start: {}",
+            signature,
+            so_far.binding,
+            args.scenario.display(),
+            args.seed,
+            so_far.start_fluents.join(", ")
+        )
+    };
+    // A planner of the user's own reports its own count of work done.
+    let work = if is_astar || args.plugins.planner_plugin.is_some() {
+        "expanded"
+    } else {
+        "simulations"
+    };
+    let step_line = |s: &enact_exec::StepRecord| {
+        format!(
+            "{} planning {:>8.1} ms, {:>6} {work}",
+            step_summary(s),
+            s.planning_ms,
+            s.expanded,
+        )
+    };
     let execution = run_execution(
         args.engine,
         &args.plugins,
@@ -184,6 +208,14 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
         &mut |so_far| {
             if let Some(r) = recording.as_mut() {
                 r.observe(so_far)
+            }
+            // Each step is printed as it happens (a 3D search may take seconds a step).
+            if !args.json {
+                if so_far.steps.is_empty() {
+                    println!("{}", header(so_far));
+                } else if let Some(s) = so_far.steps.last() {
+                    println!("{}", step_line(s));
+                }
             }
         },
     )?;
@@ -198,28 +230,6 @@ pub fn run(args: &ExecuteArgs) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&execution)?);
         return Ok(());
-    }
-    println!(
-        "executing {} with {} in {} (seed {}); start: {}",
-        signature,
-        execution.binding,
-        args.scenario.display(),
-        args.seed,
-        execution.start_fluents.join(", ")
-    );
-    for s in &execution.steps {
-        println!(
-            "{} planning {:>8.1} ms, {:>6} {}",
-            step_summary(s),
-            s.planning_ms,
-            s.expanded,
-            // A planner of the user's own reports its own count of work done.
-            if is_astar || args.plugins.planner_plugin.is_some() {
-                "expanded"
-            } else {
-                "simulations"
-            }
-        );
     }
     println!(
         "{} steps, {:.1} ms planning in all",
