@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{blocks, ok, repo};
+use common::{approach, blocks, ok, repo};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -31,37 +31,6 @@ fn python_components() -> (PathBuf, PathBuf) {
         out.join("near_extractor_py.wasm"),
         out.join("rollout_planner_py.wasm"),
     )
-}
-
-/// `approach(Robot,Target)`: succeed once `Near(Robot,Target)` holds, learned from one trace;
-/// and a scenario with a place 2.5 m ahead.
-fn approach(dir: &Path) -> (PathBuf, PathBuf) {
-    std::fs::write(
-        dir.join("near.jsonl"),
-        "{\"label\": \"success\", \"states\": [[], [\"Near(Robot,Target)\"]]}\n",
-    )
-    .unwrap();
-    ok(enact(
-        &[
-            "verb",
-            "learn",
-            "near.jsonl",
-            "--signature",
-            "approach(Robot,Target)",
-            "--output",
-            "approach.json",
-        ],
-        dir,
-    ));
-    std::fs::write(
-        dir.join("approach.toml"),
-        "world = \"2d\"\ndescription = \"a place 2.5 m ahead\"\n\
-         [command]\nverb = \"approach\"\nbinding = { Robot = \"agent\", Target = \"place1\" }\n\
-         [[object]]\nname = \"agent\"\nclass = \"agent\"\nx = 0.0\ny = 0.0\nheading = 0.0\n\
-         [[object]]\nname = \"place1\"\nclass = \"place\"\nx = 2.5\ny = 0.0\n",
-    )
-    .unwrap();
-    (dir.join("approach.json"), dir.join("approach.toml"))
 }
 
 #[test]

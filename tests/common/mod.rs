@@ -101,3 +101,35 @@ pub fn blocks(markdown: &str) -> Vec<(String, String)> {
     }
     out
 }
+
+/// `approach(Robot,Target)`: succeed once `Near(Robot,Target)` holds (the plugin examples'
+/// relation), learned from one trace into `dir`; and a scenario with a place 2.5 m ahead.
+pub fn approach(dir: &Path) -> (PathBuf, PathBuf) {
+    std::fs::write(
+        dir.join("near.jsonl"),
+        "{\"label\": \"success\", \"states\": [[], [\"Near(Robot,Target)\"]]}\n",
+    )
+    .unwrap();
+    ok(Command::new(bin())
+        .args([
+            "verb",
+            "learn",
+            "near.jsonl",
+            "--signature",
+            "approach(Robot,Target)",
+            "--output",
+            "approach.json",
+        ])
+        .current_dir(dir)
+        .output()
+        .unwrap());
+    std::fs::write(
+        dir.join("approach.toml"),
+        "world = \"2d\"\ndescription = \"a place 2.5 m ahead\"\n\
+         [command]\nverb = \"approach\"\nbinding = { Robot = \"agent\", Target = \"place1\" }\n\
+         [[object]]\nname = \"agent\"\nclass = \"agent\"\nx = 0.0\ny = 0.0\nheading = 0.0\n\
+         [[object]]\nname = \"place1\"\nclass = \"place\"\nx = 2.5\ny = 0.0\n",
+    )
+    .unwrap();
+    (dir.join("approach.json"), dir.join("approach.toml"))
+}

@@ -1,0 +1,117 @@
+//! Issue 21: a plugin written in JavaScript. `plugins/js/build` turns `plugins/js/near-extractor`
+//! into a component with componentize-js (installed by `./setup`); here it is checked, refuses a
+//! bad setting by name, and observes the world for a verb defined over its own relation (`Near`)
+//! with `enact execute` and with `enact run` in and across processes.
+
+mod common;
+
+use common::{approach, ok, repo};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn enact(args: &[&str], dir: &Path) -> std::process::Output {
+    Command::new(common::bin())
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+/// Builds the JavaScript extractor (kept in `target/js-plugins` while its sources are older).
+fn js_extractor() -> PathBuf {
+    let out = repo().join("target/js-plugins");
+    let status = Command::new(repo().join("plugins/js/build"))
+        .arg(&out)
+        .status()
+        .expect("plugins/js/build (did ./setup install componentize-js?)");
+    assert!(status.success(), "plugins/js/build failed");
+    out.join("near_extractor_js.wasm")
+}
+
+#[test]
+fn a_javascript_extractor_is_checked_and_observes_a_verb_over_its_own_relation() {
+    let extractor = js_extractor();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let x = extractor.to_str().unwrap();
+
+    let checked = ok(enact(
+        &["plugins", "check", x, "--config", "threshold=0.7"],
+        d,
+    ));
+    assert!(checked.contains("a fluent-extractor plugin"), "{checked}");
+    assert!(
+        checked.contains("Near(robot,block), Near(block,robot)"),
+        "{checked}"
+    );
+    let refused = enact(&["plugins", "check", x, "--config", "threshold=zero"], d);
+    assert!(!refused.status.success());
+    assert!(
+        common::stderr(&refused).contains("setting `threshold` = `zero` is not a number"),
+        "{}",
+        common::stderr(&refused)
+    );
+
+    let (verb, scenario) = approach(d);
+    let executed = ok(enact(
+        &[
+            "execute",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--verb",
+            verb.to_str().unwrap(),
+            "--extractor-plugin",
+            x,
+        ],
+        d,
+    ));
+    assert_eq!(executed.lines().last(), Some("success"), "{executed}");
+
+    // In a graph: the JavaScript extractor observes and is the planner's model of the
+    // relations; the built-in UCT decides.
+    std::fs::write(
+        d.join("approach-graph.toml"),
+        format!(
+            "[run]\nscenario = \"approach.toml\"\nverb = \"approach.json\"\nseed = 2\n\
+             [nodes.environment]\nkind = \"environment\"\n\
+             [nodes.extractor]\nkind = \"extractor\"\nplugin = \"{x}\"\n\
+             [nodes.tracker]\nkind = \"tracker\"\n\
+             [nodes.planner]\nkind = \"planner\"\nrelations = \"{x}\"\n"
+        ),
+    )
+    .unwrap();
+    let mut traces = Vec::new();
+    for transport in ["inproc", "zenoh"] {
+        let out = ok(enact(
+            &[
+                "run",
+                "approach-graph.toml",
+                "--transport",
+                transport,
+                "--json",
+            ],
+            d,
+        ));
+        let execution: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(execution["outcome"], "success", "{transport}: {out}");
+        let steps = execution["steps"].as_array().unwrap();
+        assert!(
+            steps.iter().all(|s| s["fluents"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|f| f.as_str().unwrap().starts_with("Near("))),
+            "{transport}: only the JavaScript extractor's relations are observed"
+        );
+        traces.push(serde_json::to_string(&execution["steps"]).unwrap());
+    }
+    // Everything but the planning times is the same over both transports.
+    let strip = |t: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(t).unwrap();
+        for s in v.as_array_mut().unwrap() {
+            s["planning_ms"] = 0.into();
+        }
+        v
+    };
+    assert_eq!(strip(&traces[0]), strip(&traces[1]));
+}
