@@ -153,11 +153,15 @@ fn small_figure2(curves: &str, out: &Path, extra: &[&str]) -> Output {
 fn experiment_writes_csv_json_and_the_figure() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("results");
-    let out = ok(small_figure2(
-        "go-3d-vfsm,go-3d-ml,go-3d-irl",
-        &out_dir,
-        &[],
-    ));
+    let o = small_figure2("go-3d-vfsm,go-3d-ml,go-3d-irl", &out_dir, &[]);
+    // Off a terminal (a log, CI) progress still shows, as lines on stderr; the last one says
+    // every trajectory is done.
+    let progress = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(
+        progress.contains("6/6 trajectories, ") && progress.contains("successful"),
+        "{progress}"
+    );
+    let out = ok(o);
     assert!(out.contains("6 trajectories"), "{out}");
     let csv = std::fs::read_to_string(out_dir.join("figure2.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().skip(1).collect();

@@ -6,7 +6,6 @@ use clap::{Args, Subcommand};
 use enact_teach::experiment::{self, Curve, Experiment, Settings};
 
 use enact_vfsm::Label;
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
 /// `enact experiment`: an experiment file, or one of the built-in experiments.
@@ -177,16 +176,12 @@ pub fn demonstrations(args: &DemonstrationsArgs) -> Result<()> {
         .iter()
         .map(|(_, _, tasks)| tasks.len() as u64 * u64::from(args.episodes))
         .sum();
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} demonstrations, {elapsed} ({eta} left)")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let bar = crate::progress::Progress::new(total, 0, "demonstrations");
     for (world, verb, tasks) in work {
         let world_name = enact_worlds::world_name(world);
         let teacher = Teacher::builtin(world, &verb)?;
         let rows = teacher::survey(&teacher, &tasks, args.seed, args.episodes, threads, &|| {
-            bar.inc(1)
+            bar.inc(None)
         })
         .with_context(|| format!("demonstrating {verb} in the {world_name} world"))?;
         // Rows go to stdout between the bar's redraws.
@@ -212,7 +207,7 @@ pub fn demonstrations(args: &DemonstrationsArgs) -> Result<()> {
             );
         });
     }
-    bar.finish_and_clear();
+    bar.finish();
     Ok(())
 }
 
@@ -256,13 +251,7 @@ fn run_experiment(experiment: &Experiment, mut curves: Vec<Curve>, args: &RunArg
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let total = experiment::plan(&curves, &settings).len() as u64;
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:30} {pos}/{len} trajectories, {elapsed} ({eta} left) {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let bar = crate::progress::Progress::new(total, 0, "trajectories");
     let recorder = match &args.rerun.sink()? {
         Some(sink) => Some(
             enact_viewer::Recorder::open(sink, "experiment", enact_viewer::Layout::Experiment)
@@ -282,23 +271,23 @@ fn run_experiment(experiment: &Experiment, mut curves: Vec<Curve>, args: &RunArg
                 *logging_failed.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
             }
         }
-        if let Some(first) = records.first() {
+        let message = records.first().map(|first| {
             let ok = records.iter().filter(|r| r.label == Label::Success).count();
-            bar.set_message(format!(
+            format!(
                 "{} #{}: {ok}/{} successful",
                 first.curve,
                 first.trajectory,
                 records.len()
-            ));
-        }
-        bar.inc(1);
+            )
+        });
+        bar.inc(message);
     };
     let records = match &distributed {
         None => experiment::run(&curves, &settings, &progress)?,
         Some(options) => enact_cosim::distributed::run(&curves, &settings, options, &progress)
             .context("running the experiment on workers")?,
     };
-    bar.finish_and_clear();
+    bar.finish();
     let wall = clock.elapsed().as_secs_f64();
     let points = experiment::summarise(&curves, &records);
     if let Some(r) = recorder {

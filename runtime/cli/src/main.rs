@@ -8,6 +8,7 @@ mod execute;
 mod experiment;
 mod files;
 mod plugins;
+mod progress;
 mod scenario;
 mod teach;
 mod verb;
