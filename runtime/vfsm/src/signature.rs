@@ -201,6 +201,8 @@ pub struct Signature {
     symbols: Vec<(Symbol, u32)>,
     /// Per example, per position: its two intervals there, if it has that symbol.
     rows: Vec<Vec<Option<(Interval, Interval)>>>,
+    /// Per example: its length (compressed steps) and its last state.
+    ends: Vec<(u32, BitSet)>,
 }
 
 /// One step of an alignment of the signature (`a`) with a new trace (`b`).
@@ -266,6 +268,23 @@ impl Signature {
         }
         self.symbols = symbols;
         self.rows = rows;
+        self.ends.push((
+            trace.len() as u32,
+            trace.last().cloned().unwrap_or_default(),
+        ));
+    }
+
+    /// The propositions every example ends in (none without examples).
+    pub fn goal(&self) -> BitSet {
+        let mut ends = self.ends.iter().map(|(_, last)| last);
+        let Some(first) = ends.next() else {
+            return BitSet::default();
+        };
+        let mut goal = first.clone();
+        for last in ends {
+            goal = BitSet::from_indices(goal.iter().filter(|&p| last.contains(p)));
+        }
+        goal
     }
 
     /// The best alignment of the signature with `seq`, in order: a match gains the signature
@@ -351,16 +370,30 @@ impl Signature {
 
     fn chains_above(&self, min: u32) -> Vec<Vec<BitSet>> {
         let keep = self.surviving_above(min);
+        let goal = self.goal();
         self.rows
             .iter()
-            .filter_map(|row| {
-                let ivs: BTreeSet<Interval> = keep
+            .zip(&self.ends)
+            .filter_map(|(row, (len, _))| {
+                let mut ivs: BTreeSet<Interval> = keep
                     .iter()
                     .filter_map(|&p| row[p])
                     .flat_map(|(a, b)| [a, b])
                     .collect();
                 let start = ivs.iter().map(|i| i.start).min()?;
                 let end = ivs.iter().map(|i| i.end).max()?;
+                // A chain that reaches its example's end ends in what every example ends in:
+                // the goal's propositions relate differently to what comes before them from
+                // one example to the next (`At` meets `InFrontOf` in one, finishes
+                // `DistanceDecreased` in another), so no symbol of theirs may survive pruning,
+                // and the machine would accept before the goal is reached.
+                if end == *len {
+                    ivs.extend(goal.iter().map(|prop| Interval {
+                        prop,
+                        start: len - 1,
+                        end: *len,
+                    }));
+                }
                 let mut chain: Vec<BitSet> = Vec::new();
                 for t in start..end {
                     let pattern = BitSet::from_indices(
@@ -481,5 +514,97 @@ mod tests {
         assert!(chains.iter().all(|c| c == &vec![s(&[0]), s(&[1])]));
         let m = machine(&traces, &[], DEFAULT_THRESHOLD, &by_number);
         assert!(m.state_count() > 3, "a machine with a path to success");
+    }
+
+    #[test]
+    fn chains_end_in_what_every_example_ends_in() {
+        // Thirteen traces of `go` in 3D (0 = At, 2/3 = DistanceConstant/Decreased, 4-6 = the
+        // bearings): every one ends in At, but At relates differently to what comes before it
+        // (it finishes a run of DistanceDecreased in ten, equals one in three), so no symbol
+        // with At is in more than ⌊0.8 · 13⌋ = 10 of them.
+        let examples: [&[&[u32]]; 13] = [
+            &[&[5], &[2, 5], &[2, 4], &[0, 3, 4]],
+            &[&[6], &[2, 6], &[2, 4], &[0, 3, 6]],
+            &[&[4], &[3, 4], &[2, 4], &[0, 3, 4]],
+            &[&[6], &[2, 6], &[3, 6], &[2, 4], &[3, 4], &[0, 3, 6]],
+            &[
+                &[6],
+                &[2, 6],
+                &[3, 6],
+                &[2, 4],
+                &[3, 4],
+                &[3, 4],
+                &[0, 3, 6],
+            ],
+            &[
+                &[6],
+                &[2, 6],
+                &[3, 6],
+                &[2, 4],
+                &[3, 4],
+                &[3, 4],
+                &[0, 3, 6],
+            ],
+            &[
+                &[4],
+                &[2, 6],
+                &[3, 6],
+                &[2, 6],
+                &[3, 6],
+                &[3, 6],
+                &[2, 6],
+                &[3, 6],
+                &[2, 4],
+                &[3, 4],
+                &[0, 3, 6],
+            ],
+            &[&[4], &[3, 4], &[3, 4], &[3, 4], &[0, 3, 4]],
+            &[&[5], &[2, 5], &[2, 4], &[3, 4], &[3, 4], &[0, 3, 4]],
+            &[&[5], &[2, 5], &[3, 5], &[2, 4], &[3, 4], &[0, 3, 5]],
+            &[&[5], &[2, 5], &[2, 4], &[3, 4], &[0, 3, 4]],
+            &[&[5], &[2, 5], &[3, 5], &[2, 4], &[0, 3, 5]],
+            &[
+                &[1],
+                &[1, 2],
+                &[2, 5],
+                &[2, 4],
+                &[3, 5],
+                &[2, 4],
+                &[3, 4],
+                &[0, 3, 5],
+            ],
+        ];
+        let traces: Vec<Trace> = examples
+            .iter()
+            .map(|e| Trace::new(e.iter().map(|p| s(p))))
+            .collect();
+        const ALL: f64 = DEFAULT_THRESHOLD;
+        let sig = Signature::of(&traces, &by_number);
+
+        assert_eq!(sig.goal(), s(&[0, 3]));
+        let surviving = sig.surviving(ALL);
+        assert!(!surviving.is_empty());
+        assert!(surviving.iter().all(|&i| {
+            let sym = sig.symbols()[i].0;
+            sym.first != 0 && sym.second != 0
+        }));
+        let chains = sig.chains(ALL);
+        assert!(!chains.is_empty());
+        for c in &chains {
+            assert!(c.last().unwrap().contains(0), "{c:?}");
+        }
+        // Closing in without arriving is not a success.
+        let m = machine(&traces, &[], ALL, &by_number);
+        let short = [s(&[6]), s(&[2, 6]), s(&[3, 6]), s(&[2, 4]), s(&[3, 4])];
+        assert_ne!(
+            m.run(short.iter(), crate::MatchMode::AllMatching),
+            crate::Outcome::Success
+        );
+        for c in &chains {
+            assert_eq!(
+                m.run(c.iter(), crate::MatchMode::AllMatching),
+                crate::Outcome::Success
+            );
+        }
     }
 }
