@@ -68,50 +68,8 @@ fn a_javascript_extractor_is_checked_and_observes_a_verb_over_its_own_relation()
     assert_eq!(executed.lines().last(), Some("success"), "{executed}");
 
     // In a graph: the JavaScript extractor observes and is the planner's model of the
-    // relations; the built-in UCT decides.
-    std::fs::write(
-        d.join("approach-graph.toml"),
-        format!(
-            "[run]\nscenario = \"approach.toml\"\nverb = \"approach.json\"\nseed = 2\n\
-             [nodes.environment]\nkind = \"environment\"\n\
-             [nodes.extractor]\nkind = \"extractor\"\nplugin = \"{x}\"\n\
-             [nodes.tracker]\nkind = \"tracker\"\n\
-             [nodes.planner]\nkind = \"planner\"\nrelations = \"{x}\"\n"
-        ),
-    )
-    .unwrap();
-    let mut traces = Vec::new();
-    for transport in ["inproc", "zenoh"] {
-        let out = ok(enact(
-            &[
-                "run",
-                "approach-graph.toml",
-                "--transport",
-                transport,
-                "--json",
-            ],
-            d,
-        ));
-        let execution: serde_json::Value = serde_json::from_str(&out).unwrap();
-        assert_eq!(execution["outcome"], "success", "{transport}: {out}");
-        let steps = execution["steps"].as_array().unwrap();
-        assert!(
-            steps.iter().all(|s| s["fluents"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .all(|f| f.as_str().unwrap().starts_with("Near("))),
-            "{transport}: only the JavaScript extractor's relations are observed"
-        );
-        traces.push(serde_json::to_string(&execution["steps"]).unwrap());
-    }
-    // Everything but the planning times is the same over both transports.
-    let strip = |t: &str| {
-        let mut v: serde_json::Value = serde_json::from_str(t).unwrap();
-        for s in v.as_array_mut().unwrap() {
-            s["planning_ms"] = 0.into();
-        }
-        v
-    };
-    assert_eq!(strip(&traces[0]), strip(&traces[1]));
+    // relations; the built-in UCT decides. Everything but the planning times is the same over
+    // both transports.
+    let runs = common::approach_graph_runs(d, x, None, &["inproc", "zenoh"]);
+    assert_eq!(runs[0], runs[1]);
 }

@@ -78,48 +78,10 @@ fn python_plugins_are_checked_and_carry_out_a_verb_over_their_own_relation() {
     assert!(executed.contains("Φ=0  success"), "{executed}");
 
     // The same in a graph: the Python extractor observes, and is the planner's model of the
-    // relations too; the Python planner decides.
-    std::fs::write(
-        d.join("approach-graph.toml"),
-        format!(
-            "[run]\nscenario = \"approach.toml\"\nverb = \"approach.json\"\nseed = 2\n\
-             [nodes.environment]\nkind = \"environment\"\n\
-             [nodes.extractor]\nkind = \"extractor\"\nplugin = \"{x}\"\n\
-             [nodes.tracker]\nkind = \"tracker\"\n\
-             [nodes.planner]\nkind = \"planner\"\nplugin = \"{p}\"\nrelations = \"{x}\"\n"
-        ),
-    )
-    .unwrap();
-    let mut traces = Vec::new();
-    for transport in ["inproc", "iceoryx2", "zenoh"] {
-        let out = ok(enact(
-            &[
-                "run",
-                "approach-graph.toml",
-                "--transport",
-                transport,
-                "--json",
-            ],
-            d,
-        ));
-        let execution: serde_json::Value = serde_json::from_str(&out).unwrap();
-        assert_eq!(execution["outcome"], "success", "{transport}: {out}");
-        let steps = execution["steps"].as_array().unwrap();
-        assert!(
-            steps.iter().all(|s| s["fluents"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .all(|f| f.as_str().unwrap().starts_with("Near("))),
-            "{transport}: only the Python extractor's relations are observed"
-        );
-        let actions: Vec<&serde_json::Value> = steps.iter().map(|s| &s["action"]).collect();
-        traces.push(serde_json::to_string(&actions).unwrap());
-    }
-    assert!(
-        traces.windows(2).all(|w| w[0] == w[1]),
-        "the same actions on every transport: {traces:?}"
-    );
+    // relations too; the Python planner decides. Everything but the planning times is the same
+    // on every transport.
+    let runs = common::approach_graph_runs(d, x, Some(p), &["inproc", "iceoryx2", "zenoh"]);
+    assert!(runs.windows(2).all(|w| w[0] == w[1]), "{runs:?}");
 }
 
 /// Follows `docs/plugins-python.md` literally: writes the file it shows (the repository's

@@ -133,3 +133,58 @@ pub fn approach(dir: &Path) -> (PathBuf, PathBuf) {
     .unwrap();
     (dir.join("approach.json"), dir.join("approach.toml"))
 }
+
+/// Runs `approach` (see [`approach`], already written into `dir`) as a graph whose extractor,
+/// and the planner's model of the relations, is `extractor`, and whose planner is `planner`
+/// (`None`: the built-in UCT), over each transport; checks that it succeeds observing only
+/// `Near` and returns each transport's steps without their planning times.
+pub fn approach_graph_runs(
+    dir: &Path,
+    extractor: &str,
+    planner: Option<&str>,
+    transports: &[&str],
+) -> Vec<serde_json::Value> {
+    let planner_line = planner.map_or(String::new(), |p| format!("plugin = \"{p}\"\n"));
+    std::fs::write(
+        dir.join("approach-graph.toml"),
+        format!(
+            "[run]\nscenario = \"approach.toml\"\nverb = \"approach.json\"\nseed = 2\n\
+             [nodes.environment]\nkind = \"environment\"\n\
+             [nodes.extractor]\nkind = \"extractor\"\nplugin = \"{extractor}\"\n\
+             [nodes.tracker]\nkind = \"tracker\"\n\
+             [nodes.planner]\nkind = \"planner\"\n{planner_line}relations = \"{extractor}\"\n"
+        ),
+    )
+    .unwrap();
+    transports
+        .iter()
+        .map(|transport| {
+            let out = ok(Command::new(bin())
+                .args([
+                    "run",
+                    "approach-graph.toml",
+                    "--transport",
+                    transport,
+                    "--json",
+                ])
+                .current_dir(dir)
+                .output()
+                .unwrap());
+            let mut execution: serde_json::Value = serde_json::from_str(&out).unwrap();
+            assert_eq!(execution["outcome"], "success", "{transport}: {out}");
+            let steps = execution["steps"].as_array_mut().unwrap();
+            assert!(
+                steps.iter().all(|s| s["fluents"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .all(|f| f.as_str().unwrap().starts_with("Near("))),
+                "{transport}: only the plugin's relations are observed"
+            );
+            for s in steps.iter_mut() {
+                s["planning_ms"] = 0.into();
+            }
+            execution["steps"].take()
+        })
+        .collect()
+}
