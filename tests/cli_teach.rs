@@ -126,6 +126,18 @@ fn define_composes_from_the_lexicon_and_improves_with_teaching() {
         let shown = ok(enact(&["verb", "show", s(&path), "--engine", "native"]));
         assert!(shown.starts_with(signature), "{shown}");
     }
+    let composed = dir.path().join("go-via-again.json");
+    let go_file = lex.join("go.verb.json");
+    ok(enact(&[
+        "verb",
+        "compose",
+        def,
+        "--with",
+        s(&go_file),
+        "-o",
+        s(&composed),
+    ]));
+    assert!(composed.exists());
     // A bad definition leaves the saved one alone.
     let o = enact(&["define", "go-via(R,W,T) = go(R,W,T)", "--lexicon", s(&lex)]);
     assert!(!o.status.success());

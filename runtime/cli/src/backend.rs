@@ -305,7 +305,11 @@ pub fn propositions(
 
 /// Loads a model file into `verbs`, naming the file in any error.
 pub fn load_file(verbs: &mut Verbs, path: &Path) -> Result<VerbId> {
-    let text = crate::files::read(path)?;
+    let mut text = crate::files::read(path)?;
+    // A lexicon's own file holds its model (or, composed, its definition): hand over the model.
+    if crate::files::is_lexicon_file(&text) {
+        text = crate::files::read_model(path)?.to_json();
+    }
     verbs
         .load(&text)
         .map_err(|e| anyhow!("{}: {e:#}", path.display()))

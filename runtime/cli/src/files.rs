@@ -92,10 +92,7 @@ pub fn read_model(path: &Path) -> Result<VerbModel> {
     let text = read(path)?;
     // A lexicon's own file (`lexicon/go.verb.json`) names its model too: the learned one, or
     // for a composed verb the one composed from its parts in the same lexicon.
-    let format = serde_json::from_str::<serde_json::Value>(&text)
-        .ok()
-        .and_then(|v| v.get("format").and_then(|f| f.as_str()).map(String::from));
-    if format.as_deref() == Some(enact_teach::lexicon::FORMAT) {
+    if is_lexicon_file(&text) {
         let entry: enact_teach::LexiconEntry =
             serde_json::from_str(&text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
         let dir = match path.parent() {
@@ -110,6 +107,15 @@ pub fn read_model(path: &Path) -> Result<VerbModel> {
             .map_err(|e| anyhow!("{}: {e}", path.display()));
     }
     VerbModel::from_json(&text).map_err(|e| anyhow!("{}: {e}", path.display()))
+}
+
+/// Whether `text` is a lexicon's own file (`enact.lexicon-verb`), not a bare verb model.
+pub fn is_lexicon_file(text: &str) -> bool {
+    serde_json::from_str::<serde_json::Value>(text)
+        .ok()
+        .and_then(|v| v.get("format").and_then(|f| f.as_str()).map(String::from))
+        .as_deref()
+        == Some(enact_teach::lexicon::FORMAT)
 }
 
 /// Writes a file atomically: a temporary file in the same folder, synced, then renamed over the
