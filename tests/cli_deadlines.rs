@@ -183,13 +183,18 @@ fn execute_stops_every_kind_that_loops_or_sleeps() {
 
 /// A go graph in which node `node` is the fixture, misbehaving as `settings` say, with a 2 s
 /// deadline; the coordinator would wait 600 s for a step.
-fn graph_with(dir: &Path, node: &str, settings: &[(String, String); 3]) -> PathBuf {
-    let scenario = repo().join("worlds/scenarios/2d/go/01.toml");
-    let table = settings
+/// The fixture's settings as a TOML inline table's body.
+fn inline_table(settings: &[(String, String); 3]) -> String {
+    settings
         .iter()
         .map(|(k, v)| format!("{k} = \"{v}\""))
         .collect::<Vec<_>>()
-        .join(", ");
+        .join(", ")
+}
+
+fn graph_with(dir: &Path, node: &str, settings: &[(String, String); 3]) -> PathBuf {
+    let scenario = repo().join("worlds/scenarios/2d/go/01.toml");
+    let table = inline_table(settings);
     let mut text = format!(
         "[run]\nscenario = \"{}\"\nseed = 5\nstep_timeout_s = 600\n",
         scenario.display()
@@ -254,11 +259,7 @@ fn graph_runs_over_zenoh_stop_every_kind_that_loops_or_sleeps() {
 
 /// A teaching graph whose learner node loads the fixture as its verb learner.
 fn teaching_graph_with(dir: &Path, settings: &[(String, String); 3]) -> PathBuf {
-    let table = settings
-        .iter()
-        .map(|(k, v)| format!("{k} = \"{v}\""))
-        .collect::<Vec<_>>()
-        .join(", ");
+    let table = inline_table(settings);
     let mut text =
         "[run]\nseed = 5\nstep_timeout_s = 600\n[teach]\nverb = \"go\"\nworld = \"2d\"\n\
                     episodes = 1\n"

@@ -35,22 +35,7 @@ fn a_javascript_extractor_is_checked_and_observes_a_verb_over_its_own_relation()
     let d = dir.path();
     let x = extractor.to_str().unwrap();
 
-    let checked = ok(enact(
-        &["plugins", "check", x, "--config", "threshold=0.7"],
-        d,
-    ));
-    assert!(checked.contains("a fluent-extractor plugin"), "{checked}");
-    assert!(
-        checked.contains("Near(robot,block), Near(block,robot)"),
-        "{checked}"
-    );
-    let refused = enact(&["plugins", "check", x, "--config", "threshold=zero"], d);
-    assert!(!refused.status.success());
-    assert!(
-        common::stderr(&refused).contains("setting `threshold` = `zero` is not a number"),
-        "{}",
-        common::stderr(&refused)
-    );
+    common::check_near_extractor(x);
 
     let (verb, scenario) = approach(d);
     let executed = ok(enact(

@@ -40,22 +40,7 @@ fn python_plugins_are_checked_and_carry_out_a_verb_over_their_own_relation() {
     let d = dir.path();
     let (x, p) = (extractor.to_str().unwrap(), planner.to_str().unwrap());
 
-    let checked = ok(enact(
-        &["plugins", "check", x, "--config", "threshold=0.7"],
-        d,
-    ));
-    assert!(checked.contains("a fluent-extractor plugin"), "{checked}");
-    assert!(
-        checked.contains("Near(robot,block), Near(block,robot)"),
-        "{checked}"
-    );
-    let refused = enact(&["plugins", "check", x, "--config", "threshold=zero"], d);
-    assert!(!refused.status.success());
-    assert!(
-        common::stderr(&refused).contains("setting `threshold` = `zero` is not a number"),
-        "{}",
-        common::stderr(&refused)
-    );
+    common::check_near_extractor(x);
     let checked = ok(enact(&["plugins", "check", p], d));
     assert!(checked.contains("a planner plugin"), "{checked}");
 

@@ -188,3 +188,28 @@ pub fn approach_graph_runs(
         })
         .collect()
 }
+
+/// `plugins check` of a `Near` extractor (the plugin examples' relation, in any language): it
+/// checks with `threshold=0.7`, reporting the sample world's near pairs, and refuses a threshold
+/// that is not a number, naming the setting.
+pub fn check_near_extractor(extractor: &str) {
+    let check = |setting: &str| {
+        Command::new(bin())
+            .args(["plugins", "check", extractor, "--config", setting])
+            .output()
+            .unwrap()
+    };
+    let checked = ok(check("threshold=0.7"));
+    assert!(checked.contains("a fluent-extractor plugin"), "{checked}");
+    assert!(
+        checked.contains("Near(robot,block), Near(block,robot)"),
+        "{checked}"
+    );
+    let refused = check("threshold=zero");
+    assert!(!refused.status.success());
+    assert!(
+        stderr(&refused).contains("setting `threshold` = `zero` is not a number"),
+        "{}",
+        stderr(&refused)
+    );
+}

@@ -92,11 +92,6 @@ impl Port {
         Port::Lesson,
         Port::Model,
     ];
-
-    /// Whether the port carries a teaching episode's messages (not one step's).
-    pub fn is_teaching(self) -> bool {
-        matches!(self, Port::Lesson | Port::Model)
-    }
 }
 
 impl NodeKind {

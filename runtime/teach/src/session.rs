@@ -353,11 +353,6 @@ impl<'l> TeachingSession<'l> {
         Ok(self)
     }
 
-    /// When the teacher demonstrates in this session.
-    pub fn demonstrations(&self) -> Demonstrations {
-        self.demonstrations
-    }
-
     /// Episodes taught so far, in earlier sessions too.
     pub fn completed(&self) -> u32 {
         self.entry.completed()

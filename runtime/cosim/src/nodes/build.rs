@@ -2,22 +2,28 @@
 
 use super::*;
 
+/// The plugin loader of a node: one runtime for the node's whole life (a teaching graph's node
+/// builds its part again for every episode), each instance in the node's sandbox.
+pub(super) fn plugins_for(spec: &NodeSpec) -> Plugins {
+    let mut sandbox = Sandbox::default();
+    if let Some(deadline) = spec.deadline_s {
+        // Checked when the graph was read: positive and at most a day.
+        sandbox.call_deadline = Duration::from_secs_f64(deadline);
+    }
+    Plugins {
+        runtime: None,
+        sandbox,
+    }
+}
+
 pub(super) fn build(
     graph: &Graph,
     name: &str,
     spec: &NodeSpec,
     context: &RunContext,
     episode: Option<&crate::message::EpisodeSpec>,
+    plugins: &mut Plugins,
 ) -> Result<Box<dyn Behaviour>, CosimError> {
-    let mut sandbox = Sandbox::default();
-    if let Some(deadline) = spec.deadline_s {
-        // Checked when the graph was read: positive and at most a day.
-        sandbox.call_deadline = Duration::from_secs_f64(deadline);
-    }
-    let mut plugins = Plugins {
-        runtime: None,
-        sandbox,
-    };
     let plugin = spec.plugin.as_deref();
     Ok(match spec.kind {
         NodeKind::Environment => Box::new(WorldNode {

@@ -64,21 +64,21 @@ pub(super) fn drive(
         outlets.insert(port, bus.publisher(&graph.output_topic(name, port))?);
     }
     let startup = Duration::from_secs_f64(graph.run.startup_timeout_s);
+    // One plugin loader for the node's whole life: a teaching graph's node rebuilds its part for
+    // every episode from the components it has loaded.
+    let mut part = EpisodePart {
+        graph,
+        name,
+        spec,
+        plugins: plugins_for(spec),
+    };
     // A run of one execution builds its part from the graph and waits for `Go`; a teaching
     // graph's node joins, then builds its part for each episode the coordinator hands it.
     let (mut behaviour, mut episode, early) = if teaching {
         let Some(first) = join(name, control, mailbox.as_mut(), startup)? else {
             return Ok(());
         };
-        let Some((behaviour, early)) = prepare(
-            graph,
-            name,
-            spec,
-            &first,
-            control,
-            mailbox.as_mut(),
-            startup,
-        )?
+        let Some((behaviour, early)) = part.prepare(&first, control, mailbox.as_mut(), startup)?
         else {
             return Ok(());
         };
@@ -87,7 +87,7 @@ pub(super) fn drive(
         let context = RunContext::load(graph)?;
         // Plugins are compiled before the node says it is ready, so step 0 is not slower than
         // the rest.
-        let behaviour = build(graph, name, spec, &context, None)?;
+        let behaviour = build(graph, name, spec, &context, None, &mut part.plugins)?;
         (
             behaviour,
             0,
@@ -123,16 +123,7 @@ pub(super) fn drive(
                 .is_some_and(|e| matches!(e.body, Body::Action { action: None }));
             let outputs = behaviour.act(step, &have)?;
             tracing::debug!(node = name, step, outputs = outputs.len(), "acted");
-            for (port, body) in outputs {
-                let envelope = Envelope {
-                    step,
-                    episode,
-                    body,
-                };
-                if let Some(outlet) = outlets.get_mut(&port) {
-                    outlet.send(&encode(&envelope)?)?;
-                }
-            }
+            publish(&mut outlets, step, episode, outputs)?;
             // After the last action nothing more comes for this node; it waits for `Stop` (or,
             // teaching, the next episode), patient from now.
             finished = ends;
@@ -156,7 +147,7 @@ pub(super) fn drive(
                 Some(Control::Episode(next)) if teaching && next.episode != episode => {
                     behaviour.finish()?;
                     let Some((built, data)) =
-                        prepare(graph, name, spec, &next, control, mailbox.as_mut(), startup)?
+                        part.prepare(&next, control, mailbox.as_mut(), startup)?
                     else {
                         return Ok(());
                     };
@@ -183,16 +174,8 @@ pub(super) fn drive(
                 tracing::debug!(node = name, topic = %topics[i], step = envelope.step, "received");
                 if reactive {
                     let step = envelope.step;
-                    for (port, body) in behaviour.act(step, &Inputs::from([(port, envelope)]))? {
-                        let envelope = Envelope {
-                            step,
-                            episode,
-                            body,
-                        };
-                        if let Some(outlet) = outlets.get_mut(&port) {
-                            outlet.send(&encode(&envelope)?)?;
-                        }
-                    }
+                    let outputs = behaviour.act(step, &Inputs::from([(port, envelope)]))?;
+                    publish(&mut outlets, step, episode, outputs)?;
                 } else {
                     pending.insert((envelope.step, port), envelope);
                 }
@@ -242,41 +225,53 @@ fn join(
     }
 }
 
-/// A node's part built for an episode, and the data that came before the episode started.
-type Prepared = (Box<dyn Behaviour>, Vec<(usize, Vec<u8>)>);
+/// Sends a node's outputs for `step` of `episode`, each on its port's topic.
+fn publish(
+    outlets: &mut BTreeMap<Port, Box<dyn Outlet>>,
+    step: u32,
+    episode: u32,
+    outputs: Vec<(Port, Body)>,
+) -> Result<(), CosimError> {
+    for (port, body) in outputs {
+        let envelope = Envelope {
+            step,
+            episode,
+            body,
+        };
+        if let Some(outlet) = outlets.get_mut(&port) {
+            outlet.send(&encode(&envelope)?)?;
+        }
+    }
+    Ok(())
+}
 
-/// Builds the node's part for a teaching episode (the episode's scenario and seed, the verb as
-/// learned so far), then says so until the coordinator starts the episode. Data that arrives
-/// first is returned, not dropped. `None` when the run stops first.
-fn prepare(
-    graph: &Graph,
-    name: &str,
-    spec: &NodeSpec,
-    episode: &EpisodeSpec,
+/// Data that came before a node started acting, kept for it (a faster node may already have
+/// started).
+type Early = Vec<(usize, Vec<u8>)>;
+
+/// Sends `announcement` every 100 ms (a transport may still be connecting when the first is
+/// sent) until the coordinator answers with a control message `answered` accepts, keeping any
+/// data that arrives first. `None` when the run stops instead; an error after the graph's
+/// startup timeout, saying the coordinator did not start `what`.
+fn announce_until(
+    announcement: &Control,
+    answered: impl Fn(&Control) -> bool,
+    what: &str,
     control: &mut ControlOutlet,
     mailbox: &mut dyn Mailbox,
     startup: Duration,
-) -> Result<Option<Prepared>, CosimError> {
-    let context = RunContext::episode(graph, episode)?;
-    let mut seeded = graph.clone();
-    seeded.run.seed = episode.seed;
-    let behaviour = build(&seeded, name, spec, &context, Some(episode))?;
+) -> Result<Option<Early>, CosimError> {
     let mut early = Vec::new();
     let started = Instant::now();
     loop {
-        control.send(&Control::Prepared {
-            node: name.to_string(),
-            episode: episode.episode,
-        })?;
+        control.send(announcement)?;
         let until = Instant::now() + Duration::from_millis(100);
         while Instant::now() < until {
             match mailbox.recv(Duration::from_millis(20))? {
                 Some((CONTROL_SLOT, bytes)) => {
                     match crate::wire::accept::<Control>(&bytes, CONTROL) {
-                        Some(Control::Start { episode: k }) if k == episode.episode => {
-                            return Ok(Some((behaviour, early)))
-                        }
                         Some(Control::Stop) => return Ok(None),
+                        Some(c) if answered(&c) => return Ok(Some(early)),
                         _ => {}
                     }
                 }
@@ -286,52 +281,80 @@ fn prepare(
         }
         if started.elapsed() > startup {
             return Err(CosimError::Protocol(format!(
-                "the coordinator did not start episode {} within the graph's startup_timeout_s \
+                "the coordinator did not start {what} within the graph's startup_timeout_s \
                  ({:.0} s)",
-                episode.episode,
                 startup.as_secs_f64()
             )));
         }
     }
 }
 
-/// Announces the node until the coordinator says go (announcements repeat: a transport may
-/// still be connecting when the first one is sent). Data that arrives first (a faster node
-/// already started) is returned, not dropped.
+/// Announces the node until the coordinator says go.
 pub(super) fn wait_for_go(
     name: &str,
     control: &mut ControlOutlet,
     mailbox: &mut dyn Mailbox,
     startup: Duration,
-) -> Result<Vec<(usize, Vec<u8>)>, CosimError> {
-    let mut early = Vec::new();
-    let started = Instant::now();
-    loop {
-        control.send(&Control::Ready {
-            node: name.to_string(),
-        })?;
-        let until = Instant::now() + Duration::from_millis(100);
-        while Instant::now() < until {
-            match mailbox.recv(Duration::from_millis(20))? {
-                Some((CONTROL_SLOT, bytes)) => {
-                    match crate::wire::accept::<Control>(&bytes, CONTROL) {
-                        Some(Control::Go) => return Ok(early),
-                        Some(Control::Stop) => {
-                            return Err(CosimError::Protocol("stopped before the start".into()))
-                        }
-                        _ => {}
-                    }
-                }
-                Some(data) => early.push(data),
-                None => {}
-            }
-        }
-        if started.elapsed() > startup {
-            return Err(CosimError::Protocol(format!(
-                "the coordinator did not start the run within the graph's startup_timeout_s \
-                 ({:.0} s)",
-                startup.as_secs_f64()
-            )));
-        }
+) -> Result<Early, CosimError> {
+    let ready = Control::Ready {
+        node: name.to_string(),
+    };
+    announce_until(
+        &ready,
+        |c| matches!(c, Control::Go),
+        "the run",
+        control,
+        mailbox,
+        startup,
+    )?
+    .ok_or_else(|| CosimError::Protocol("stopped before the start".into()))
+}
+
+/// A node's part built for an episode, and the data that came before the episode started.
+type Prepared = (Box<dyn Behaviour>, Early);
+
+/// A teaching graph's node for one episode: its part built (the episode's scenario and seed,
+/// the verb as learned so far) with the node's own plugin loader, then announced until the
+/// coordinator starts the episode. `None` when the run stops first.
+struct EpisodePart<'a> {
+    graph: &'a Graph,
+    name: &'a str,
+    spec: &'a NodeSpec,
+    plugins: Plugins,
+}
+
+impl EpisodePart<'_> {
+    fn prepare(
+        &mut self,
+        episode: &EpisodeSpec,
+        control: &mut ControlOutlet,
+        mailbox: &mut dyn Mailbox,
+        startup: Duration,
+    ) -> Result<Option<Prepared>, CosimError> {
+        let context = RunContext::episode(self.graph, episode)?;
+        let mut seeded = self.graph.clone();
+        seeded.run.seed = episode.seed;
+        let behaviour = build(
+            &seeded,
+            self.name,
+            self.spec,
+            &context,
+            Some(episode),
+            &mut self.plugins,
+        )?;
+        let prepared = Control::Prepared {
+            node: self.name.to_string(),
+            episode: episode.episode,
+        };
+        let k = episode.episode;
+        let early = announce_until(
+            &prepared,
+            |c| matches!(c, Control::Start { episode } if *episode == k),
+            &format!("episode {k}"),
+            control,
+            mailbox,
+            startup,
+        )?;
+        Ok(early.map(|early| (behaviour, early)))
     }
 }
