@@ -99,12 +99,22 @@ fn docs_plugins_python_md_builds_and_checks_the_python_extractor() {
     for line in &commands {
         let line = line.replace("ENACT", repo.to_str().unwrap());
         let words: Vec<&str> = line.split_whitespace().collect();
-        let program = match words[0] {
-            "componentize-py" => "componentize-py",
-            "enact" => common::bin(),
+        let mut command = match words[0] {
+            // Through the python3 that ./setup installed it for: pip's script folder need not
+            // be on the PATH (as plugins/python/build does).
+            "componentize-py" => {
+                let mut c = Command::new("python3");
+                c.args([
+                    "-c",
+                    "import sys; from componentize_py import script; \
+                     sys.argv[0] = 'componentize-py'; sys.exit(script())",
+                ]);
+                c
+            }
+            "enact" => Command::new(common::bin()),
             other => panic!("the page runs an unexpected program `{other}`"),
         };
-        let out = Command::new(program)
+        let out = command
             .args(&words[1..])
             .current_dir(&dir)
             .output()
