@@ -217,6 +217,9 @@ pub struct Combined {
     /// searches of an execution (A* replanning from the next state) cover mostly the same
     /// ground; the origin state is compared in full, so a hash collision cannot mislead.
     steps: HashMap<u64, (Vec<f64>, Vec<f64>, BitSet)>,
+    /// What the executor's A* keeps between decisions (`astar_continuing`): one combined model
+    /// serves one execution, so the plan is forgotten when the execution ends.
+    pub garden_path: enact_planning::GardenPath,
 }
 
 /// The most world steps a combined model remembers (some 50 MB at worst).
@@ -259,6 +262,7 @@ impl Combined {
             nodes: vec![Some(Box::new(root))],
             live: 1,
             steps: HashMap::new(),
+            garden_path: Default::default(),
         }
     }
 

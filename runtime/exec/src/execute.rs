@@ -9,7 +9,7 @@ use crate::combined::{Combined, Lifting, Node, SharedCombined};
 use crate::sim::{Relations, WorldSim};
 use crate::verb::VerbMachine;
 use crate::ExecError;
-use enact_planning::{astar, uct, AstarConfig, Plan, UctConfig};
+use enact_planning::{astar_continuing, uct, AstarConfig, Plan, UctConfig};
 use enact_vfsm::{Binding, BitSet, Outcome, TraceRecord};
 use enact_worlds::fluents::GroundFluent;
 use enact_worlds::{Vocabulary, WorldKind};
@@ -241,13 +241,19 @@ pub fn plan_step(
         Planning::Native(choice) => {
             let mut model = combined.lock().unwrap_or_else(|p| p.into_inner());
             match *choice {
-                PlannerChoice::Astar(c) => astar(
-                    &mut *model,
-                    AstarConfig {
-                        max_depth: c.max_depth.min(remaining),
-                        ..c
-                    },
-                )?,
+                PlannerChoice::Astar(c) => {
+                    let mut path = std::mem::take(&mut model.garden_path);
+                    let plan = astar_continuing(
+                        &mut *model,
+                        AstarConfig {
+                            max_depth: c.max_depth.min(remaining),
+                            ..c
+                        },
+                        &mut path,
+                    );
+                    model.garden_path = path;
+                    plan?
+                }
                 PlannerChoice::Uct(c) => uct(
                     &mut *model,
                     UctConfig {

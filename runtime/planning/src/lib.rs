@@ -9,7 +9,7 @@ pub mod astar;
 pub mod seeds;
 pub mod uct;
 
-pub use astar::{astar, AstarConfig};
+pub use astar::{astar, astar_continuing, AstarConfig, GardenPath};
 pub use seeds::mix;
 pub use uct::{uct, UctConfig};
 
