@@ -144,6 +144,9 @@ impl Outlet for InprocOutlet {
     }
 }
 
+/// How often a channel mailbox looks for a message, yielding in between, before it sleeps.
+const SPIN_ROUNDS: u32 = 200;
+
 struct ChannelMailbox {
     rx: Receiver<(usize, Vec<u8>)>,
     // Zenoh's subscribers stop delivering when dropped; the mailbox keeps them.
@@ -152,7 +155,27 @@ struct ChannelMailbox {
 
 impl Mailbox for ChannelMailbox {
     fn recv(&mut self, timeout: Duration) -> Result<Option<(usize, Vec<u8>)>, BusError> {
-        match self.rx.recv_timeout(timeout) {
+        // A lockstep node's input usually comes within microseconds of asking: look a few
+        // hundred times, yielding, before sleeping on the channel. Waking a sleeping thread
+        // costs tens of microseconds on a virtual machine, once per message and hop.
+        let start = Instant::now();
+        for _ in 0..SPIN_ROUNDS {
+            match self.rx.try_recv() {
+                Ok(m) => return Ok(Some(m)),
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                    return Err(BusError::Disconnected)
+                }
+                Err(std::sync::mpsc::TryRecvError::Empty) => {}
+            }
+            if start.elapsed() >= timeout {
+                return Ok(None);
+            }
+            std::thread::yield_now();
+        }
+        match self
+            .rx
+            .recv_timeout(timeout.saturating_sub(start.elapsed()))
+        {
             Ok(m) => Ok(Some(m)),
             Err(RecvTimeoutError::Timeout) => Ok(None),
             Err(RecvTimeoutError::Disconnected) => Err(BusError::Disconnected),
