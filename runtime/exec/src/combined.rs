@@ -212,8 +212,8 @@ pub struct Combined {
     nodes: Vec<Option<Box<Node>>>,
     /// Nodes held (created and not released).
     live: usize,
-    /// World steps already simulated: hash of (state bits, action, seed) to (state, next
-    /// state, its fluents). The world step is a pure function of these, and consecutive
+    /// World steps already simulated with seed 0: hash of (state bits, action, seed) to
+    /// (state, next state, its fluents). The world step is a pure function of these, and consecutive
     /// searches of an execution (A* replanning from the next state) cover mostly the same
     /// ground; the origin state is compared in full, so a hash collision cannot mislead.
     steps: HashMap<u64, (Vec<f64>, Vec<f64>, BitSet)>,
@@ -354,18 +354,25 @@ impl Mdp for Combined {
             .get(origin as usize)
             .and_then(|n| n.as_deref())
             .ok_or(ExecError::NodeNotHeld(origin))?;
-        let key = step_key(&from.state, action, seed);
-        let (state, fluents) = match steps.get(&key) {
+        // Only steps drawn with seed 0 are kept: A* steps with seed 0 and meets the same steps
+        // again at every decision, where a stochastic search draws a fresh seed for every
+        // step, so its steps never recur and keeping them would only cost (a hash, three
+        // copies and an insertion a step).
+        let key = (seed == 0).then(|| step_key(&from.state, action, seed));
+        let cached = key.and_then(|k| steps.get(&k));
+        let (state, fluents) = match cached {
             Some((origin_state, state, fluents)) if *origin_state == from.state => {
                 (state.clone(), fluents.clone())
             }
             _ => {
                 let state = world.step(&from.state, action, seed)?;
                 let fluents = relations.extract(Some(&from.state), &state)?;
-                if steps.len() >= STEP_CACHE_LIMIT {
-                    steps.clear();
+                if let Some(key) = key {
+                    if steps.len() >= STEP_CACHE_LIMIT {
+                        steps.clear();
+                    }
+                    steps.insert(key, (from.state.clone(), state.clone(), fluents.clone()));
                 }
-                steps.insert(key, (from.state.clone(), state.clone(), fluents.clone()));
                 (state, fluents)
             }
         };
