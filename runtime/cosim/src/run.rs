@@ -130,22 +130,35 @@ struct Nodes {
 }
 
 impl Nodes {
-    /// A node that ended before the run did, and how.
-    fn dead(&mut self) -> Option<(String, String)> {
+    /// A node that ended before the run did, and how: `Err` with a node thread's own error.
+    fn dead(&mut self) -> Option<(String, Result<String, String>)> {
+        let mut ended_thread = None;
         for (name, worker) in self.workers.iter_mut() {
             match worker {
                 Worker::Process(child) => {
                     if let Ok(Some(status)) = child.try_wait() {
-                        return Some((name.clone(), describe_exit(status)));
+                        return Some((name.clone(), Ok(describe_exit(status))));
                     }
                 }
                 Worker::Thread(handle) if handle.is_finished() => {
-                    return Some((name.clone(), "its thread ended".into()));
+                    ended_thread = Some(name.clone());
+                    break;
                 }
                 _ => {}
             }
         }
-        None
+        // A thread's own error says what stopped it (a plugin past its deadline, say): the
+        // message it also published may not have arrived yet.
+        let name = ended_thread?;
+        let Some(Worker::Thread(handle)) = self.workers.remove(&name) else {
+            return None;
+        };
+        let how = match handle.join() {
+            Ok(Err(e)) => Err(e.to_string()),
+            Ok(Ok(())) => Ok("its thread ended".into()),
+            Err(_) => Ok("its thread panicked".into()),
+        };
+        Some((name, how))
     }
 
     /// A node started by hand whose announcement was withdrawn (over zenoh: its process or
@@ -436,11 +449,15 @@ impl<'g> Coordinator<'g> {
 
     /// A node that died or left, as the error that stops the run.
     fn casualty(&mut self, step: Option<u32>) -> Option<CosimError> {
-        let (node, how) = self
-            .nodes
-            .dead()
-            .or_else(|| self.nodes.departed(&mut self.departures))?;
-        Some(self.abort(CosimError::NodeDied { node, how, step }))
+        let (node, how) = self.nodes.dead().or_else(|| {
+            self.nodes
+                .departed(&mut self.departures)
+                .map(|(node, how)| (node, Ok(how)))
+        })?;
+        Some(self.abort(match how {
+            Ok(how) => CosimError::NodeDied { node, how, step },
+            Err(error) => CosimError::NodeFailed { node, error },
+        }))
     }
 
     /// A control message naming a node of the graph that failed.
