@@ -144,7 +144,8 @@ impl Outlet for InprocOutlet {
     }
 }
 
-/// How often a channel mailbox looks for a message, yielding in between, before it sleeps.
+/// How often a mailbox looks for a message, yielding in between, before it sleeps (a channel
+/// mailbox on its channel, an iceoryx2 one in short naps).
 const SPIN_ROUNDS: u32 = 200;
 
 struct ChannelMailbox {
@@ -337,7 +338,7 @@ impl Mailbox for IceMailbox {
                 return Ok(None);
             }
             idle_rounds += 1;
-            if idle_rounds < 200 {
+            if idle_rounds < SPIN_ROUNDS {
                 std::thread::yield_now();
             } else {
                 std::thread::sleep(Duration::from_micros(if idle_rounds < 2000 {

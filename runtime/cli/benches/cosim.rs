@@ -1,8 +1,8 @@
 //! Co-simulation figures: the round-trip latency of one step's message on each transport
 //! (small and 64 KiB), and distributed-experiment throughput with 1, 2 and 4 worker processes.
 //!
-//! `cargo bench -p enact --bench cosim` (`-- latency` for the round trips only). The iceoryx2 and zenoh peers are separate processes
-//! (this binary, re-executed as an echo peer).
+//! `cargo bench -p enact --bench cosim` (`-- latency`: the round trips only). The iceoryx2 and
+//! zenoh peers are separate processes (this binary, re-executed as an echo peer).
 
 use enact_cosim::transport::{Bus, Iceoryx2Bus, InprocBus, Mailbox, Outlet, ZenohBus};
 use enact_cosim::{TransportKind, ZenohSettings};
@@ -211,7 +211,6 @@ fn main() {
     ] {
         latency(t);
     }
-    // `cargo bench -p enact --bench cosim -- latency`: the round trips only.
     if !std::env::args().any(|a| a == "latency") {
         throughput();
     }

@@ -308,7 +308,7 @@ pub fn load_file(verbs: &mut Verbs, path: &Path) -> Result<VerbId> {
     let mut text = crate::files::read(path)?;
     // A lexicon's own file holds its model (or, composed, its definition): hand over the model.
     if crate::files::is_lexicon_file(&text) {
-        text = crate::files::read_model(path)?.to_json();
+        text = crate::files::lexicon_model(path, &text)?.to_json();
     }
     verbs
         .load(&text)

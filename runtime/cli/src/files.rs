@@ -90,32 +90,34 @@ pub fn ground_steps(trace: &Located<TraceRecord>) -> Result<Vec<Vec<Atom>>> {
 /// Reads a saved verb model.
 pub fn read_model(path: &Path) -> Result<VerbModel> {
     let text = read(path)?;
-    // A lexicon's own file (`lexicon/go.verb.json`) names its model too: the learned one, or
-    // for a composed verb the one composed from its parts in the same lexicon.
     if is_lexicon_file(&text) {
-        let entry: enact_teach::LexiconEntry =
-            serde_json::from_str(&text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        let name = entry
-            .name()
-            .map_err(|e| anyhow!("{}: {e}", path.display()))?;
-        return enact_teach::Lexicon::open(dir)
-            .and_then(|l| l.model(&name))
-            .map_err(|e| anyhow!("{}: {e}", path.display()));
+        return lexicon_model(path, &text);
     }
     VerbModel::from_json(&text).map_err(|e| anyhow!("{}: {e}", path.display()))
 }
 
+/// The model a lexicon's own file (`lexicon/go.verb.json`, read from `path` as `text`) names:
+/// the learned one, or for a composed verb the one composed from its parts in the same lexicon.
+pub fn lexicon_model(path: &Path, text: &str) -> Result<VerbModel> {
+    let entry: enact_teach::LexiconEntry =
+        serde_json::from_str(text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = entry
+        .name()
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    enact_teach::Lexicon::open(dir)
+        .and_then(|l| l.model(&name))
+        .map_err(|e| anyhow!("{}: {e}", path.display()))
+}
+
 /// Whether `text` is a lexicon's own file (`enact.lexicon-verb`), not a bare verb model.
 pub fn is_lexicon_file(text: &str) -> bool {
-    serde_json::from_str::<serde_json::Value>(text)
-        .ok()
-        .and_then(|v| v.get("format").and_then(|f| f.as_str()).map(String::from))
-        .as_deref()
-        == Some(enact_teach::lexicon::FORMAT)
+    serde_json::from_str::<serde_json::Value>(text).is_ok_and(|v| {
+        v.get("format").and_then(|f| f.as_str()) == Some(enact_teach::lexicon::FORMAT)
+    })
 }
 
 /// Writes a file atomically: a temporary file in the same folder, synced, then renamed over the

@@ -213,9 +213,10 @@ pub struct Combined {
     /// Nodes held (created and not released).
     live: usize,
     /// World steps already simulated with seed 0: hash of (state bits, action, seed) to
-    /// (state, next state, its fluents). The world step is a pure function of these, and consecutive
-    /// searches of an execution (A* replanning from the next state) cover mostly the same
-    /// ground; the origin state is compared in full, so a hash collision cannot mislead.
+    /// (state, next state, its fluents). The world step is a pure function of these, and
+    /// consecutive searches of an execution (A* replanning from the next state) cover mostly
+    /// the same ground; the origin state is compared in full, so a hash collision cannot
+    /// mislead.
     steps: HashMap<u64, (Vec<f64>, Vec<f64>, BitSet)>,
     /// What the executor's A* keeps between decisions (`astar_continuing`): one combined model
     /// serves one execution, so the plan is forgotten when the execution ends.

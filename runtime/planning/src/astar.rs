@@ -254,6 +254,11 @@ mod tests {
         }
     }
 
+    /// Whether the decision searched (rather than continued the last plan).
+    fn searched(model: &mut Corridor, config: AstarConfig, path: &mut GardenPath) -> bool {
+        astar_continuing(model, config, path).unwrap().expanded > 0
+    }
+
     #[test]
     fn a_plan_cut_off_by_the_cap_is_followed_while_the_execution_keeps_to_it() {
         let mut model = Corridor { root: 0, goal: 50 };
@@ -269,18 +274,12 @@ mod tests {
         assert_eq!(second.actions, first.actions[1..].to_vec());
         // Off the path (pushed back to 0), or with other steps left: a new search.
         model.root = 0;
-        let off = astar_continuing(&mut model, capped(4, 28), &mut path).unwrap();
-        assert!(off.expanded > 0);
+        assert!(searched(&mut model, capped(4, 28), &mut path));
         model.root = 1;
         let mut elsewhere = GardenPath::default();
         astar_continuing(&mut model, capped(4, 29), &mut elsewhere).unwrap();
         model.root = 2;
-        assert!(
-            astar_continuing(&mut model, capped(4, 20), &mut elsewhere)
-                .unwrap()
-                .expanded
-                > 0
-        );
+        assert!(searched(&mut model, capped(4, 20), &mut elsewhere));
     }
 
     #[test]
@@ -300,11 +299,6 @@ mod tests {
         let one = astar_continuing(&mut model, capped(1, 30), &mut path).unwrap();
         assert_eq!(one.actions, vec![1]);
         model.root = 1;
-        assert!(
-            astar_continuing(&mut model, capped(1, 29), &mut path)
-                .unwrap()
-                .expanded
-                > 0
-        );
+        assert!(searched(&mut model, capped(1, 29), &mut path));
     }
 }
