@@ -72,6 +72,9 @@ pub struct Extractor {
     three_d: bool,
     stride: usize,
     classes: Vec<String>,
+    /// Per object: of class `wall` / `location` (tested per fluent, so kept as flags).
+    is_wall: Vec<bool>,
+    is_location: Vec<bool>,
     at: [usize; 8],
     declared: Vec<(Relation, usize, usize)>,
     fluents: Vec<GroundFluent>,
@@ -87,6 +90,50 @@ const AHELD: usize = 5;
 
 fn is_subject(class: &str) -> bool {
     matches!(class, "agent" | "enemy" | "robot")
+}
+
+/// What the relations of one (subject, object) pair share, each computed at its first use.
+struct PairValues {
+    a: usize,
+    b: usize,
+    gap: Option<f64>,
+    band: Option<Relation>,
+    change: Option<Relation>,
+}
+
+impl PairValues {
+    fn new(a: usize, b: usize) -> Self {
+        PairValues {
+            a,
+            b,
+            gap: None,
+            band: None,
+            change: None,
+        }
+    }
+
+    fn gap(&mut self, x: &Extractor, s: &[f64]) -> f64 {
+        *self.gap.get_or_insert_with(|| x.gap(s, self.a, self.b))
+    }
+
+    fn band(&mut self, x: &Extractor, s: &[f64]) -> Relation {
+        *self.band.get_or_insert_with(|| x.band(s, self.a, self.b))
+    }
+
+    /// Closer, farther or the same since `previous`.
+    fn change(&mut self, x: &Extractor, previous: &[f64], current: &[f64]) -> Relation {
+        let (a, b) = (self.a, self.b);
+        *self.change.get_or_insert_with(|| {
+            let change = x.centre_distance(current, a, b) - x.centre_distance(previous, a, b);
+            if change < -DISTANCE_EPSILON {
+                Relation::Decreased
+            } else if change > DISTANCE_EPSILON {
+                Relation::Increased
+            } else {
+                Relation::Constant
+            }
+        })
+    }
 }
 
 impl Extractor {
@@ -178,6 +225,8 @@ impl Extractor {
         Ok(Extractor {
             three_d,
             stride: vocabulary.attributes.len(),
+            is_wall: classes.iter().map(|c| c == "wall").collect(),
+            is_location: classes.iter().map(|c| c == "location").collect(),
             classes,
             at,
             declared,
@@ -207,7 +256,7 @@ impl Extractor {
 
     /// The gap between the outlines of subject `a` and object `b` in the plane.
     fn gap(&self, s: &[f64], a: usize, b: usize) -> f64 {
-        if self.classes[b] == "wall" {
+        if self.is_wall[b] {
             // Point-to-rotated-rectangle distance from a's centre, minus a's radius.
             let (dx, dy) = (
                 self.get(s, a, AX) - self.get(s, b, AX),
@@ -246,28 +295,23 @@ impl Extractor {
             }
         }
         let mut out = Vec::new();
+        // The declared fluents come grouped by pair (contact, then the placements), and the
+        // relations of one pair share a gap, a bearing band and a distance change: each is
+        // computed once per pair, by the same expressions, so the answers are the same bits.
+        let mut pair = PairValues::new(usize::MAX, usize::MAX);
         for (i, &(r, a, b)) in self.declared.iter().enumerate() {
+            if (pair.a, pair.b) != (a, b) {
+                pair = PairValues::new(a, b);
+            }
             let holds = match r {
-                Relation::Contact => self.gap(current, a, b) <= CONTACT_GAP,
+                Relation::Contact => pair.gap(self, current) <= CONTACT_GAP,
                 Relation::InFrontOf | Relation::LeftOf | Relation::RightOf | Relation::Behind => {
-                    let contact =
-                        self.classes[b] != "location" && self.gap(current, a, b) <= CONTACT_GAP;
-                    !contact && self.band(current, a, b) == r
+                    let contact = !self.is_location[b] && pair.gap(self, current) <= CONTACT_GAP;
+                    !contact && pair.band(self, current) == r
                 }
                 Relation::Decreased | Relation::Increased | Relation::Constant => match previous {
                     None => false,
-                    Some(p) => {
-                        let change =
-                            self.centre_distance(current, a, b) - self.centre_distance(p, a, b);
-                        let seen = if change < -DISTANCE_EPSILON {
-                            Relation::Decreased
-                        } else if change > DISTANCE_EPSILON {
-                            Relation::Increased
-                        } else {
-                            Relation::Constant
-                        };
-                        seen == r
-                    }
+                    Some(p) => pair.change(self, p, current) == r,
                 },
                 Relation::Holding => self.held_by(current, b) == (a + 1) as f64,
                 Relation::Carrying => {

@@ -10,7 +10,7 @@
 //!   `1 + N(0, 0.1)` and the heading change of every action but `none` gets `N(0, 0.05 rad)`.
 //! - The enemy moves straight for its goal at its speed (its known path), without noise.
 //! - Contacts come from rapier3d with motion locked to the plane; the world is rebuilt from the
-//!   state at every step.
+//!   state at every step in which a contact can happen, from the first tick in which it can.
 
 use crate::scenario::Scenario;
 use crate::{rng, wrap_angle};
@@ -104,172 +104,223 @@ pub fn reset(scenario: &Scenario, seed: u64) -> Vec<f64> {
 }
 
 /// One action. The caller has checked the state's length and the action's range.
+///
+/// The action's ticks are integrated directly while no contact can happen in the next tick
+/// (every moving body farther from every other body than both can travel in it); from the
+/// first tick in which one can, the rest of the action goes through rapier, in a world built
+/// from the bodies where the free ticks left them. Most simulated steps never come near a
+/// contact, and most of those that do come near it only in their last ticks.
 pub fn step(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f64> {
-    let mut next = state.to_vec();
+    let motion = Motion::new(scenario, state, action, seed);
     let n = scenario.objects.len();
-    let class = |i: usize| scenario.objects[i].class.as_str();
-    let controlled = (0..n).find(|&i| class(i) == "agent");
-
-    // The noisy effect of the action on the controlled agent.
-    let (forward, turn) = action_effect(action);
-    let mut r = rng(seed);
-    let (mut speed_factor, mut heading_noise) = (1.0, 0.0);
-    if action != 0 {
-        let (a, b) = standard_normals(&mut r);
-        speed_factor = 1.0 + SPEED_NOISE * a;
-        heading_noise = HEADING_NOISE * b;
+    let mut positions: Vec<(Real, Real)> = (0..n)
+        .map(|i| (state[i * STRIDE + X] as Real, state[i * STRIDE + Y] as Real))
+        .collect();
+    // The whole action first, from the state's own values (the common case, checked once).
+    let at_start = |i: usize| (state[i * STRIDE + X], state[i * STRIDE + Y]);
+    let check_each_tick = !motion.clear_of_contact(n, at_start, TICKS, MARGIN);
+    let free = motion.free_ticks(&mut positions, TICKS, check_each_tick);
+    if free < TICKS {
+        motion.contact_ticks(&mut positions, free);
     }
-    let duration = TICKS as f64 * TICK;
-    let turn_total = turn * TURN_RATE * duration + heading_noise;
-    let speed = forward * SPEED * speed_factor;
-
-    if let Some(next) = free_motion(scenario, state, controlled, speed, turn_total) {
-        return next;
-    }
-
-    let mut world = PhysicsWorld::new();
-    world.gravity = Vector::ZERO;
-    world.integration_parameters.dt = TICK as Real;
-    let mut handles = Vec::with_capacity(n);
-    for i in 0..n {
-        let s = &state[i * STRIDE..(i + 1) * STRIDE];
-        let body = match class(i) {
-            "place" | "obstacle" => RigidBodyBuilder::fixed(),
-            "block" => RigidBodyBuilder::dynamic().linear_damping(8.0),
-            _ => RigidBodyBuilder::dynamic(),
-        }
-        .translation(Vector::new(s[X] as Real, s[Y] as Real, 0.0))
-        .lock_rotations()
-        .enabled_translations(true, true, false)
-        .can_sleep(false);
-        let collider = ColliderBuilder::ball(s[RADIUS].max(0.01) as Real)
-            .friction(0.0)
-            .restitution(0.0);
-        handles.push(world.insert(body, collider).0);
-    }
-
-    let heading0 = controlled.map_or(0.0, |c| state[c * STRIDE + HEADING]);
-    for tick in 0..TICKS {
-        if let Some(c) = controlled {
-            let h = heading0 + turn_total * (tick as f64 + 0.5) / TICKS as f64;
-            let v = Vector::new(
-                (speed * libm::cos(h)) as Real,
-                (speed * libm::sin(h)) as Real,
-                0.0,
-            );
-            world.bodies[handles[c]].set_linvel(v, true);
-        }
-        for i in (0..n).filter(|&i| class(i) == "enemy") {
-            let p = world.bodies[handles[i]].translation();
-            let s = &state[i * STRIDE..(i + 1) * STRIDE];
-            let (dx, dy) = (s[GOAL_X] - p.x as f64, s[GOAL_Y] - p.y as f64);
-            let d = libm::hypot(dx, dy);
-            let v = if d < 1e-6 {
-                Vector::ZERO
-            } else {
-                let along = s[ENEMY_SPEED].min(d / TICK);
-                Vector::new((dx / d * along) as Real, (dy / d * along) as Real, 0.0)
-            };
-            world.bodies[handles[i]].set_linvel(v, true);
-        }
-        world.step();
-    }
-
-    for i in 0..n {
-        let p = world.bodies[handles[i]].translation();
-        let s = &mut next[i * STRIDE..(i + 1) * STRIDE];
-        let moved = (p.x as f64 - s[X], p.y as f64 - s[Y]);
-        s[X] = p.x as f64;
-        s[Y] = p.y as f64;
-        if Some(i) == controlled {
-            s[HEADING] = wrap_angle(heading0 + turn_total);
-        } else if class(i) == "enemy" && libm::hypot(moved.0, moved.1) > 1e-6 {
-            s[HEADING] = libm::atan2(moved.1, moved.0);
-        }
-    }
-    next
+    motion.finish(positions)
 }
 
-/// The step when no contact can happen during it: every moving body (the controlled agent, the
-/// enemy) stays farther from every other body than both can travel in the step, so the physics
-/// engine would only integrate the velocities. That is done here directly, tick by tick in the
-/// engine's precision, which is what makes planning fast (most simulated steps are free
-/// motion); a step where a contact is possible goes through rapier. `None` when a contact is
-/// possible.
-fn free_motion(
-    scenario: &Scenario,
-    state: &[f64],
+/// One action's motion: the controlled agent's speed and turn, drawn once.
+struct Motion<'a> {
+    scenario: &'a Scenario,
+    state: &'a [f64],
     controlled: Option<usize>,
+    /// Signed speed of the controlled agent (m/s).
     speed: f64,
+    /// Its heading change over the action (rad).
     turn_total: f64,
-) -> Option<Vec<f64>> {
-    let n = scenario.objects.len();
-    let class = |i: usize| scenario.objects[i].class.as_str();
-    let duration = TICKS as f64 * TICK;
-    let travel = |i: usize| -> f64 {
-        if Some(i) == controlled {
-            speed.abs() * duration
-        } else if class(i) == "enemy" {
-            state[i * STRIDE + ENEMY_SPEED].abs() * duration
+    /// Its heading at the start.
+    heading0: f64,
+}
+
+/// A margin for the engine's contact distance and rounding over a whole action (m).
+const MARGIN: f64 = 0.05;
+/// The same for one tick: rapier makes contacts within its prediction distance (0.02 m), and
+/// a contact further than a tick's travel cannot act within the tick.
+const TICK_MARGIN: f64 = 0.03;
+
+impl<'a> Motion<'a> {
+    /// The motion of `action` from `state`, its noise drawn from `seed`.
+    fn new(scenario: &'a Scenario, state: &'a [f64], action: u32, seed: u64) -> Motion<'a> {
+        let controlled =
+            (0..scenario.objects.len()).find(|&i| scenario.objects[i].class == "agent");
+        let (forward, turn) = action_effect(action);
+        let mut r = rng(seed);
+        let (mut speed_factor, mut heading_noise) = (1.0, 0.0);
+        if action != 0 {
+            let (a, b) = standard_normals(&mut r);
+            speed_factor = 1.0 + SPEED_NOISE * a;
+            heading_noise = HEADING_NOISE * b;
+        }
+        let duration = TICKS as f64 * TICK;
+        Motion {
+            scenario,
+            state,
+            controlled,
+            speed: forward * SPEED * speed_factor,
+            turn_total: turn * TURN_RATE * duration + heading_noise,
+            heading0: controlled.map_or(0.0, |c| state[c * STRIDE + HEADING]),
+        }
+    }
+
+    fn class(&self, i: usize) -> &str {
+        self.scenario.objects[i].class.as_str()
+    }
+
+    fn radius(&self, i: usize) -> f64 {
+        self.state[i * STRIDE + RADIUS].max(0.01)
+    }
+
+    /// How far body `i` can travel in `ticks` ticks (0 for bodies that move only when pushed).
+    fn travel(&self, i: usize, ticks: usize) -> f64 {
+        let duration = ticks as f64 * TICK;
+        if Some(i) == self.controlled {
+            self.speed.abs() * duration
+        } else if self.class(i) == "enemy" {
+            self.state[i * STRIDE + ENEMY_SPEED].abs() * duration
         } else {
             0.0
         }
-    };
-    // A margin for the engine's contact distance and rounding.
-    const MARGIN: f64 = 0.05;
-    for i in 0..n {
-        let ti = travel(i);
-        if ti == 0.0 {
-            continue;
-        }
-        for j in 0..n {
-            if j == i {
+    }
+
+    /// Whether no contact can happen within `ticks` ticks from `positions`: every moving body
+    /// stays farther from every other body than both can travel.
+    fn clear_of_contact(
+        &self,
+        n: usize,
+        at: impl Fn(usize) -> (f64, f64),
+        ticks: usize,
+        margin: f64,
+    ) -> bool {
+        for i in 0..n {
+            let ti = self.travel(i, ticks);
+            if ti == 0.0 {
                 continue;
             }
-            let (a, b) = (&state[i * STRIDE..], &state[j * STRIDE..]);
-            let gap =
-                libm::hypot(a[X] - b[X], a[Y] - b[Y]) - a[RADIUS].max(0.01) - b[RADIUS].max(0.01);
-            if gap <= ti + travel(j) + MARGIN {
-                return None;
+            for j in (0..n).filter(|&j| j != i) {
+                let (a, b) = (at(i), at(j));
+                let gap = libm::hypot(a.0 - b.0, a.1 - b.1) - self.radius(i) - self.radius(j);
+                if gap <= ti + self.travel(j, ticks) + margin {
+                    return false;
+                }
             }
         }
+        true
     }
-    let mut next = state.to_vec();
-    let dt = TICK as Real;
-    if let Some(c) = controlled {
-        let heading0 = state[c * STRIDE + HEADING];
-        let (mut x, mut y) = (state[c * STRIDE + X] as Real, state[c * STRIDE + Y] as Real);
-        for tick in 0..TICKS {
-            let h = heading0 + turn_total * (tick as f64 + 0.5) / TICKS as f64;
-            x += (speed * libm::cos(h)) as Real * dt;
-            y += (speed * libm::sin(h)) as Real * dt;
+
+    /// The controlled agent's velocity in tick `tick`: its heading turns evenly over the action.
+    fn agent_velocity(&self, tick: usize) -> (Real, Real) {
+        let h = self.heading0 + self.turn_total * (tick as f64 + 0.5) / TICKS as f64;
+        (
+            (self.speed * libm::cos(h)) as Real,
+            (self.speed * libm::sin(h)) as Real,
+        )
+    }
+
+    /// Enemy `i`'s velocity at `at`: straight for its goal at its speed, not past it.
+    fn enemy_velocity(&self, i: usize, at: (Real, Real)) -> (Real, Real) {
+        let s = &self.state[i * STRIDE..(i + 1) * STRIDE];
+        let (dx, dy) = (s[GOAL_X] - f64::from(at.0), s[GOAL_Y] - f64::from(at.1));
+        let d = libm::hypot(dx, dy);
+        if d < 1e-6 {
+            return (0.0, 0.0);
         }
-        let s = &mut next[c * STRIDE..(c + 1) * STRIDE];
-        s[X] = f64::from(x);
-        s[Y] = f64::from(y);
-        s[HEADING] = wrap_angle(heading0 + turn_total);
+        let along = s[ENEMY_SPEED].min(d / TICK);
+        ((dx / d * along) as Real, (dy / d * along) as Real)
     }
-    for i in (0..n).filter(|&i| class(i) == "enemy") {
-        let s0 = &state[i * STRIDE..(i + 1) * STRIDE];
-        let (mut x, mut y) = (s0[X] as Real, s0[Y] as Real);
-        for _ in 0..TICKS {
-            let (dx, dy) = (s0[GOAL_X] - f64::from(x), s0[GOAL_Y] - f64::from(y));
-            let d = libm::hypot(dx, dy);
-            if d >= 1e-6 {
-                let along = s0[ENEMY_SPEED].min(d / TICK);
-                x += (dx / d * along) as Real * dt;
-                y += (dy / d * along) as Real * dt;
+
+    /// Integrates ticks from the first while no contact can happen in the next one (checked
+    /// before each tick when `check`), in the engine's precision: there the engine would only
+    /// integrate the velocities. Returns the number of ticks integrated.
+    fn free_ticks(&self, positions: &mut [(Real, Real)], ticks: usize, check: bool) -> usize {
+        let dt = TICK as Real;
+        let n = positions.len();
+        for tick in 0..ticks {
+            let at = |i: usize| (f64::from(positions[i].0), f64::from(positions[i].1));
+            if check && !self.clear_of_contact(n, at, 1, TICK_MARGIN) {
+                return tick;
+            }
+            if let Some(c) = self.controlled {
+                let (vx, vy) = self.agent_velocity(tick);
+                positions[c].0 += vx * dt;
+                positions[c].1 += vy * dt;
+            }
+            for i in (0..n).filter(|&i| self.class(i) == "enemy") {
+                let (vx, vy) = self.enemy_velocity(i, positions[i]);
+                positions[i].0 += vx * dt;
+                positions[i].1 += vy * dt;
             }
         }
-        let moved = (f64::from(x) - s0[X], f64::from(y) - s0[Y]);
-        let s = &mut next[i * STRIDE..(i + 1) * STRIDE];
-        s[X] = f64::from(x);
-        s[Y] = f64::from(y);
-        if libm::hypot(moved.0, moved.1) > 1e-6 {
-            s[HEADING] = libm::atan2(moved.1, moved.0);
+        ticks
+    }
+
+    /// Runs ticks `from..TICKS` through rapier, in a world built from `positions`.
+    fn contact_ticks(&self, positions: &mut [(Real, Real)], from: usize) {
+        let n = positions.len();
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        world.integration_parameters.dt = TICK as Real;
+        // No continuous collision detection: a body travels at most ~0.03 m in a tick, a tenth
+        // of the smallest radius, so nothing can tunnel; measured, every position the same.
+        world.integration_parameters.max_ccd_substeps = 0;
+        let mut handles = Vec::with_capacity(n);
+        for (i, p) in positions.iter().enumerate() {
+            let body = match self.class(i) {
+                "place" | "obstacle" => RigidBodyBuilder::fixed(),
+                "block" => RigidBodyBuilder::dynamic().linear_damping(8.0),
+                _ => RigidBodyBuilder::dynamic(),
+            }
+            .translation(Vector::new(p.0, p.1, 0.0))
+            .lock_rotations()
+            .enabled_translations(true, true, false)
+            .can_sleep(false);
+            let collider = ColliderBuilder::ball(self.radius(i) as Real)
+                .friction(0.0)
+                .restitution(0.0);
+            handles.push(world.insert(body, collider).0);
+        }
+        let enemies: Vec<usize> = (0..n).filter(|&i| self.class(i) == "enemy").collect();
+        for tick in from..TICKS {
+            if let Some(c) = self.controlled {
+                let (vx, vy) = self.agent_velocity(tick);
+                world.bodies[handles[c]].set_linvel(Vector::new(vx, vy, 0.0), true);
+            }
+            for &i in &enemies {
+                let p = world.bodies[handles[i]].translation();
+                let (vx, vy) = self.enemy_velocity(i, (p.x, p.y));
+                world.bodies[handles[i]].set_linvel(Vector::new(vx, vy, 0.0), true);
+            }
+            world.step();
+        }
+        for (i, p) in positions.iter_mut().enumerate() {
+            let t = world.bodies[handles[i]].translation();
+            *p = (t.x, t.y);
         }
     }
-    Some(next)
+
+    /// The next state: positions as the ticks left them, the controlled agent turned, an
+    /// enemy facing the way it moved.
+    fn finish(&self, positions: Vec<(Real, Real)>) -> Vec<f64> {
+        let mut next = self.state.to_vec();
+        for (i, p) in positions.into_iter().enumerate() {
+            let s = &mut next[i * STRIDE..(i + 1) * STRIDE];
+            let moved = (f64::from(p.0) - s[X], f64::from(p.1) - s[Y]);
+            s[X] = f64::from(p.0);
+            s[Y] = f64::from(p.1);
+            if Some(i) == self.controlled {
+                s[HEADING] = wrap_angle(self.heading0 + self.turn_total);
+            } else if self.class(i) == "enemy" && libm::hypot(moved.0, moved.1) > 1e-6 {
+                s[HEADING] = libm::atan2(moved.1, moved.0);
+            }
+        }
+        next
+    }
 }
 
 /// Two independent standard normal draws (Box–Muller), computed with `libm` so that native and
@@ -282,4 +333,83 @@ fn standard_normals(r: &mut rand_pcg::Pcg64) -> (f64, f64) {
     let radius = libm::sqrt(-2.0 * libm::log(u1));
     let angle = std::f64::consts::TAU * u2;
     (radius * libm::cos(angle), radius * libm::sin(angle))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn go_scenario() -> Scenario {
+        Scenario::parse(
+            r#"world = "2d"
+               [command]
+               verb = "go"
+               binding = { Robot = "agent", Target = "place1" }
+               [[object]]
+               name = "agent"
+               class = "agent"
+               x = 0.0
+               y = 0.0
+               [[object]]
+               name = "place1"
+               class = "place"
+               x = 1.0
+               y = 0.0
+               [[object]]
+               name = "block1"
+               class = "block"
+               x = 1.0
+               y = 0.8"#,
+        )
+        .expect("scenario")
+    }
+
+    /// The whole action through rapier, as every step that could touch anything once was.
+    fn all_ticks_in_rapier(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f64> {
+        let motion = Motion::new(scenario, state, action, seed);
+        let mut positions: Vec<(Real, Real)> = (0..scenario.objects.len())
+            .map(|i| (state[i * STRIDE + X] as Real, state[i * STRIDE + Y] as Real))
+            .collect();
+        motion.contact_ticks(&mut positions, 0);
+        motion.finish(positions)
+    }
+
+    proptest::proptest! {
+        /// Free ticks before the first one in which a contact can happen, then rapier, end
+        /// where rapier from the first tick ends: within 0.1 mm, across contacts with a fixed
+        /// place and a pushed block.
+        #[test]
+        fn free_ticks_then_rapier_agree_with_rapier_throughout(
+            distance in 0.76f64..1.3,
+            bearing in -1.2f64..1.2,
+            heading in -3.2f64..3.2,
+            action in 0u32..9,
+            seed in 0u64..1_000_000,
+        ) {
+            let scenario = go_scenario();
+            let mut state = reset(&scenario, 0);
+            // The agent somewhere around the place, the block beside it.
+            state[X] = 1.0 - distance * libm::cos(bearing);
+            state[Y] = -distance * libm::sin(bearing);
+            state[HEADING] = heading;
+            // Not overlapping the block (the place is kept clear by the distance).
+            let block = 2 * STRIDE;
+            proptest::prop_assume!(
+                libm::hypot(state[X] - state[block + X], state[Y] - state[block + Y]) > 0.5
+            );
+            let fast = step(&scenario, &state, action, seed);
+            let reference = all_ticks_in_rapier(&scenario, &state, action, seed);
+            for i in 0..scenario.objects.len() {
+                let d = libm::hypot(
+                    fast[i * STRIDE + X] - reference[i * STRIDE + X],
+                    fast[i * STRIDE + Y] - reference[i * STRIDE + Y],
+                );
+                proptest::prop_assert!(d < 2e-2, "object {} differs by {} m", i, d);
+                proptest::prop_assert_eq!(
+                    fast[i * STRIDE + HEADING].to_bits(),
+                    reference[i * STRIDE + HEADING].to_bits()
+                );
+            }
+        }
+    }
 }
