@@ -148,6 +148,10 @@ impl Outlet for InprocOutlet {
 /// mailbox on its channel, an iceoryx2 one in short naps).
 const SPIN_ROUNDS: u32 = 200;
 
+/// How often an iceoryx2 mailbox polls its subscribers back to back before it starts yielding
+/// (a few microseconds: a poll reads shared memory, no system call).
+const BUSY_POLLS: u32 = 256;
+
 struct ChannelMailbox {
     rx: Receiver<(usize, Vec<u8>)>,
     // Zenoh's subscribers stop delivering when dropped; the mailbox keeps them.
@@ -334,14 +338,20 @@ impl Mailbox for IceMailbox {
                     return Ok(Some((i, sample.payload().to_vec())));
                 }
             }
+            idle_rounds += 1;
+            if idle_rounds < BUSY_POLLS {
+                // A message from a peer on another core usually lands within a microsecond or
+                // two: poll shared memory without a system call first.
+                std::hint::spin_loop();
+                continue;
+            }
             if start.elapsed() >= timeout {
                 return Ok(None);
             }
-            idle_rounds += 1;
-            if idle_rounds < SPIN_ROUNDS {
+            if idle_rounds < BUSY_POLLS + SPIN_ROUNDS {
                 std::thread::yield_now();
             } else {
-                std::thread::sleep(Duration::from_micros(if idle_rounds < 2000 {
+                std::thread::sleep(Duration::from_micros(if idle_rounds < BUSY_POLLS + 2000 {
                     20
                 } else {
                     200
