@@ -392,11 +392,12 @@ mod tests {
             state[X] = 1.0 - distance * libm::cos(bearing);
             state[Y] = -distance * libm::sin(bearing);
             state[HEADING] = heading;
-            // Not overlapping the block (the place is kept clear by the distance).
+            // Not overlapping the block (the place is kept clear by the distance): a block
+            // the agent would start inside of goes just beyond its reach.
             let block = 2 * STRIDE;
-            proptest::prop_assume!(
-                libm::hypot(state[X] - state[block + X], state[Y] - state[block + Y]) > 0.5
-            );
+            if libm::hypot(state[X] - state[block + X], state[Y] - state[block + Y]) <= 0.5 {
+                state[block + Y] = state[Y] + 0.55;
+            }
             let fast = step(&scenario, &state, action, seed);
             let reference = all_ticks_in_rapier(&scenario, &state, action, seed);
             for i in 0..scenario.objects.len() {
