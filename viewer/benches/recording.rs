@@ -84,15 +84,11 @@ fn run_timed(c: &Case, rrd: Option<&Path>) -> (Execution, Phases) {
     });
     phases.open = clock.elapsed().as_secs_f64();
     let model = PlannerModel {
-        world: Box::new(NativeWorld {
-            scenario: c.scenario.clone(),
-        }),
+        world: Box::new(NativeWorld::unmemoised(c.scenario.clone())),
         relations: Box::new(NativeRelations::default()),
     };
     let execution = execute_observed(
-        &mut NativeWorld {
-            scenario: c.scenario.clone(),
-        },
+        &mut NativeWorld::unmemoised(c.scenario.clone()),
         &mut NativeRelations::default(),
         model,
         c.verb.clone() as Arc<dyn VerbMachine>,

@@ -274,14 +274,10 @@ pub fn run_execution(
     }
     if engine == Engine::Native {
         let model = PlannerModel {
-            world: Box::new(NativeWorld {
-                scenario: scenario.clone(),
-            }),
+            world: Box::new(NativeWorld::new(scenario.clone())),
             relations: Box::new(NativeRelations::default()),
         };
-        let mut env = NativeWorld {
-            scenario: scenario.clone(),
-        };
+        let mut env = NativeWorld::new(scenario.clone());
         let mut relations = NativeRelations::default();
         let verb: Arc<dyn VerbMachine> = Arc::new(verb);
         return Ok(execute_observed(

@@ -46,16 +46,12 @@ fn native_run(
     seed: u64,
 ) -> Execution {
     let model = PlannerModel {
-        world: Box::new(NativeWorld {
-            scenario: s.clone(),
-        }),
+        world: Box::new(NativeWorld::unmemoised(s.clone())),
         relations: Box::new(NativeRelations::default()),
     };
     let b = binding(s, verb);
     execute(
-        &mut NativeWorld {
-            scenario: s.clone(),
-        },
+        &mut NativeWorld::unmemoised(s.clone()),
         &mut NativeRelations::default(),
         model,
         verb.clone() as Arc<dyn VerbMachine>,
@@ -124,9 +120,7 @@ impl Decision {
 
     fn native(&self) -> Combined {
         self.combined(
-            Box::new(NativeWorld {
-                scenario: self.scenario.clone(),
-            }),
+            Box::new(NativeWorld::unmemoised(self.scenario.clone())),
             Box::new(NativeRelations::default()),
         )
     }
@@ -259,6 +253,8 @@ fn planning(c: &mut Criterion) {
         tw / tn
     );
 
+    uct_floor(&go2d, uct_config, tn);
+
     // go-via taught directly (learned from demonstrations) against go-via composed from go.
     let composed = Arc::new(ground_truth::load(go2d.scenario.world, "go-via").expect("go-via"));
     let mut direct = VerbModel::new(composed.signature().clone());
@@ -297,6 +293,102 @@ fn planning(c: &mut Criterion) {
     println!(
         "planning time, taught directly / composed: {:.2}",
         t_direct / t_composed
+    );
+}
+
+/// The cost floor of a UCT decision: the world steps, relation extractions and verb steps its
+/// simulations made, replayed alone (no tree, no search nodes), against the decision's own time
+/// `decision` (s). Prints the floor per ply, split into free and contact steps.
+fn uct_floor(d: &Decision, config: UctConfig, decision: f64) {
+    /// Logs every step a search makes.
+    struct Logged {
+        inner: Combined,
+        steps: Vec<(u32, u32, u64)>,
+    }
+    impl enact_planning::Mdp for Logged {
+        type Node = u32;
+        type Error = enact_exec::ExecError;
+        fn root(&mut self) -> u32 {
+            self.inner.root()
+        }
+        fn action_count(&mut self) -> u32 {
+            self.inner.action_count()
+        }
+        fn step(
+            &mut self,
+            origin: u32,
+            action: u32,
+            seed: u64,
+        ) -> Result<enact_planning::Transition<u32>, Self::Error> {
+            self.steps.push((origin, action, seed));
+            self.inner.step(origin, action, seed)
+        }
+        fn heuristic(&mut self, node: u32) -> Result<Option<u32>, Self::Error> {
+            self.inner.heuristic(node)
+        }
+        fn fingerprint(&mut self, node: u32) -> Result<u64, Self::Error> {
+            self.inner.fingerprint(node)
+        }
+    }
+    use enact_planning::Mdp;
+    let mut logged = Logged {
+        inner: d.native(),
+        steps: Vec::new(),
+    };
+    uct(&mut logged, config).expect("uct");
+    let plies: Vec<(Node, u32, u64)> = logged
+        .steps
+        .iter()
+        .map(|&(o, a, s)| (logged.inner.node(o).expect("held").clone(), a, s))
+        .collect();
+    let contact: Vec<bool> = plies
+        .iter()
+        .map(|(n, a, s)| enact_worlds::world2d::contact_ticks(&d.scenario, &n.state, *a, *s) > 0)
+        .collect();
+    let mut relations = NativeRelations::default();
+    relations
+        .declare(&enact_worlds::vocabulary(&d.scenario))
+        .expect("declare");
+    // Best of five replays, each part timed over every ply.
+    let (mut world_free, mut world_contact, mut extract, mut track) =
+        (f64::MAX, f64::MAX, f64::MAX, f64::MAX);
+    for _ in 0..5 {
+        let (mut wf, mut wc, mut ex, mut tr) = (0.0, 0.0, 0.0, 0.0);
+        for ((node, action, seed), &touches) in plies.iter().zip(&contact) {
+            let t = std::time::Instant::now();
+            let next = enact_worlds::step(&d.scenario, &node.state, *action, *seed).expect("step");
+            let w = t.elapsed().as_secs_f64();
+            if touches {
+                wc += w;
+            } else {
+                wf += w;
+            }
+            let t = std::time::Instant::now();
+            let fluents = relations.extract(Some(&node.state), &next).expect("extract");
+            ex += t.elapsed().as_secs_f64();
+            let t = std::time::Instant::now();
+            black_box(node.then(d.verb.as_ref(), &d.lifting, next, fluents).expect("then"));
+            tr += t.elapsed().as_secs_f64();
+        }
+        world_free = world_free.min(wf);
+        world_contact = world_contact.min(wc);
+        extract = extract.min(ex);
+        track = track.min(tr);
+    }
+    let n = plies.len() as f64;
+    let touching = contact.iter().filter(|&&c| c).count();
+    let floor = world_free + world_contact + extract + track;
+    println!(
+        "UCT floor on 2d/go/09: {} plies ({touching} with a contact); per ply: free world step {:.2} us, contact world step {:.1} us, relations {:.2} us, tracking {:.2} us; floor {:.1} ms = {:.2} us per ply; the decision {:.1} ms is {:.2}x its floor",
+        plies.len(),
+        world_free / (n - touching as f64).max(1.0) * 1e6,
+        world_contact / (touching as f64).max(1.0) * 1e6,
+        extract / n * 1e6,
+        track / n * 1e6,
+        floor * 1e3,
+        floor / n * 1e6,
+        decision * 1e3,
+        decision / floor
     );
 }
 

@@ -5,7 +5,11 @@
 use crate::ExecError;
 use enact_vfsm::BitSet;
 use enact_worlds::fluents::{Extractor, GroundFluent};
-use enact_worlds::{Scenario, Vocabulary};
+use enact_worlds::{Scenario, Vocabulary, WorldKind};
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// A world to act in or to simulate.
 pub trait WorldSim {
@@ -29,6 +33,31 @@ pub trait Relations {
 pub struct NativeWorld {
     /// The scenario.
     pub scenario: Scenario,
+    /// The steps of this scenario already simulated in the process (deterministic worlds only).
+    memo: Option<Arc<StepMemo>>,
+}
+
+impl NativeWorld {
+    /// The scenario's world, its steps remembered across the process when the world is
+    /// deterministic: an experiment runs each 3D scenario dozens of times from the same start
+    /// state (every trajectory, every learner), and A* meets the same world steps every time.
+    pub fn new(scenario: Scenario) -> NativeWorld {
+        let memo = (scenario.world == WorldKind::ThreeD).then(|| StepMemo::of(&scenario));
+        NativeWorld { scenario, memo }
+    }
+
+    /// How many steps of this scenario the process remembers (`None`: not memoised).
+    pub fn memoised_steps(&self) -> Option<usize> {
+        self.memo.as_ref().map(|m| m.len())
+    }
+
+    /// The scenario's world simulating every step afresh (a benchmark measuring the world).
+    pub fn unmemoised(scenario: Scenario) -> NativeWorld {
+        NativeWorld {
+            scenario,
+            memo: None,
+        }
+    }
 }
 
 impl WorldSim for NativeWorld {
@@ -39,7 +68,105 @@ impl WorldSim for NativeWorld {
         Ok(enact_worlds::reset(&self.scenario, seed))
     }
     fn step(&mut self, state: &[f64], action: u32, seed: u64) -> Result<Vec<f64>, ExecError> {
-        Ok(enact_worlds::step(&self.scenario, state, action, seed)?)
+        let Some(memo) = &self.memo else {
+            return Ok(enact_worlds::step(&self.scenario, state, action, seed)?);
+        };
+        if let Some(next) = memo.get(state, action) {
+            return Ok(next);
+        }
+        let next = enact_worlds::step(&self.scenario, state, action, seed)?;
+        memo.insert(state, action, &next);
+        Ok(next)
+    }
+}
+
+/// The world steps of one deterministic scenario simulated so far in this process: a pure
+/// function of (state, action), remembered. Origin states are compared in full, so a hash
+/// collision cannot mislead; every memo together holds at most [`MEMO_BYTES`].
+pub struct StepMemo {
+    steps: Mutex<Steps>,
+}
+
+#[derive(Default)]
+struct Steps {
+    /// Hash of (state bits, action) to (state, next state).
+    map: HashMap<u64, (Box<[f64]>, Box<[f64]>)>,
+    /// The bytes of states `map` holds.
+    bytes: usize,
+}
+
+/// The most bytes of states all step memos together hold; a memo that would pass it starts
+/// again empty (some 400,000 steps of a 3D scenario of six objects).
+pub const MEMO_BYTES: usize = 512 << 20;
+
+/// The bytes of states every memo together holds.
+static MEMO_USED: AtomicUsize = AtomicUsize::new(0);
+
+/// The memos by scenario (a few dozen scenarios at most: a linear search).
+static MEMOS: Mutex<Vec<(Scenario, Arc<StepMemo>)>> = Mutex::new(Vec::new());
+
+impl StepMemo {
+    /// The process's memo of a scenario, made on first use.
+    fn of(scenario: &Scenario) -> Arc<StepMemo> {
+        let mut memos = MEMOS.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((_, memo)) = memos.iter().find(|(s, _)| s == scenario) {
+            return memo.clone();
+        }
+        let memo = Arc::new(StepMemo {
+            steps: Mutex::new(Steps::default()),
+        });
+        memos.push((scenario.clone(), memo.clone()));
+        memo
+    }
+
+    fn key(state: &[f64], action: u32) -> u64 {
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        for v in state {
+            v.to_bits().hash(&mut h);
+        }
+        action.hash(&mut h);
+        h.finish()
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Steps> {
+        // A panic elsewhere mid-insert leaves a map of whole entries.
+        self.steps.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The remembered next state of `action` from `state`.
+    fn get(&self, state: &[f64], action: u32) -> Option<Vec<f64>> {
+        let steps = self.lock();
+        match steps.map.get(&Self::key(state, action)) {
+            Some((origin, next)) if **origin == *state => Some(next.to_vec()),
+            _ => None,
+        }
+    }
+
+    fn insert(&self, state: &[f64], action: u32, next: &[f64]) {
+        let key = Self::key(state, action);
+        let bytes = (state.len() + next.len()) * std::mem::size_of::<f64>();
+        let mut steps = self.lock();
+        // A colliding step stays simulated every time; the first one keeps its place.
+        if steps.map.contains_key(&key) {
+            return;
+        }
+        if MEMO_USED.load(Ordering::Relaxed) + bytes > MEMO_BYTES {
+            MEMO_USED.fetch_sub(steps.bytes, Ordering::Relaxed);
+            *steps = Steps::default();
+        }
+        steps.map.insert(key, (state.into(), next.into()));
+        steps.bytes += bytes;
+        MEMO_USED.fetch_add(bytes, Ordering::Relaxed);
+    }
+
+    /// How many steps the memo holds.
+    pub fn len(&self) -> usize {
+        self.lock().map.len()
+    }
+
+    /// Whether the memo is empty.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 }
 
@@ -79,4 +206,55 @@ pub fn intern(name: &str) -> &'static str {
     let leaked: &'static str = Box::leak(name.to_string().into_boxed_str());
     set.insert(leaked);
     leaked
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scenario(world: &str) -> Scenario {
+        let (class, extra) = match world {
+            "3d" => ("robot", "[[object]]\nname = \"block\"\nclass = \"block\"\nx = 0.45\ny = 0.0\n"),
+            _ => ("agent", ""),
+        };
+        Scenario::parse(&format!(
+            "world = \"{world}\"\n[command]\nverb = \"go\"\nbinding = {{ Robot = \"me\" }}\n\
+             [[object]]\nname = \"me\"\nclass = \"{class}\"\nx = 0.0\ny = 0.0\n\
+             [[object]]\nname = \"wall\"\nclass = \"{}\"\nx = 0.0\ny = 0.9\n{extra}",
+            if world == "3d" { "wall" } else { "obstacle" }
+        ))
+        .expect("scenario")
+    }
+
+    #[test]
+    fn a_remembered_3d_step_is_the_simulated_one_and_shared_by_every_world_of_the_scenario() {
+        let s = scenario("3d");
+        let mut first = NativeWorld::new(s.clone());
+        let mut fresh = NativeWorld::unmemoised(s.clone());
+        let start = first.reset(0).expect("reset");
+        // Forward pushes the block, then a turn and forward again toward the wall.
+        let mut at = start.clone();
+        let mut states = Vec::new();
+        for action in [0, 0, 1, 1, 0, 0] {
+            let next = first.step(&at, action, 7).expect("step");
+            assert_eq!(next, fresh.step(&at, action, 7).expect("step"));
+            states.push((at, action, next.clone()));
+            at = next;
+        }
+        let held = first.memoised_steps().expect("a 3D world is memoised");
+        assert!(held > 0, "nothing held");
+        // Another world of the same scenario answers from the memo, bit for bit.
+        let mut second = NativeWorld::new(s);
+        assert_eq!(second.memoised_steps(), Some(held));
+        for (from, action, next) in &states {
+            let again = second.step(from, *action, 99).expect("step");
+            assert!(again.iter().zip(next).all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+        assert_eq!(second.memoised_steps(), Some(held), "nothing simulated again");
+    }
+
+    #[test]
+    fn a_stochastic_world_is_not_memoised() {
+        assert_eq!(NativeWorld::new(scenario("2d")).memoised_steps(), None);
+    }
 }

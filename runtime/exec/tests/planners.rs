@@ -34,12 +34,10 @@ fn run(path: &Path, planner: PlannerChoice, seed: u64) -> Execution {
         .join(",");
     let binding = Binding::parse(&binding, verb.signature()).unwrap();
     let model = PlannerModel {
-        world: Box::new(NativeWorld {
-            scenario: scenario.clone(),
-        }),
+        world: Box::new(NativeWorld::new(scenario.clone())),
         relations: Box::new(NativeRelations::default()),
     };
-    let mut env = NativeWorld { scenario };
+    let mut env = NativeWorld::new(scenario);
     let config = ExecConfig { horizon: 30, seed };
     execute(
         &mut env,

@@ -52,9 +52,7 @@ impl Sim {
     /// The simulator of a task for a verb.
     pub fn new(task: &Task, signature: &Signature) -> Result<Sim, TeachError> {
         let binding = task.binding(signature)?;
-        let mut world = NativeWorld {
-            scenario: task.scenario.clone(),
-        };
+        let mut world = NativeWorld::new(task.scenario.clone());
         let vocabulary = world.vocabulary()?;
         let mut relations = NativeRelations::default();
         let fluents = relations.declare(&vocabulary)?;

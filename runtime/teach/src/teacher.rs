@@ -43,9 +43,7 @@ pub fn execute_with(
     seed: u64,
 ) -> Result<Execution, TeachError> {
     let binding = task.binding(verb.signature())?;
-    let world = || NativeWorld {
-        scenario: task.scenario.clone(),
-    };
+    let world = || NativeWorld::new(task.scenario.clone());
     let model = PlannerModel {
         world: Box::new(world()),
         relations: Box::new(NativeRelations::default()),

@@ -126,6 +126,21 @@ pub fn step(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f
     motion.finish(positions)
 }
 
+/// How many of an action's ticks go through rapier (0 for a step free of contact): what a
+/// benchmark needs to tell the cost of a step. The caller has checked the state and action.
+pub fn contact_ticks(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> usize {
+    let motion = Motion::new(scenario, state, action, seed);
+    let n = scenario.objects.len();
+    let at_start = |i: usize| (state[i * STRIDE + X], state[i * STRIDE + Y]);
+    if motion.clear_of_contact(n, at_start, TICKS, MARGIN) {
+        return 0;
+    }
+    let mut positions: Vec<(Real, Real)> = (0..n)
+        .map(|i| (state[i * STRIDE + X] as Real, state[i * STRIDE + Y] as Real))
+        .collect();
+    TICKS - motion.free_ticks(&mut positions, TICKS, true)
+}
+
 /// One action's motion: the controlled agent's speed and turn, drawn once.
 struct Motion<'a> {
     scenario: &'a Scenario,

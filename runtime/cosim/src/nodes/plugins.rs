@@ -40,9 +40,7 @@ impl Plugins {
         settings: &BTreeMap<String, String>,
     ) -> Result<Box<dyn WorldSim + Send>, CosimError> {
         Ok(match source {
-            PluginSource::Native => Box::new(NativeWorld {
-                scenario: context.scenario.clone(),
-            }),
+            PluginSource::Native => Box::new(NativeWorld::new(context.scenario.clone())),
             other => Box::new(ComponentWorld {
                 world: WorldModel::new(&self.load(other)?, self.sandbox.clone(), pairs(settings))?,
                 scenario: context.scenario_text.clone(),
