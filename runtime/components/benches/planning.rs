@@ -330,7 +330,6 @@ fn uct_floor(d: &Decision, config: UctConfig, decision: f64) {
             self.inner.fingerprint(node)
         }
     }
-    use enact_planning::Mdp;
     let mut logged = Logged {
         inner: d.native(),
         steps: Vec::new(),

@@ -87,10 +87,13 @@ pub struct StepMemo {
     steps: Mutex<Steps>,
 }
 
+/// A remembered step: the origin state and the next state.
+type Remembered = (Box<[f64]>, Box<[f64]>);
+
 #[derive(Default)]
 struct Steps {
     /// Hash of (state bits, action) to (state, next state).
-    map: HashMap<u64, (Box<[f64]>, Box<[f64]>)>,
+    map: HashMap<u64, Remembered>,
     /// The bytes of states `map` holds.
     bytes: usize,
 }
