@@ -87,6 +87,12 @@ pub struct StepMemo {
     steps: Mutex<Steps>,
 }
 
+impl Drop for StepMemo {
+    fn drop(&mut self) {
+        MEMO_USED.fetch_sub(self.lock().bytes, Ordering::Relaxed);
+    }
+}
+
 /// A remembered step: the origin state and the next state.
 type Remembered = (Box<[f64]>, Box<[f64]>);
 
@@ -146,6 +152,11 @@ impl StepMemo {
     }
 
     fn insert(&self, state: &[f64], action: u32, next: &[f64]) {
+        self.insert_within(state, action, next, MEMO_BYTES)
+    }
+
+    /// [`Self::insert`] with every memo together holding at most `limit` bytes of states.
+    fn insert_within(&self, state: &[f64], action: u32, next: &[f64], limit: usize) {
         let key = Self::key(state, action);
         let bytes = (state.len() + next.len()) * std::mem::size_of::<f64>();
         let mut steps = self.lock();
@@ -153,7 +164,7 @@ impl StepMemo {
         if steps.map.contains_key(&key) {
             return;
         }
-        if MEMO_USED.load(Ordering::Relaxed) + bytes > MEMO_BYTES {
+        if MEMO_USED.load(Ordering::Relaxed) + bytes > limit {
             MEMO_USED.fetch_sub(steps.bytes, Ordering::Relaxed);
             *steps = Steps::default();
         }
@@ -254,6 +265,26 @@ mod tests {
             assert!(again.iter().zip(next).all(|(a, b)| a.to_bits() == b.to_bits()));
         }
         assert_eq!(second.memoised_steps(), Some(held), "nothing simulated again");
+    }
+
+    #[test]
+    fn a_memo_past_its_budget_starts_again_empty_and_keeps_answering_right() {
+        let memo = StepMemo {
+            steps: Mutex::new(Steps::default()),
+        };
+        let state = |k: usize| vec![k as f64; 24];
+        let entry = 48 * std::mem::size_of::<f64>();
+        // Room for a few entries beyond what every other memo of the process holds now.
+        let limit = MEMO_USED.load(Ordering::Relaxed) + 4 * entry;
+        for k in 0..200 {
+            memo.insert_within(&state(k), 0, &state(k + 1), limit);
+            assert_eq!(memo.get(&state(k), 0), Some(state(k + 1)));
+            assert!(memo.len() <= 5, "{} steps held past the budget", memo.len());
+        }
+        assert_eq!(memo.get(&state(0), 0), None, "the oldest steps were let go");
+        assert_eq!(memo.get(&state(199), 1), None, "another action is another step");
+        let held = memo.lock().bytes;
+        assert_eq!(held, memo.len() * entry);
     }
 
     #[test]
