@@ -363,10 +363,15 @@ fn uct_floor(d: &Decision, config: UctConfig, decision: f64) {
                 wf += w;
             }
             let t = std::time::Instant::now();
-            let fluents = relations.extract(Some(&node.state), &next).expect("extract");
+            let fluents = relations
+                .extract(Some(&node.state), &next)
+                .expect("extract");
             ex += t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            black_box(node.then(d.verb.as_ref(), &d.lifting, next, fluents).expect("then"));
+            black_box(
+                node.then(d.verb.as_ref(), &d.lifting, next, fluents)
+                    .expect("then"),
+            );
             tr += t.elapsed().as_secs_f64();
         }
         world_free = world_free.min(wf);

@@ -228,7 +228,10 @@ mod tests {
 
     fn scenario(world: &str) -> Scenario {
         let (class, extra) = match world {
-            "3d" => ("robot", "[[object]]\nname = \"block\"\nclass = \"block\"\nx = 0.45\ny = 0.0\n"),
+            "3d" => (
+                "robot",
+                "[[object]]\nname = \"block\"\nclass = \"block\"\nx = 0.45\ny = 0.0\n",
+            ),
             _ => ("agent", ""),
         };
         Scenario::parse(&format!(
@@ -262,9 +265,16 @@ mod tests {
         assert_eq!(second.memoised_steps(), Some(held));
         for (from, action, next) in &states {
             let again = second.step(from, *action, 99).expect("step");
-            assert!(again.iter().zip(next).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert!(again
+                .iter()
+                .zip(next)
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
         }
-        assert_eq!(second.memoised_steps(), Some(held), "nothing simulated again");
+        assert_eq!(
+            second.memoised_steps(),
+            Some(held),
+            "nothing simulated again"
+        );
     }
 
     #[test]
@@ -282,7 +292,11 @@ mod tests {
             assert!(memo.len() <= 5, "{} steps held past the budget", memo.len());
         }
         assert_eq!(memo.get(&state(0), 0), None, "the oldest steps were let go");
-        assert_eq!(memo.get(&state(199), 1), None, "another action is another step");
+        assert_eq!(
+            memo.get(&state(199), 1),
+            None,
+            "another action is another step"
+        );
         let held = memo.lock().bytes;
         assert_eq!(held, memo.len() * entry);
     }
