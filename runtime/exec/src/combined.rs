@@ -234,7 +234,9 @@ pub const MAX_LIVE_NODES: usize = 2_000_000;
 /// The most nodes one search may create, released or not (an empty slot is 8 bytes).
 pub const MAX_NODES_CREATED: usize = 16_000_000;
 
-fn step_key(state: &[f64], action: u32, seed: u64) -> u64 {
+/// A hash of a world step's inputs (the state's bits, the action, the seed), for the caches of
+/// world steps.
+pub(crate) fn step_key(state: &[f64], action: u32, seed: u64) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     for v in state {
         v.to_bits().hash(&mut h);

@@ -7,7 +7,6 @@ use enact_vfsm::BitSet;
 use enact_worlds::fluents::{Extractor, GroundFluent};
 use enact_worlds::{Scenario, Vocabulary, WorldKind};
 use std::collections::HashMap;
-use std::hash::{Hash, Hasher};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
@@ -71,11 +70,13 @@ impl WorldSim for NativeWorld {
         let Some(memo) = &self.memo else {
             return Ok(enact_worlds::step(&self.scenario, state, action, seed)?);
         };
-        if let Some(next) = memo.get(state, action) {
+        // The world ignores the seed: the key leaves it out, so every seed finds the step.
+        let key = crate::combined::step_key(state, action, 0);
+        if let Some(next) = memo.get(key, state) {
             return Ok(next);
         }
         let next = enact_worlds::step(&self.scenario, state, action, seed)?;
-        memo.insert(state, action, &next);
+        memo.insert_within(key, state, &next, MEMO_BYTES);
         Ok(next)
     }
 }
@@ -128,36 +129,23 @@ impl StepMemo {
         memo
     }
 
-    fn key(state: &[f64], action: u32) -> u64 {
-        let mut h = std::collections::hash_map::DefaultHasher::new();
-        for v in state {
-            v.to_bits().hash(&mut h);
-        }
-        action.hash(&mut h);
-        h.finish()
-    }
-
     fn lock(&self) -> std::sync::MutexGuard<'_, Steps> {
         // A panic elsewhere mid-insert leaves a map of whole entries.
         self.steps.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    /// The remembered next state of `action` from `state`.
-    fn get(&self, state: &[f64], action: u32) -> Option<Vec<f64>> {
+    /// The remembered next state from `state` of the step whose inputs hash to `key`.
+    fn get(&self, key: u64, state: &[f64]) -> Option<Vec<f64>> {
         let steps = self.lock();
-        match steps.map.get(&Self::key(state, action)) {
+        match steps.map.get(&key) {
             Some((origin, next)) if **origin == *state => Some(next.to_vec()),
             _ => None,
         }
     }
 
-    fn insert(&self, state: &[f64], action: u32, next: &[f64]) {
-        self.insert_within(state, action, next, MEMO_BYTES)
-    }
-
-    /// [`Self::insert`] with every memo together holding at most `limit` bytes of states.
-    fn insert_within(&self, state: &[f64], action: u32, next: &[f64], limit: usize) {
-        let key = Self::key(state, action);
+    /// Remembers the step from `state` whose inputs hash to `key`, every memo together holding
+    /// at most `limit` bytes of states.
+    fn insert_within(&self, key: u64, state: &[f64], next: &[f64], limit: usize) {
         let bytes = (state.len() + next.len()) * std::mem::size_of::<f64>();
         let mut steps = self.lock();
         // A colliding step stays simulated every time; the first one keeps its place.
@@ -286,14 +274,19 @@ mod tests {
         let entry = 48 * std::mem::size_of::<f64>();
         // Room for a few entries beyond what every other memo of the process holds now.
         let limit = MEMO_USED.load(Ordering::Relaxed) + 4 * entry;
+        let key = |k: usize, action: u32| crate::combined::step_key(&state(k), action, 0);
         for k in 0..200 {
-            memo.insert_within(&state(k), 0, &state(k + 1), limit);
-            assert_eq!(memo.get(&state(k), 0), Some(state(k + 1)));
+            memo.insert_within(key(k, 0), &state(k), &state(k + 1), limit);
+            assert_eq!(memo.get(key(k, 0), &state(k)), Some(state(k + 1)));
             assert!(memo.len() <= 5, "{} steps held past the budget", memo.len());
         }
-        assert_eq!(memo.get(&state(0), 0), None, "the oldest steps were let go");
         assert_eq!(
-            memo.get(&state(199), 1),
+            memo.get(key(0, 0), &state(0)),
+            None,
+            "the oldest steps were let go"
+        );
+        assert_eq!(
+            memo.get(key(199, 1), &state(199)),
             None,
             "another action is another step"
         );
