@@ -112,14 +112,7 @@ pub fn reset(scenario: &Scenario, seed: u64) -> Vec<f64> {
 /// contact, and most of those that do come near it only in their last ticks.
 pub fn step(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f64> {
     let motion = Motion::new(scenario, state, action, seed);
-    let n = scenario.objects.len();
-    let mut positions: Vec<(Real, Real)> = (0..n)
-        .map(|i| (state[i * STRIDE + X] as Real, state[i * STRIDE + Y] as Real))
-        .collect();
-    // The whole action first, from the state's own values (the common case, checked once).
-    let at_start = |i: usize| (state[i * STRIDE + X], state[i * STRIDE + Y]);
-    let check_each_tick = !motion.clear_of_contact(n, at_start, TICKS, MARGIN);
-    let free = motion.free_ticks(&mut positions, TICKS, check_each_tick);
+    let (mut positions, free) = motion.free_start();
     if free < TICKS {
         motion.contact_ticks(&mut positions, free);
     }
@@ -129,16 +122,7 @@ pub fn step(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f
 /// How many of an action's ticks go through rapier (0 for a step free of contact): what a
 /// benchmark needs to tell the cost of a step. The caller has checked the state and action.
 pub fn contact_ticks(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> usize {
-    let motion = Motion::new(scenario, state, action, seed);
-    let n = scenario.objects.len();
-    let at_start = |i: usize| (state[i * STRIDE + X], state[i * STRIDE + Y]);
-    if motion.clear_of_contact(n, at_start, TICKS, MARGIN) {
-        return 0;
-    }
-    let mut positions: Vec<(Real, Real)> = (0..n)
-        .map(|i| (state[i * STRIDE + X] as Real, state[i * STRIDE + Y] as Real))
-        .collect();
-    TICKS - motion.free_ticks(&mut positions, TICKS, true)
+    TICKS - Motion::new(scenario, state, action, seed).free_start().1
 }
 
 /// One action's motion: the controlled agent's speed and turn, drawn once.
@@ -182,6 +166,20 @@ impl<'a> Motion<'a> {
             turn_total: turn * TURN_RATE * duration + heading_noise,
             heading0: controlled.map_or(0.0, |c| state[c * STRIDE + HEADING]),
         }
+    }
+
+    /// The positions after the ticks integrated before the first in which a contact can
+    /// happen, and how many those are: the whole action is checked first, from the state's own
+    /// values (the common case, checked once), each tick only where that check fails.
+    fn free_start(&self) -> (Vec<(Real, Real)>, usize) {
+        let (state, n) = (self.state, self.scenario.objects.len());
+        let mut positions: Vec<(Real, Real)> = (0..n)
+            .map(|i| (state[i * STRIDE + X] as Real, state[i * STRIDE + Y] as Real))
+            .collect();
+        let at_start = |i: usize| (state[i * STRIDE + X], state[i * STRIDE + Y]);
+        let check_each_tick = !self.clear_of_contact(n, at_start, TICKS, MARGIN);
+        let free = self.free_ticks(&mut positions, TICKS, check_each_tick);
+        (positions, free)
     }
 
     fn class(&self, i: usize) -> &str {
