@@ -626,9 +626,11 @@ impl<'g> Coordinator<'g> {
                 }
             }
             if let Some(execution) = trace.execution() {
-                let labelled = !has_teacher || trace.label().is_some();
-                let learned = !teaching || model.is_some();
-                if labelled && learned {
+                let awaits = EpisodeAwaits {
+                    has_teacher,
+                    teaching,
+                };
+                if awaits.all_in(trace.label().is_some(), lesson.is_some(), model.is_some()) {
                     break execution;
                 }
             }
@@ -714,5 +716,54 @@ impl<'g> Coordinator<'g> {
         self.control.send(&Control::Stop)?;
         self.nodes.stop(Duration::from_secs(10));
         Ok(())
+    }
+}
+
+/// What an episode waits for once its execution is complete. Each port is its own topic, and
+/// a mailbox that polls its topics in turn (iceoryx2, zenoh) may hand over the learner's model
+/// before the teacher's lesson the model was learned from: the episode is over only when both
+/// are in.
+#[derive(Clone, Copy, Debug)]
+struct EpisodeAwaits {
+    has_teacher: bool,
+    teaching: bool,
+}
+
+impl EpisodeAwaits {
+    fn all_in(self, labelled: bool, lesson: bool, model: bool) -> bool {
+        (!self.has_teacher || labelled) && (!self.teaching || (lesson && model))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::EpisodeAwaits;
+
+    #[test]
+    fn a_teaching_episode_is_not_over_when_the_model_overtakes_the_lesson() {
+        let teaching = EpisodeAwaits {
+            has_teacher: true,
+            teaching: true,
+        };
+        // Labelled, the model in, the lesson still on its way: the lesson must be awaited.
+        assert!(!teaching.all_in(true, false, true));
+        assert!(!teaching.all_in(true, true, false));
+        assert!(!teaching.all_in(false, true, true));
+        assert!(teaching.all_in(true, true, true));
+    }
+
+    #[test]
+    fn a_run_without_teaching_waits_only_for_what_its_graph_has() {
+        let labelled_run = EpisodeAwaits {
+            has_teacher: true,
+            teaching: false,
+        };
+        assert!(!labelled_run.all_in(false, false, false));
+        assert!(labelled_run.all_in(true, false, false));
+        let plain_run = EpisodeAwaits {
+            has_teacher: false,
+            teaching: false,
+        };
+        assert!(plain_run.all_in(false, false, false));
     }
 }
