@@ -583,6 +583,10 @@ impl<'g> Coordinator<'g> {
         let mut trace = TraceBuilder::new(context, seed);
         let has_teacher = graph.node_of(NodeKind::Teacher).is_some();
         let teaching = graph.teach.is_some();
+        let awaits = EpisodeAwaits {
+            has_teacher,
+            teaching,
+        };
         let step_timeout = Duration::from_secs_f64(graph.run.step_timeout_s);
         let mut last_progress = Instant::now();
         let (mut lesson, mut model) = (None, None);
@@ -626,10 +630,6 @@ impl<'g> Coordinator<'g> {
                 }
             }
             if let Some(execution) = trace.execution() {
-                let awaits = EpisodeAwaits {
-                    has_teacher,
-                    teaching,
-                };
                 if awaits.all_in(trace.label().is_some(), lesson.is_some(), model.is_some()) {
                     break execution;
                 }
