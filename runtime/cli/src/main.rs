@@ -17,6 +17,13 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// mimalloc, not glibc's allocator: in a long experiment (the native 3D world's memo and the
+/// planners' caches make a large, fragmented heap) glibc's `malloc` came to a sixth of the
+/// time; Figure 2's curves, two trajectories each, took 287 s with it and 229 s with mimalloc,
+/// every record the same (README, "Figure 2").
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Teach a robot what verbs mean, and have it carry them out.
 #[derive(Parser)]
 #[command(name = "enact", version, about, propagate_version = true)]
