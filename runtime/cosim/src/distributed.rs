@@ -15,7 +15,9 @@
 
 use crate::transport::ZenohSettings;
 use crate::{BusError, CosimError};
-use enact_teach::experiment::{plan, run_trajectory, sort_records, Curve, Record, Settings};
+use enact_teach::experiment::{
+    plan, run_trajectory, sort_records, Curve, Record, Settings, Shared,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::PathBuf;
@@ -334,6 +336,8 @@ pub fn work(settings: &ZenohSettings) -> Result<(), CosimError> {
         .wait()
         .map_err(zerr("liveliness token"))?;
     tracing::info!(worker = %id, "worker joined");
+    // What this worker's trajectories share (the same teaching, the same demonstrations).
+    let shared = Shared::default();
     while let Ok(Some(bytes)) = rx.recv() {
         let job: Job = serde_json::from_slice(&bytes).map_err(|source| CosimError::Json {
             what: "an assignment".into(),
@@ -346,6 +350,7 @@ pub fn work(settings: &ZenohSettings) -> Result<(), CosimError> {
             job.seed,
             job.episodes,
             job.engine,
+            &shared,
         )
         .map_err(|e| e.to_string());
         let message = serde_json::to_vec(&JobResult {

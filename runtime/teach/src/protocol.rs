@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 /// demonstrated after every episode, successes included. The two give different curves where
 /// the agent succeeds by detours: its own successes teach the detour, and only demonstrations
 /// after them keep the direct way in the examples.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Demonstrations {
     /// After a label other than `success` (Algorithm 2).

@@ -13,7 +13,6 @@ use crate::baselines::{Baseline, Engine};
 use crate::method::{composed, Method, MethodKind, Vfsm};
 use crate::protocol::{episode_seed, scenario_index, Demonstrations};
 use crate::scenarios::{builtin, Task};
-use crate::session::run_episode;
 use crate::teacher::Teacher;
 use crate::TeachError;
 use enact_planning::seeds;
@@ -26,7 +25,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 mod file;
+mod shared;
 pub use file::{Experiment, FIGURE2, IRL_PADDING, MAX_RUNS};
+use shared::TeachingRun;
+pub use shared::{Reuse, Shared};
 
 /// One learning curve.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -289,20 +291,19 @@ pub fn trajectory_seed(seed: u64, i: u32) -> u64 {
     seeds::TRAJECTORY.seed(seed, u64::from(i))
 }
 
-/// Runs one trajectory of one curve.
+/// Runs one trajectory of one curve. What another trajectory of the run already computed (the
+/// same teaching, the same demonstration) is taken from `shared` (see [`Shared`]); the records
+/// are the same either way.
 pub fn run_trajectory(
     curve: &Curve,
     trajectory: u32,
     seed: u64,
     episodes: Option<u32>,
     engine: Engine,
+    shared: &Shared,
 ) -> Result<Vec<Record>, TeachError> {
     let world = curve.world_kind()?;
-    let taught = curve.taught_verb().to_string();
     let tasks = curve.tasks()?;
-    let teacher = Teacher::builtin(world, &taught)?;
-    let signature: Signature = teacher.truth().signature().clone();
-    let mut method = learner(curve.method, world, signature, engine)?;
     let n = episodes.unwrap_or(tasks.len() as u32);
     // For a bootstrapped curve: the scored verb's scenarios and teacher.
     let scored = match &curve.taught {
@@ -318,19 +319,20 @@ pub fn run_trajectory(
         )),
         None => None,
     };
+    let teaching = TeachingRun {
+        world,
+        verb: curve.taught_verb(),
+        method: curve.method,
+        tasks: &tasks,
+        seed,
+        episodes: n,
+        demonstrate: curve.demonstrate,
+        engine,
+    };
+    let taught = shared.teaching(&teaching)?;
     let mut out = Vec::new();
-    for k in 0..n {
-        let task: &Task = &tasks[scenario_index(seed, k, tasks.len())];
-        let eseed = episode_seed(seed, k);
-        let result = run_episode(
-            method.as_mut(),
-            &teacher,
-            task,
-            k + 1,
-            eseed,
-            curve.demonstrate,
-        )?;
-        let e = &result.episode;
+    for (k, episode) in (0..n).zip(taught.iter()) {
+        let e = &episode.episode;
         let record =
             |scenario: &str, seed, label, planning_ms, steps, machine_size, demonstration| Record {
                 curve: curve.id.clone(),
@@ -351,7 +353,7 @@ pub fn run_trajectory(
         let record = match &scored {
             None => record(
                 &e.scenario,
-                eseed,
+                e.seed,
                 e.label,
                 e.planning_ms,
                 e.steps,
@@ -359,9 +361,16 @@ pub fn run_trajectory(
                 e.demonstration,
             ),
             Some((via_tasks, via_teacher, definition)) => {
-                let go = bootstrapped_part(method.as_ref())?;
+                // Only the VFSM can be composed; the curve list pairs bootstrapping with it.
+                let go = episode.model.clone().ok_or_else(|| {
+                    TeachError::Invalid(format!(
+                        "curve {}: only a VFSM can be composed, not {}",
+                        curve.id,
+                        curve.method.name()
+                    ))
+                })?;
                 let mut parts = HashMap::new();
-                parts.insert(taught.clone(), go);
+                parts.insert(curve.taught_verb().to_string(), go);
                 let model = composed(definition, &parts)?;
                 let size = model.machine().state_count();
                 let mut via = Vfsm::new(world, model);
@@ -387,15 +396,6 @@ pub fn run_trajectory(
         out.push(record);
     }
     Ok(out)
-}
-
-fn bootstrapped_part(method: &dyn crate::method::Method) -> Result<VerbModel, TeachError> {
-    // Only the VFSM can be composed; the curve list pairs bootstrapping with it.
-    let signature = method.signature().clone();
-    method
-        .as_vfsm()
-        .map(|v| v.model().clone())
-        .ok_or_else(|| TeachError::Invalid(format!("only a VFSM of {signature} can be composed")))
 }
 
 /// Sorts records by curve (in `curves` order), trajectory and episode: the order of the CSV,
@@ -427,9 +427,10 @@ pub fn run(
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Record>> = Mutex::new(Vec::new());
     let failure: Mutex<Option<TeachError>> = Mutex::new(None);
+    let shared = Shared::default();
     crate::parallel::work_queue(&jobs, settings.threads, |job| {
         let (curve, t) = (&curves[job.curve], job.trajectory);
-        match run_trajectory(curve, t, job.seed, job.episodes, settings.engine) {
+        match run_trajectory(curve, t, job.seed, job.episodes, settings.engine, &shared) {
             Ok(records) => {
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 progress(n, jobs.len(), &records);
@@ -447,6 +448,14 @@ pub fn run(
             }
         }
     });
+    let (teachings, demonstrations) = (shared.teaching_reuse(), shared.demonstration_reuse());
+    tracing::info!(
+        teachings = teachings.computed,
+        teachings_reused = teachings.reused,
+        demonstrations = demonstrations.computed,
+        demonstrations_reused = demonstrations.reused,
+        "what the trajectories shared"
+    );
     if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e);
     }

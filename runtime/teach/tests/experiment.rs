@@ -1,0 +1,98 @@
+//! What an experiment's trajectories share gives the same records as computing it again.
+
+use enact_teach::baselines::Engine;
+use enact_teach::experiment::{
+    plan, run_trajectory, select_curves, Curve, Record, Reuse, Settings, Shared,
+};
+
+/// A run of one trajectory of two episodes per curve, on one thread.
+fn short_settings() -> Settings {
+    Settings {
+        trajectories: 1,
+        seed: 0,
+        episodes: Some(2),
+        threads: 1,
+        engine: Engine::Native,
+    }
+}
+
+/// The records without the planning times (the only fields a clock decides).
+fn untimed(mut records: Vec<Record>) -> Vec<Record> {
+    for r in &mut records {
+        r.planning_ms = 0.0;
+        r.teaching_ms = 0.0;
+    }
+    records
+}
+
+/// Each curve's first trajectory, in order, through `shared`.
+fn run_all(curves: &[Curve], shared: &Shared) -> Vec<Vec<Record>> {
+    let settings = short_settings();
+    plan(curves, &settings)
+        .iter()
+        .map(|job| {
+            let curve = &curves[job.curve];
+            run_trajectory(
+                curve,
+                job.trajectory,
+                job.seed,
+                job.episodes,
+                settings.engine,
+                shared,
+            )
+            .unwrap_or_else(|e| panic!("{}: {e}", curve.id))
+        })
+        .collect()
+}
+
+#[test]
+fn a_bootstrapped_curve_takes_its_learners_teaching_and_scores_the_same() {
+    let curves = select_curves(
+        Some("go-2d-vfsm-signature,go-via-2d-vfsm-signature-bootstrapped"),
+        false,
+    )
+    .expect("curves");
+    let shared = Shared::default();
+    let together = run_all(&curves, &shared);
+    assert_eq!(
+        shared.teaching_reuse(),
+        Reuse {
+            computed: 1,
+            reused: 1
+        },
+        "the bootstrapped curve teaches go as the go curve did"
+    );
+    let alone = run_all(&curves[1..], &Shared::default());
+    assert_eq!(untimed(together[1].clone()), untimed(alone[0].clone()));
+    // The bootstrapped curve's teaching time is its go episodes', taken from the go curve.
+    for (go, via) in together[0].iter().zip(&together[1]) {
+        assert_eq!(via.teaching_ms, go.planning_ms);
+        assert_eq!(via.episode, go.episode);
+    }
+}
+
+#[test]
+fn the_methods_of_a_verb_share_the_teachers_demonstrations() {
+    let curves = select_curves(Some("go-3d-vfsm,go-3d-irl"), false).expect("curves");
+    let shared = Shared::default();
+    let together = run_all(&curves, &shared);
+    // Figure 2 demonstrates after every episode: two each, the second method's taken ready.
+    assert_eq!(
+        shared.demonstration_reuse(),
+        Reuse {
+            computed: 2,
+            reused: 2
+        }
+    );
+    assert_eq!(shared.teaching_reuse().reused, 0, "different learners");
+    for (curve, records) in curves.iter().zip(&together) {
+        let alone = run_all(std::slice::from_ref(curve), &Shared::default());
+        assert_eq!(
+            untimed(records.clone()),
+            untimed(alone[0].clone()),
+            "{}",
+            curve.id
+        );
+        assert!(records.iter().all(|r| r.demonstration.is_some()));
+    }
+}
