@@ -7,7 +7,8 @@
 //! (which teaches nothing), so it is plotted against the number of `go` episodes.
 //!
 //! Trajectories are independent, so they run in parallel; each is a pure function of its seed,
-//! so the results do not depend on how many threads ran them.
+//! so the results do not depend on how many threads ran them, and what two of them would
+//! compute alike is computed once ([`Shared`]).
 
 use crate::baselines::{Baseline, Engine};
 use crate::method::{composed, Method, MethodKind, Vfsm};
