@@ -14,6 +14,7 @@ mod common;
 use common::{bin, repo};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// A plugin kind: its name in the fixture's settings, the graph node that loads it, the
@@ -67,6 +68,26 @@ const KINDS: [KindCase; 5] = [
 
 /// Longest any one command may take before the test calls it hung.
 const LIMIT: Duration = Duration::from_secs(90);
+
+/// Commands a test runs at once: each mostly waits out its plugin's deadline (a looping plugin
+/// spins a core meanwhile, a sleeping one does not), and a deadline is wall-clock time, so
+/// they need not wait for each other.
+const AT_ONCE: usize = 4;
+
+/// Runs `check` on every case, [`AT_ONCE`] at a time; a case that panics fails the test once
+/// the others are done.
+fn each_at_once<T: Sync>(cases: &[T], check: impl Fn(&T) + Sync) {
+    let next = AtomicUsize::new(0);
+    std::thread::scope(|scope| {
+        for _ in 0..AT_ONCE.min(cases.len()) {
+            scope.spawn(|| {
+                while let Some(case) = cases.get(next.fetch_add(1, Ordering::Relaxed)) {
+                    check(case);
+                }
+            });
+        }
+    });
+}
 
 fn fixture() -> PathBuf {
     enact_builtin_plugins::component_path("stalling_plugin")
@@ -129,24 +150,24 @@ fn faults(kind: &KindCase) -> Vec<(&'static str, &'static str, &'static str)> {
 
 #[test]
 fn plugins_check_stops_every_kind_that_loops_or_sleeps() {
-    for kind in &KINDS {
-        for (fault, at, call) in faults(kind) {
-            if at == "call" && !kind.checked_call {
-                continue;
-            }
-            let what = format!("plugins check: {} {fault} in {call}", kind.kind);
-            let mut command = Command::new(bin());
-            command
-                .args(["plugins", "check"])
-                .arg(fixture())
-                .args(["--deadline", "2"]);
-            for (k, v) in settings(kind.kind, fault, at) {
-                command.args(["--config", &format!("{k}={v}")]);
-            }
-            let (o, took) = run_limited(&mut command, &what);
-            stopped_by_deadline(&o, took, &what, call);
+    let cases: Vec<_> = KINDS
+        .iter()
+        .flat_map(|kind| faults(kind).into_iter().map(move |f| (kind, f)))
+        .filter(|(kind, (_, at, _))| *at != "call" || kind.checked_call)
+        .collect();
+    each_at_once(&cases, |&(kind, (fault, at, call))| {
+        let what = format!("plugins check: {} {fault} in {call}", kind.kind);
+        let mut command = Command::new(bin());
+        command
+            .args(["plugins", "check"])
+            .arg(fixture())
+            .args(["--deadline", "2"]);
+        for (k, v) in settings(kind.kind, fault, at) {
+            command.args(["--config", &format!("{k}={v}")]);
         }
-    }
+        let (o, took) = run_limited(&mut command, &what);
+        stopped_by_deadline(&o, took, &what, call);
+    });
     // With nothing misbehaving, every kind of it checks.
     let (o, _) = run_limited(
         Command::new(bin())
@@ -160,25 +181,25 @@ fn plugins_check_stops_every_kind_that_loops_or_sleeps() {
 
 #[test]
 fn execute_stops_every_kind_that_loops_or_sleeps() {
-    for kind in &KINDS {
-        let Some(option) = kind.execute_option else {
-            continue;
-        };
-        for (fault, at, call) in faults(kind) {
-            let what = format!("execute: {} {fault} in {call}", kind.kind);
-            let mut command = Command::new(bin());
-            command
-                .args(["execute", "--scenario", "worlds/scenarios/2d/go/01.toml"])
-                .arg(option)
-                .arg(fixture())
-                .args(["--deadline", "2"]);
-            for (k, v) in settings(kind.kind, fault, at) {
-                command.args(["--plugin-config", &format!("{k}={v}")]);
-            }
-            let (o, took) = run_limited(&mut command, &what);
-            stopped_by_deadline(&o, took, &what, call);
+    let cases: Vec<_> = KINDS
+        .iter()
+        .filter_map(|kind| Some((kind, kind.execute_option?)))
+        .flat_map(|(kind, option)| faults(kind).into_iter().map(move |f| (kind, option, f)))
+        .collect();
+    each_at_once(&cases, |&(kind, option, (fault, at, call))| {
+        let what = format!("execute: {} {fault} in {call}", kind.kind);
+        let mut command = Command::new(bin());
+        command
+            .args(["execute", "--scenario", "worlds/scenarios/2d/go/01.toml"])
+            .arg(option)
+            .arg(fixture())
+            .args(["--deadline", "2"]);
+        for (k, v) in settings(kind.kind, fault, at) {
+            command.args(["--plugin-config", &format!("{k}={v}")]);
         }
-    }
+        let (o, took) = run_limited(&mut command, &what);
+        stopped_by_deadline(&o, took, &what, call);
+    });
 }
 
 /// A go graph in which node `node` is the fixture, misbehaving as `settings` say, with a 2 s
@@ -215,31 +236,27 @@ fn graph_with(dir: &Path, node: &str, settings: &[(String, String); 3]) -> PathB
 
 fn graph_runs_stop_every_kind(transport: &str, all_faults: bool) {
     let dir = tempfile::tempdir().unwrap();
-    for kind in &KINDS {
-        let Some(node) = kind.node else { continue };
-        for (fault, at, call) in faults(kind) {
-            // Over the process transports: looping in the call and sleeping in `init`.
-            if !all_faults && (fault == "loop") != (at == "call") {
-                continue;
-            }
-            let graph = graph_with(dir.path(), node, &settings(kind.kind, fault, at));
-            let what = format!("run over {transport}: {} {fault} in {call}", kind.kind);
-            let (o, took) = run_limited(
-                Command::new(bin()).args([
-                    "run",
-                    graph.to_str().unwrap(),
-                    "--transport",
-                    transport,
-                ]),
-                &what,
-            );
-            stopped_by_deadline(&o, took, &what, call);
-            common::wait_none_matching(
-                &graph.display().to_string(),
-                &format!("{what}: nodes left behind"),
-            );
-        }
-    }
+    let cases: Vec<_> = KINDS
+        .iter()
+        .filter_map(|kind| Some((kind, kind.node?)))
+        .flat_map(|(kind, node)| faults(kind).into_iter().map(move |f| (kind, node, f)))
+        // Over the process transports: looping in the call and sleeping in `init`.
+        .filter(|(_, _, (fault, at, _))| all_faults || (*fault == "loop") == (*at == "call"))
+        .collect();
+    // Each graph has its own file, so the nodes left behind are looked for by its path.
+    each_at_once(&cases, |&(kind, node, (fault, at, call))| {
+        let graph = graph_with(dir.path(), node, &settings(kind.kind, fault, at));
+        let what = format!("run over {transport}: {} {fault} in {call}", kind.kind);
+        let (o, took) = run_limited(
+            Command::new(bin()).args(["run", graph.to_str().unwrap(), "--transport", transport]),
+            &what,
+        );
+        stopped_by_deadline(&o, took, &what, call);
+        common::wait_none_matching(
+            &graph.display().to_string(),
+            &format!("{what}: nodes left behind"),
+        );
+    });
 }
 
 #[test]
@@ -257,8 +274,9 @@ fn graph_runs_over_zenoh_stop_every_kind_that_loops_or_sleeps() {
     graph_runs_stop_every_kind("zenoh", false);
 }
 
-/// A teaching graph whose learner node loads the fixture as its verb learner.
-fn teaching_graph_with(dir: &Path, settings: &[(String, String); 3]) -> PathBuf {
+/// A teaching graph whose learner node loads the fixture as its verb learner (a file of its own
+/// per transport and fault: they run at once).
+fn teaching_graph_with(dir: &Path, transport: &str, settings: &[(String, String); 3]) -> PathBuf {
     let table = inline_table(settings);
     let mut text =
         "[run]\nseed = 5\nstep_timeout_s = 600\n[teach]\nverb = \"go\"\nworld = \"2d\"\n\
@@ -278,7 +296,10 @@ fn teaching_graph_with(dir: &Path, settings: &[(String, String); 3]) -> PathBuf 
         "plugin = \"{}\"\ndeadline_s = 2\nsettings = {{ {table} }}\n",
         fixture().display()
     );
-    let path = dir.join(format!("teach-{}-{}.toml", settings[1].1, settings[2].1));
+    let path = dir.join(format!(
+        "teach-{transport}-{}-{}.toml",
+        settings[1].1, settings[2].1
+    ));
     std::fs::write(&path, text).unwrap();
     path
 }
@@ -287,37 +308,39 @@ fn teaching_graph_with(dir: &Path, settings: &[(String, String); 3]) -> PathBuf 
 fn a_teaching_graphs_learner_that_loops_or_sleeps_is_stopped_naming_it() {
     let dir = tempfile::tempdir().unwrap();
     let learner = &KINDS[2];
-    for transport in ["inproc", "zenoh"] {
-        for (fault, at, call) in faults(learner) {
-            if transport != "inproc" && (fault == "loop") != (at == "call") {
-                continue;
-            }
-            let graph = teaching_graph_with(dir.path(), &settings(learner.kind, fault, at));
-            let what = format!("teaching run over {transport}: learner {fault} in {call}");
-            let lexicon = dir.path().join(format!("lexicon-{transport}-{fault}-{at}"));
-            let (o, took) = run_limited(
-                Command::new(bin()).args([
-                    "run",
-                    graph.to_str().unwrap(),
-                    "--transport",
-                    transport,
-                    "--lexicon",
-                    lexicon.to_str().unwrap(),
-                ]),
-                &what,
-            );
-            stopped_by_deadline(&o, took, &what, call);
-            assert!(
-                String::from_utf8_lossy(&o.stderr).contains("node `learner`"),
-                "{what}: {}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-            // Nothing was learned, so nothing was saved.
-            assert!(!lexicon.join("go.verb.json").exists(), "{what}");
-            common::wait_none_matching(
-                &graph.display().to_string(),
-                &format!("{what}: nodes left behind"),
-            );
-        }
-    }
+    let cases: Vec<_> = ["inproc", "zenoh"]
+        .into_iter()
+        .flat_map(|transport| faults(learner).into_iter().map(move |f| (transport, f)))
+        .filter(|(transport, (fault, at, _))| {
+            *transport == "inproc" || (*fault == "loop") == (*at == "call")
+        })
+        .collect();
+    each_at_once(&cases, |&(transport, (fault, at, call))| {
+        let graph = teaching_graph_with(dir.path(), transport, &settings(learner.kind, fault, at));
+        let what = format!("teaching run over {transport}: learner {fault} in {call}");
+        let lexicon = dir.path().join(format!("lexicon-{transport}-{fault}-{at}"));
+        let (o, took) = run_limited(
+            Command::new(bin()).args([
+                "run",
+                graph.to_str().unwrap(),
+                "--transport",
+                transport,
+                "--lexicon",
+                lexicon.to_str().unwrap(),
+            ]),
+            &what,
+        );
+        stopped_by_deadline(&o, took, &what, call);
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("node `learner`"),
+            "{what}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        // Nothing was learned, so nothing was saved.
+        assert!(!lexicon.join("go.verb.json").exists(), "{what}");
+        common::wait_none_matching(
+            &graph.display().to_string(),
+            &format!("{what}: nodes left behind"),
+        );
+    });
 }
