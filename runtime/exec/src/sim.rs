@@ -106,8 +106,10 @@ struct Steps {
 }
 
 /// The most bytes of states all step memos together hold; a memo that would pass it starts
-/// again empty (some 400,000 steps of a 3D scenario of six objects).
-pub const MEMO_BYTES: usize = 512 << 20;
+/// again empty (some 800,000 steps of a 3D scenario of six objects). At 512 MiB the `deliver`
+/// memos of Figure 2's 3D curves filled and started again; with 1 GiB they do not, and those
+/// curves took 126–144 s instead of 139–171 s (interleaved runs, the process at 0.99 GB).
+pub const MEMO_BYTES: usize = 1 << 30;
 
 /// The bytes of states every memo together holds.
 static MEMO_USED: AtomicUsize = AtomicUsize::new(0);
