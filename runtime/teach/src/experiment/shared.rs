@@ -206,9 +206,12 @@ impl Judge for SharingTeacher<'_> {
     }
 }
 
-/// Results by key, each computed once: a cell per key, locked while its value is computed.
+/// One key's result: empty until computed, locked while it is.
+type Cell<V> = Arc<Mutex<Option<Arc<V>>>>;
+
+/// Results by key, each computed once.
 struct Memo<K, V> {
-    cells: Mutex<HashMap<K, Arc<Mutex<Option<Arc<V>>>>>>,
+    cells: Mutex<HashMap<K, Cell<V>>>,
     computed: AtomicUsize,
     reused: AtomicUsize,
 }
