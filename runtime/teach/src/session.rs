@@ -22,6 +22,7 @@ use enact_worlds::WorldKind;
 use std::path::Path;
 
 /// A demonstration after an episode.
+#[derive(Clone)]
 pub struct Demonstration {
     /// What was shown, step by step.
     pub execution: Execution,
@@ -156,18 +157,17 @@ pub fn teach_episode(
     }))
 }
 
-/// Runs one episode with the automatic teacher ([`teach_episode`] with the
-/// teacher as judge).
+/// Runs one episode with the automatic teacher as judge (`&Teacher`, or an experiment's teacher
+/// that shares its demonstrations): [`teach_episode`] with a judge that never ends a session.
 pub fn run_episode(
     method: &mut dyn Method,
-    teacher: &Teacher,
+    judge: &mut dyn Judge,
     task: &Task,
     episode: u32,
     seed: u64,
     demonstrations: Demonstrations,
 ) -> Result<EpisodeResult, TeachError> {
-    let mut judge = teacher;
-    teach_episode(method, &mut judge, task, episode, seed, demonstrations)?
+    teach_episode(method, judge, task, episode, seed, demonstrations)?
         .ok_or_else(|| TeachError::Invalid("the automatic teacher never ends a session".into()))
 }
 

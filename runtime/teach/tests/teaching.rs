@@ -48,13 +48,29 @@ fn an_episode_demonstrates_and_the_next_succeeds() {
     let teacher = Teacher::builtin(WorldKind::ThreeD, "go").unwrap();
     let signature = teacher.truth().signature().clone();
     let mut vfsm = Vfsm::new(WorldKind::ThreeD, VerbModel::new(signature));
-    let first = run_episode(&mut vfsm, &teacher, &tasks[0], 1, 7, Default::default()).unwrap();
+    let first = run_episode(
+        &mut vfsm,
+        &mut &teacher,
+        &tasks[0],
+        1,
+        7,
+        Default::default(),
+    )
+    .unwrap();
     // Knowing nothing, the agent does nothing; the teacher shows it.
     assert_eq!(first.episode.label, Label::Incomplete);
     assert_eq!(first.episode.steps, 0);
     assert_eq!(first.episode.demonstration, Some(Label::Success));
     assert_eq!(first.traces.len(), 2);
-    let second = run_episode(&mut vfsm, &teacher, &tasks[0], 2, 7, Default::default()).unwrap();
+    let second = run_episode(
+        &mut vfsm,
+        &mut &teacher,
+        &tasks[0],
+        2,
+        7,
+        Default::default(),
+    )
+    .unwrap();
     assert_eq!(second.episode.label, Label::Success);
     assert_eq!(second.episode.demonstration, None);
     assert!(second.episode.machine_size > 1);

@@ -14,7 +14,7 @@ use super::learner;
 use crate::method::MethodKind;
 use crate::protocol::{episode_seed, scenario_index, Demonstrations, Episode};
 use crate::scenarios::Task;
-use crate::session::{teach_episode, Demonstration, Judge};
+use crate::session::{run_episode, Demonstration, Judge};
 use crate::teacher::Teacher;
 use crate::TeachError;
 use enact_exec::{Engine, Execution};
@@ -29,7 +29,7 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 #[derive(Default)]
 pub struct Shared {
     teachings: Memo<TeachingKey, Vec<TaughtEpisode>>,
-    demonstrations: Memo<DemonstrationKey, SharedDemonstration>,
+    demonstrations: Memo<DemonstrationKey, Demonstration>,
 }
 
 /// How often a shared result was computed and how often it was taken ready.
@@ -121,17 +121,14 @@ impl TeachingRun<'_> {
         for k in 0..self.episodes {
             let task = &self.tasks[scenario_index(self.seed, k, self.tasks.len())];
             let seed = episode_seed(self.seed, k);
-            let result = teach_episode(
+            let result = run_episode(
                 method.as_mut(),
                 &mut judge,
                 task,
                 k + 1,
                 seed,
                 self.demonstrate,
-            )?
-            .ok_or_else(|| {
-                TeachError::Invalid("the automatic teacher never ends a session".into())
-            })?;
+            )?;
             out.push(TaughtEpisode {
                 episode: result.episode,
                 model: method.as_vfsm().map(|v| v.model().clone()),
@@ -150,18 +147,12 @@ struct DemonstrationKey {
     seed: u64,
 }
 
-/// What a demonstration shows, kept for the other methods.
-struct SharedDemonstration {
-    execution: Execution,
-    label: Label,
-}
-
 /// The built-in teacher of a verb, its demonstrations shared across the run.
 struct SharingTeacher<'a> {
     teacher: &'a Teacher,
     world: &'static str,
     verb: &'a str,
-    demonstrations: &'a Memo<DemonstrationKey, SharedDemonstration>,
+    demonstrations: &'a Memo<DemonstrationKey, Demonstration>,
 }
 
 impl Judge for SharingTeacher<'_> {
@@ -190,19 +181,11 @@ impl Judge for SharingTeacher<'_> {
         // The automatic teacher's demonstration does not depend on the agent's label.
         let shown = self.demonstrations.get_or_try(key, || {
             let mut teacher = self.teacher;
-            let demo = Judge::demonstrate(&mut teacher, task, seed, label)?.ok_or_else(|| {
+            Judge::demonstrate(&mut teacher, task, seed, label)?.ok_or_else(|| {
                 TeachError::Invalid("the automatic teacher always demonstrates".into())
-            })?;
-            Ok::<_, TeachError>(SharedDemonstration {
-                execution: demo.execution,
-                label: demo.label,
             })
         })?;
-        Ok(Some(Demonstration {
-            execution: shown.execution.clone(),
-            label: shown.label,
-            source: crate::EpisodeSource::Demonstration,
-        }))
+        Ok(Some(Demonstration::clone(&shown)))
     }
 }
 
