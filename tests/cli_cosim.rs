@@ -1044,7 +1044,8 @@ fn a_teaching_graph_gives_the_lexicon_of_enact_teach_on_every_transport() {
     let dir = tempfile::tempdir().unwrap();
     let lexicon = |name: &str| dir.path().join(name).display().to_string();
     let graph = "worlds/graphs/teach-go-2d.toml";
-    let episodes = "6";
+    // Four episodes: two incomplete (both demonstrated), then two successes (seed 0).
+    let episodes = "4";
     let out = run(&[
         "teach",
         "go",
@@ -1066,7 +1067,7 @@ fn a_teaching_graph_gives_the_lexicon_of_enact_teach_on_every_transport() {
         .map(|e| e["label"].as_str().unwrap())
         .collect();
     // A run that taught nothing would compare equal too: this one learned and demonstrated.
-    assert_eq!(labels.len(), 6);
+    assert_eq!(labels.len(), 4);
     assert!(
         labels.contains(&"success") && labels.contains(&"incomplete"),
         "{labels:?}"
@@ -1084,7 +1085,7 @@ fn a_teaching_graph_gives_the_lexicon_of_enact_teach_on_every_transport() {
         ]);
         let text = common::ok(out);
         assert!(
-            text.contains("episode   6") && text.contains("taught `go` for 6 episodes"),
+            text.contains("episode   4") && text.contains("taught `go` for 4 episodes"),
             "{transport}: {text}"
         );
         assert_eq!(
@@ -1093,8 +1094,8 @@ fn a_teaching_graph_gives_the_lexicon_of_enact_teach_on_every_transport() {
             "{transport}: the teaching graph's lexicon against `enact teach`'s"
         );
     }
-    // Either one resumes what the other began: three episodes by `enact teach`, three more by
-    // the graph, give the same lexicon as six by either.
+    // Either one resumes what the other began: two episodes by `enact teach`, two more by the
+    // graph, give the same lexicon as four by either.
     let half = lexicon("half");
     common::ok(run(&[
         "teach",
@@ -1104,7 +1105,7 @@ fn a_teaching_graph_gives_the_lexicon_of_enact_teach_on_every_transport() {
         "--seed",
         "0",
         "--episodes",
-        "3",
+        "2",
         "--lexicon",
         &half,
     ]));
@@ -1116,7 +1117,7 @@ fn a_teaching_graph_gives_the_lexicon_of_enact_teach_on_every_transport() {
         "--lexicon",
         &half,
     ]));
-    assert!(text.contains("episodes 4 to 6"), "{text}");
+    assert!(text.contains("episodes 3 to 4"), "{text}");
     assert_eq!(lexicon_entry(&dir.path().join("half"), "go"), taught);
     // A verb taught with another protocol is not silently resumed with this one.
     let always = lexicon("always");

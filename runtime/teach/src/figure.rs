@@ -126,6 +126,17 @@ fn draw<DB: DrawingBackend>(
     root.present().map_err(|e| e.to_string())
 }
 
+/// Writes 8-bit RGB `pixels` of `size` as a PNG file.
+fn write_png(path: &Path, size: (u32, u32), pixels: &[u8]) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
+    let mut encoder = ::png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
+    encoder.set_color(::png::ColorType::Rgb);
+    encoder.set_depth(::png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+    writer.write_image_data(pixels).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())
+}
+
 /// Draws the figure as PNG and SVG.
 pub fn write(curves: &[Curve], points: &[Point], png: &Path, svg: &Path) -> Result<(), TeachError> {
     // Registering twice is harmless; the font is embedded so no system font is needed.
@@ -138,12 +149,14 @@ pub fn write(curves: &[Curve], points: &[Point], png: &Path, svg: &Path) -> Resu
         path: path.display().to_string(),
         reason: e,
     };
+    let mut pixels = vec![0u8; size.0 as usize * size.1 as usize * 3];
     draw(
-        BitMapBackend::new(png, size).into_drawing_area(),
+        BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area(),
         curves,
         points,
     )
     .map_err(|e| out(png, e))?;
+    write_png(png, size, &pixels).map_err(|e| out(png, e))?;
     draw(
         SVGBackend::new(svg, size).into_drawing_area(),
         curves,

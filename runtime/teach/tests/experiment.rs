@@ -96,3 +96,34 @@ fn the_methods_of_a_verb_share_the_teachers_demonstrations() {
         assert!(records.iter().all(|r| r.demonstration.is_some()));
     }
 }
+
+#[test]
+fn the_bootstrapped_curves_share_the_execution_of_a_machine_both_composed() {
+    let curves = select_curves(
+        Some("go-via-2d-vfsm-bootstrapped,go-via-2d-vfsm-signature-bootstrapped"),
+        false,
+    )
+    .expect("curves");
+    let shared = Shared::default();
+    let together = run_all(&curves, &shared);
+    // After one demonstration both learners hold the same `go`, so the first episode's composed
+    // machine is the same; after the second they differ (the committed Figure 2: 9 states for
+    // both, then 13 and 7).
+    assert_eq!(together[0][0].machine_size, together[1][0].machine_size);
+    assert_eq!(
+        shared.composed_execution_reuse(),
+        Reuse {
+            computed: 3,
+            reused: 1
+        }
+    );
+    for (curve, records) in curves.iter().zip(&together) {
+        let alone = run_all(std::slice::from_ref(curve), &Shared::default());
+        assert_eq!(
+            untimed(records.clone()),
+            untimed(alone[0].clone()),
+            "{}",
+            curve.id
+        );
+    }
+}

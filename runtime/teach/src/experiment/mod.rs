@@ -28,7 +28,7 @@ use std::sync::Mutex;
 mod file;
 mod shared;
 pub use file::{Experiment, FIGURE2, IRL_PADDING, MAX_RUNS};
-use shared::TeachingRun;
+use shared::{ComposedOutcome, TeachingRun};
 pub use shared::{Reuse, Shared};
 
 /// One learning curve.
@@ -374,21 +374,28 @@ pub fn run_trajectory(
                 parts.insert(curve.taught_verb().to_string(), go);
                 let model = composed(definition, &parts)?;
                 let size = model.machine().state_count();
-                let mut via = Vfsm::new(world, model);
                 let via_task = &via_tasks[scenario_index(
                     seeds::DEFINED_VERB_EPISODES.salted(seed),
                     k,
                     via_tasks.len(),
                 )];
                 let via_seed = episode_seed(seeds::DEFINED_VERB_EPISODES.salted(seed), k);
-                let execution = crate::method::Method::execute(&mut via, via_task, via_seed)?;
-                let label = via_teacher.label(&execution.trace().states)?;
+                let outcome =
+                    shared.composed_execution(world, &model, via_task, via_seed, || {
+                        let mut via = Vfsm::new(world, model.clone());
+                        let execution = Method::execute(&mut via, via_task, via_seed)?;
+                        Ok(ComposedOutcome {
+                            label: via_teacher.label(&execution.trace().states)?,
+                            planning_ms: execution.planning_ms(),
+                            steps: execution.steps.len() as u32,
+                        })
+                    })?;
                 record(
                     &via_task.name,
                     via_seed,
-                    label,
-                    execution.planning_ms(),
-                    execution.steps.len() as u32,
+                    outcome.label,
+                    outcome.planning_ms,
+                    outcome.steps,
                     size,
                     None,
                 )
@@ -449,14 +456,7 @@ pub fn run(
             }
         }
     });
-    let (teachings, demonstrations) = (shared.teaching_reuse(), shared.demonstration_reuse());
-    tracing::info!(
-        teachings = teachings.computed,
-        teachings_reused = teachings.reused,
-        demonstrations = demonstrations.computed,
-        demonstrations_reused = demonstrations.reused,
-        "what the trajectories shared"
-    );
+    shared.log_reuse();
     if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e);
     }

@@ -5,7 +5,11 @@
 //!   (`go-via` composed from `go`) teaches `go` exactly as the `go` curve of its learner does,
 //!   and only adds the composed verb's executions;
 //! - **the teacher's demonstration** of a verb in a scenario with an episode's seed: the same
-//!   whichever method is taught, so the four methods of a verb share every demonstration.
+//!   whichever method is taught, so the four methods of a verb share every demonstration;
+//! - **an execution of a composed verb** in a scenario with a seed: the two bootstrapped
+//!   curves compose `go-via` from their own `go`, and where both learners have learned the
+//!   same `go` (in Figure 2, after the first episode: one demonstration), the composed
+//!   machines are the same and so is the execution.
 //!
 //! Each result is computed once, by whichever trajectory asks first; one that asks while it
 //! is being computed waits for it. A failure is not kept (the next to ask tries again).
@@ -30,6 +34,7 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 pub struct Shared {
     teachings: Memo<TeachingKey, Vec<TaughtEpisode>>,
     demonstrations: Memo<DemonstrationKey, Demonstration>,
+    composed_executions: Memo<ComposedKey, ComposedOutcome>,
 }
 
 /// How often a shared result was computed and how often it was taken ready.
@@ -52,6 +57,50 @@ impl Shared {
         self.demonstrations.reuse()
     }
 
+    /// Executions of composed verbs computed and reused so far.
+    pub fn composed_execution_reuse(&self) -> Reuse {
+        self.composed_executions.reuse()
+    }
+
+    /// Logs (at `info`) how much was computed and how much taken ready.
+    pub fn log_reuse(&self) {
+        let (teachings, demonstrations, composed) = (
+            self.teaching_reuse(),
+            self.demonstration_reuse(),
+            self.composed_execution_reuse(),
+        );
+        tracing::info!(
+            teachings = teachings.computed,
+            teachings_reused = teachings.reused,
+            demonstrations = demonstrations.computed,
+            demonstrations_reused = demonstrations.reused,
+            composed_executions = composed.computed,
+            composed_executions_reused = composed.reused,
+            "what the trajectories shared"
+        );
+    }
+
+    /// The outcome of executing the composed `model` in `task` with `seed`, computed now by
+    /// `execute` or by an earlier trajectory of the same run.
+    pub(super) fn composed_execution(
+        &self,
+        world: WorldKind,
+        model: &VerbModel,
+        task: &Task,
+        seed: u64,
+        execute: impl FnOnce() -> Result<ComposedOutcome, TeachError>,
+    ) -> Result<Arc<ComposedOutcome>, TeachError> {
+        // A composed model holds no examples and no learner of its own, so its saved form is
+        // exactly what its execution depends on.
+        let key = ComposedKey {
+            world: enact_worlds::world_name(world),
+            model: model.to_json(),
+            scenario: task.text.clone(),
+            seed,
+        };
+        self.composed_executions.get_or_try(key, execute)
+    }
+
     /// The episodes of `run`, taught now or by an earlier trajectory of the same run.
     pub(super) fn teaching(
         &self,
@@ -66,6 +115,22 @@ impl Shared {
 pub(super) struct TaughtEpisode {
     pub(super) episode: Episode,
     pub(super) model: Option<VerbModel>,
+}
+
+/// What a record takes from an execution of a composed verb.
+pub(super) struct ComposedOutcome {
+    pub(super) label: Label,
+    pub(super) planning_ms: f64,
+    pub(super) steps: u32,
+}
+
+/// A composed verb's execution: its model (saved form), scenario (text) and seed.
+#[derive(Clone, PartialEq, Eq, Hash)]
+struct ComposedKey {
+    world: &'static str,
+    model: String,
+    scenario: String,
+    seed: u64,
 }
 
 /// A learner taught a verb over one trajectory's episodes.
