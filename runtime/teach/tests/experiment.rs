@@ -45,15 +45,31 @@ fn run_all(curves: &[Curve], shared: &Shared) -> Vec<Vec<Record>> {
         .collect()
 }
 
-#[test]
-fn a_bootstrapped_curve_takes_its_learners_teaching_and_scores_the_same() {
-    let curves = select_curves(
-        Some("go-2d-vfsm-signature,go-via-2d-vfsm-signature-bootstrapped"),
-        false,
-    )
-    .expect("curves");
+/// The curves named by `ids`, the first trajectory of each run through one [`Shared`].
+fn run_together(ids: &str) -> (Vec<Curve>, Shared, Vec<Vec<Record>>) {
+    let curves = select_curves(Some(ids), false).expect("curves");
     let shared = Shared::default();
     let together = run_all(&curves, &shared);
+    (curves, shared, together)
+}
+
+/// Each curve's records, run alone, equal those it gave run together with the others.
+fn assert_each_alone_the_same(curves: &[Curve], together: &[Vec<Record>]) {
+    for (curve, records) in curves.iter().zip(together) {
+        let alone = run_all(std::slice::from_ref(curve), &Shared::default());
+        assert_eq!(
+            untimed(records.clone()),
+            untimed(alone[0].clone()),
+            "{}",
+            curve.id
+        );
+    }
+}
+
+#[test]
+fn a_bootstrapped_curve_takes_its_learners_teaching_and_scores_the_same() {
+    let (curves, shared, together) =
+        run_together("go-2d-vfsm-signature,go-via-2d-vfsm-signature-bootstrapped");
     assert_eq!(
         shared.teaching_reuse(),
         Reuse {
@@ -62,8 +78,7 @@ fn a_bootstrapped_curve_takes_its_learners_teaching_and_scores_the_same() {
         },
         "the bootstrapped curve teaches go as the go curve did"
     );
-    let alone = run_all(&curves[1..], &Shared::default());
-    assert_eq!(untimed(together[1].clone()), untimed(alone[0].clone()));
+    assert_each_alone_the_same(&curves[1..], &together[1..]);
     // The bootstrapped curve's teaching time is its go episodes', taken from the go curve.
     for (go, via) in together[0].iter().zip(&together[1]) {
         assert_eq!(via.teaching_ms, go.planning_ms);
@@ -73,9 +88,7 @@ fn a_bootstrapped_curve_takes_its_learners_teaching_and_scores_the_same() {
 
 #[test]
 fn the_methods_of_a_verb_share_the_teachers_demonstrations() {
-    let curves = select_curves(Some("go-3d-vfsm,go-3d-irl"), false).expect("curves");
-    let shared = Shared::default();
-    let together = run_all(&curves, &shared);
+    let (curves, shared, together) = run_together("go-3d-vfsm,go-3d-irl");
     // Figure 2 demonstrates after every episode: two each, the second method's taken ready.
     assert_eq!(
         shared.demonstration_reuse(),
@@ -85,27 +98,14 @@ fn the_methods_of_a_verb_share_the_teachers_demonstrations() {
         }
     );
     assert_eq!(shared.teaching_reuse().reused, 0, "different learners");
-    for (curve, records) in curves.iter().zip(&together) {
-        let alone = run_all(std::slice::from_ref(curve), &Shared::default());
-        assert_eq!(
-            untimed(records.clone()),
-            untimed(alone[0].clone()),
-            "{}",
-            curve.id
-        );
-        assert!(records.iter().all(|r| r.demonstration.is_some()));
-    }
+    assert_each_alone_the_same(&curves, &together);
+    assert!(together.iter().flatten().all(|r| r.demonstration.is_some()));
 }
 
 #[test]
 fn the_bootstrapped_curves_share_the_execution_of_a_machine_both_composed() {
-    let curves = select_curves(
-        Some("go-via-2d-vfsm-bootstrapped,go-via-2d-vfsm-signature-bootstrapped"),
-        false,
-    )
-    .expect("curves");
-    let shared = Shared::default();
-    let together = run_all(&curves, &shared);
+    let (curves, shared, together) =
+        run_together("go-via-2d-vfsm-bootstrapped,go-via-2d-vfsm-signature-bootstrapped");
     // After one demonstration both learners hold the same `go`, so the first episode's composed
     // machine is the same; after the second they differ (the committed Figure 2: 9 states for
     // both, then 13 and 7).
@@ -117,13 +117,5 @@ fn the_bootstrapped_curves_share_the_execution_of_a_machine_both_composed() {
             reused: 1
         }
     );
-    for (curve, records) in curves.iter().zip(&together) {
-        let alone = run_all(std::slice::from_ref(curve), &Shared::default());
-        assert_eq!(
-            untimed(records.clone()),
-            untimed(alone[0].clone()),
-            "{}",
-            curve.id
-        );
-    }
+    assert_each_alone_the_same(&curves, &together);
 }
