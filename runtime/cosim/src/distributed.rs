@@ -368,6 +368,7 @@ pub fn work(settings: &ZenohSettings) -> Result<(), CosimError> {
             .wait()
             .map_err(zerr("sending a result"))?;
     }
+    shared.log_reuse();
     tracing::info!(worker = %id, "experiment done");
     Ok(())
 }
