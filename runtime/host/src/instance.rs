@@ -505,8 +505,8 @@ impl<E: Exports> Instance<E> {
         call: &str,
         f: impl FnOnce(&E, &mut Store<HostState>) -> wasmtime::Result<Result<R, PluginError>>,
     ) -> Result<R, HostError> {
-        let name = self.name.clone();
-        self.call(call, f)?.map_err(|e| refused(&name, call, e))
+        let answer = self.call(call, f)?;
+        answer.map_err(|e| refused(&self.name, call, e))
     }
 }
 
