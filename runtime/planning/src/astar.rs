@@ -5,13 +5,23 @@
 //! fewest steps), so that an executor that replans every step still makes progress; such a
 //! plan has `reaches_goal = false`. Violated nodes are never expanded.
 //!
+//! A node whose steps so far plus Φ exceed the depth left cannot reach the goal in time (Φ
+//! never overestimates), so it is never expanded: a search whose goal is out of reach ends
+//! when the reachable part is spent instead of at the cap. Along any path f = g + Φ never
+//! falls (Φ is consistent), so the nodes expanded before the goal or the cap are the same as
+//! without the bound; only the hopeless tail of a search is cut.
+//!
 //! [`astar_continuing`] is what an executor calls once per step: in a deterministic world the
 //! step it takes is the one its plan predicted, so the rest of that plan is still the search's
 //! answer and need not be searched again (the authors' executor followed its plan the same way,
 //! replanning only when it "fell off the garden path"). A plan that stopped at the expansion
 //! cap is followed to its end while it still leads to a node of lower Φ than the one reached:
 //! a search from there sees farther than one from a step along the way, which would explore
-//! the same ground again.
+//! the same ground again. One exception: where Φ falls along the plan (the execution entered
+//! a later stage of the verb), one search is made from there, since its cap now reaches
+//! farther into the stages ahead; the low-Φ node a cut-off plan ends at can be a dead end
+//! that the goal's real path turns away from. If that search finds no goal either, its plan
+//! is followed to its end without another.
 
 use crate::{Mdp, Plan};
 use std::cmp::Reverse;
@@ -44,6 +54,10 @@ pub struct GardenPath {
     expected: Option<(u64, u32)>,
     /// The last plan without its first action.
     rest: Vec<u32>,
+    /// Φ of the node the last decision was made at.
+    last_heuristic: u32,
+    /// Whether this plan came from a search made where Φ fell, or continues one that did.
+    searched_where_phi_fell: bool,
 }
 
 impl GardenPath {
@@ -55,20 +69,32 @@ impl GardenPath {
 
 /// One decision of an execution: the rest of the last plan where the execution stands where
 /// that plan said it would and the rest still holds in the model (it reaches the goal, or a
-/// node of lower Φ than the root), else a new [`astar`] search. `path` is updated for the
-/// next decision, which is expected after the plan's first action with one step less left.
-/// A continued plan reports 0 expansions.
+/// node of lower Φ than the root), else a new [`astar`] search. Where Φ fell since the last
+/// decision, a plan not itself from a search made where Φ fell is searched again instead of
+/// followed (module docs). `path` is updated for the next decision, which is expected after
+/// the plan's first action with one step less left. A continued plan reports 0 expansions.
 pub fn astar_continuing<M: Mdp>(
     model: &mut M,
     config: AstarConfig,
     path: &mut GardenPath,
 ) -> Result<Plan, M::Error> {
     let root = model.root();
+    let root_heuristic = model.heuristic(root)?;
+    let mut searched_where_phi_fell = false;
     let plan = match path.expected {
         Some(expected) if expected == (model.fingerprint(root)?, config.max_depth) => {
-            match follow(model, root, &path.rest)? {
-                Some(plan) => plan,
-                None => astar(model, config)?,
+            let phi_fell = root_heuristic.is_some_and(|h| h < path.last_heuristic);
+            if phi_fell && !path.searched_where_phi_fell {
+                searched_where_phi_fell = true;
+                astar(model, config)?
+            } else {
+                match follow(model, root, &path.rest)? {
+                    Some(plan) => {
+                        searched_where_phi_fell = path.searched_where_phi_fell;
+                        plan
+                    }
+                    None => astar(model, config)?,
+                }
             }
         }
         _ => astar(model, config)?,
@@ -79,6 +105,8 @@ pub fn astar_continuing<M: Mdp>(
             let next = model.step(root, first, 0)?.next;
             path.expected = Some((model.fingerprint(next)?, config.max_depth - 1));
             path.rest = rest.to_vec();
+            path.last_heuristic = root_heuristic.unwrap_or(u32::MAX);
+            path.searched_where_phi_fell = searched_where_phi_fell;
         }
     }
     Ok(plan)
@@ -126,6 +154,12 @@ struct SearchNode<N> {
 
 /// Searches from the model's root.
 pub fn astar<M: Mdp>(model: &mut M, config: AstarConfig) -> Result<Plan, M::Error> {
+    search(model, config, true)
+}
+
+/// A*, with `bounded` cutting nodes that cannot reach the goal in the depth left (the module
+/// docs; unbounded only to test that the bound changes no plan that reaches the goal).
+fn search<M: Mdp>(model: &mut M, config: AstarConfig, bounded: bool) -> Result<Plan, M::Error> {
     let root = model.root();
     let Some(h0) = model.heuristic(root)? else {
         return Ok(Plan {
@@ -148,6 +182,8 @@ pub fn astar<M: Mdp>(model: &mut M, config: AstarConfig) -> Result<Plan, M::Erro
     let mut seen: HashSet<u64> = HashSet::new();
     seen.insert(model.fingerprint(root)?);
     let mut best = 0usize;
+    // Whether `best` is a node that cannot reach the goal in time: any other node replaces it.
+    let mut best_is_hopeless = false;
     let mut expanded = 0u64;
     let plan_to = |nodes: &[SearchNode<M::Node>], mut i: usize| {
         let mut path = Vec::new();
@@ -188,8 +224,19 @@ pub fn astar<M: Mdp>(model: &mut M, config: AstarConfig) -> Result<Plan, M::Erro
                     reaches_goal: true,
                 });
             }
-            if (h, g) < (nodes[best].h, nodes[best].g) || best == 0 {
+            let better = best == 0 || (h, g) < (nodes[best].h, nodes[best].g);
+            if bounded && g + h > config.max_depth {
+                // Kept as the plan's end only while no node that can still reach the goal is
+                // known (every action then leads out of reach: head for the lowest Φ).
+                if better && (best == 0 || best_is_hopeless) {
+                    best = j;
+                    best_is_hopeless = true;
+                }
+                continue;
+            }
+            if better || best_is_hopeless {
                 best = j;
+                best_is_hopeless = false;
             }
             if !t.terminal {
                 open.push(Reverse((g + h, h, j)));
@@ -261,25 +308,147 @@ mod tests {
 
     #[test]
     fn a_plan_cut_off_by_the_cap_is_followed_while_the_execution_keeps_to_it() {
-        let mut model = Corridor { root: 0, goal: 50 };
+        let mut model = Corridor { root: 0, goal: 20 };
         let mut path = GardenPath::default();
         let first = astar_continuing(&mut model, capped(4, 30), &mut path).unwrap();
         assert!(!first.reaches_goal);
         assert!(first.expanded > 0);
         assert_eq!(first.actions, vec![1; first.actions.len()]);
-        // The execution took the first action and stands where the plan said.
+        // The execution took the first action and stands where the plan said, one stage on:
+        // Φ fell, so it searches once from there.
         model.root = 1;
         let second = astar_continuing(&mut model, capped(4, 29), &mut path).unwrap();
-        assert_eq!(second.expanded, 0);
-        assert_eq!(second.actions, first.actions[1..].to_vec());
+        assert!(second.expanded > 0 && !second.reaches_goal);
+        // That search found no goal: its plan is followed to its end, however Φ falls.
+        for (k, x) in (2..=4).enumerate() {
+            model.root = x;
+            let next = astar_continuing(&mut model, capped(4, 28 - k as u32), &mut path).unwrap();
+            assert_eq!(next.expanded, 0);
+            assert_eq!(next.actions, second.actions[k + 1..].to_vec());
+        }
+        // Spent: a new search, whose plan is searched again where Φ first falls along it.
+        model.root = 5;
+        assert!(searched(&mut model, capped(4, 25), &mut path));
+        model.root = 6;
+        assert!(searched(&mut model, capped(4, 24), &mut path));
+        model.root = 7;
+        assert!(!searched(&mut model, capped(4, 23), &mut path));
         // Off the path (pushed back to 0), or with other steps left: a new search.
         model.root = 0;
-        assert!(searched(&mut model, capped(4, 28), &mut path));
+        assert!(searched(&mut model, capped(4, 22), &mut path));
         model.root = 1;
         let mut elsewhere = GardenPath::default();
         astar_continuing(&mut model, capped(4, 29), &mut elsewhere).unwrap();
         model.root = 2;
         assert!(searched(&mut model, capped(4, 20), &mut elsewhere));
+    }
+
+    #[test]
+    fn a_goal_out_of_reach_in_the_steps_left_is_not_searched_for() {
+        // 50 cells to go with 30 steps left: every node is out of reach, the search expands
+        // the root only and heads for the goal.
+        let mut model = Corridor { root: 0, goal: 50 };
+        let bounded = astar(&mut model, capped(10_000, 30)).unwrap();
+        assert_eq!((bounded.expanded, bounded.actions.as_slice()), (1, &[1][..]));
+        let unbounded = search(&mut model, capped(10_000, 30), false).unwrap();
+        assert!(unbounded.expanded >= 30);
+        assert!(!bounded.reaches_goal && !unbounded.reaches_goal);
+        // In reach: the same plan either way.
+        let mut model = Corridor { root: 0, goal: 20 };
+        assert_eq!(
+            astar(&mut model, capped(10_000, 30)).unwrap(),
+            search(&mut model, capped(10_000, 30), false).unwrap()
+        );
+    }
+
+    /// A random graph: `actions` successors per node, the goal node 0, Φ the exact distance
+    /// to it divided by `scale` (consistent for any scale; unreachable nodes far).
+    #[derive(Debug, Clone)]
+    struct Graph {
+        next: Vec<Vec<usize>>,
+        heuristic: Vec<u32>,
+        root: usize,
+    }
+
+    impl Graph {
+        fn new(next: Vec<Vec<usize>>, root: usize, scale: u32) -> Graph {
+            let n = next.len();
+            let mut distance = vec![u32::MAX; n];
+            distance[0] = 0;
+            // Bellman-Ford on unit edges: n rounds suffice.
+            for _ in 0..n {
+                for v in 0..n {
+                    for &w in &next[v] {
+                        if distance[w] != u32::MAX {
+                            distance[v] = distance[v].min(distance[w] + 1);
+                        }
+                    }
+                }
+            }
+            let heuristic = distance
+                .iter()
+                .map(|&d| if d == u32::MAX { 1_000 } else { d / scale })
+                .collect();
+            Graph { next, heuristic, root }
+        }
+    }
+
+    impl Mdp for Graph {
+        type Node = usize;
+        type Error = Infallible;
+        fn root(&mut self) -> usize {
+            self.root
+        }
+        fn action_count(&mut self) -> u32 {
+            self.next[0].len() as u32
+        }
+        fn step(&mut self, x: usize, a: u32, _seed: u64) -> Result<Transition<usize>, Infallible> {
+            let next = self.next[x][a as usize];
+            Ok(Transition {
+                next,
+                reward: 0.0,
+                terminal: next == 0,
+                heuristic: Some(self.heuristic[next]),
+            })
+        }
+        fn heuristic(&mut self, x: usize) -> Result<Option<u32>, Infallible> {
+            Ok(Some(self.heuristic[x]))
+        }
+        fn fingerprint(&mut self, x: usize) -> Result<u64, Infallible> {
+            Ok(x as u64)
+        }
+    }
+
+    fn graphs() -> impl proptest::strategy::Strategy<Value = Graph> {
+        use proptest::prelude::*;
+        (2usize..40, 1usize..4).prop_flat_map(|(n, actions)| {
+            (
+                proptest::collection::vec(proptest::collection::vec(0..n, actions), n),
+                1..n,
+                1u32..4,
+            )
+                .prop_map(|(next, root, scale)| Graph::new(next, root, scale))
+        })
+    }
+
+    proptest::proptest! {
+        /// The depth bound changes no search that reaches the goal: the same plan, the same
+        /// expansions.
+        #[test]
+        fn the_depth_bound_changes_no_plan_that_reaches_the_goal(
+            mut graph in graphs(),
+            cap in 1u64..200,
+            depth in 1u32..12,
+        ) {
+            let config = capped(cap, depth);
+            let unbounded = search(&mut graph, config, false).unwrap();
+            let bounded = astar(&mut graph, config).unwrap();
+            if unbounded.reaches_goal {
+                proptest::prop_assert_eq!(&bounded, &unbounded);
+            }
+            proptest::prop_assert!(bounded.expanded <= unbounded.expanded);
+            proptest::prop_assert_eq!(bounded.reaches_goal, unbounded.reaches_goal);
+        }
     }
 
     #[test]
