@@ -349,7 +349,10 @@ mod tests {
         // the root only and heads for the goal.
         let mut model = Corridor { root: 0, goal: 50 };
         let bounded = astar(&mut model, capped(10_000, 30)).unwrap();
-        assert_eq!((bounded.expanded, bounded.actions.as_slice()), (1, &[1][..]));
+        assert_eq!(
+            (bounded.expanded, bounded.actions.as_slice()),
+            (1, &[1][..])
+        );
         let unbounded = search(&mut model, capped(10_000, 30), false).unwrap();
         assert!(unbounded.expanded >= 30);
         assert!(!bounded.reaches_goal && !unbounded.reaches_goal);
@@ -389,7 +392,11 @@ mod tests {
                 .iter()
                 .map(|&d| if d == u32::MAX { 1_000 } else { d / scale })
                 .collect();
-            Graph { next, heuristic, root }
+            Graph {
+                next,
+                heuristic,
+                root,
+            }
         }
     }
 
