@@ -88,7 +88,7 @@ pub fn astar_continuing<M: Mdp>(
                 searched_where_phi_fell = true;
                 astar(model, config)?
             } else {
-                match follow(model, root, &path.rest)? {
+                match follow(model, root, root_heuristic, &path.rest)? {
                     Some(plan) => {
                         searched_where_phi_fell = path.searched_where_phi_fell;
                         plan
@@ -112,10 +112,15 @@ pub fn astar_continuing<M: Mdp>(
     Ok(plan)
 }
 
-/// `actions` from `root` in the model, as a plan: up to the goal where they reach it, whole
-/// where they end at a lower Φ than the root's, else `None`.
-fn follow<M: Mdp>(model: &mut M, root: M::Node, actions: &[u32]) -> Result<Option<Plan>, M::Error> {
-    let Some(h0) = model.heuristic(root)? else {
+/// `actions` from `root` (of Φ `root_heuristic`) in the model, as a plan: up to the goal where
+/// they reach it, whole where they end at a lower Φ than the root's, else `None`.
+fn follow<M: Mdp>(
+    model: &mut M,
+    root: M::Node,
+    root_heuristic: Option<u32>,
+    actions: &[u32],
+) -> Result<Option<Plan>, M::Error> {
+    let Some(h0) = root_heuristic else {
         return Ok(None);
     };
     let mut node = root;
@@ -149,7 +154,6 @@ struct SearchNode<N> {
     parent: usize,
     action: u32,
     g: u32,
-    h: u32,
 }
 
 /// Searches from the model's root.
@@ -174,16 +178,16 @@ fn search<M: Mdp>(model: &mut M, config: AstarConfig, bounded: bool) -> Result<P
         parent: usize::MAX,
         action: 0,
         g: 0,
-        h: h0,
     }];
     // Ordered by f, then h (deeper among equals), then insertion order.
     let mut open: BinaryHeap<Reverse<(u32, u32, usize)>> = BinaryHeap::new();
     open.push(Reverse((h0, h0, 0)));
     let mut seen: HashSet<u64> = HashSet::new();
     seen.insert(model.fingerprint(root)?);
+    // The plan's end if no goal is found: the root is replaced by the first node generated,
+    // a node out of reach in time by any that is not, then the lowest Φ, then the fewest steps.
     let mut best = 0usize;
-    // Whether `best` is a node that cannot reach the goal in time: any other node replaces it.
-    let mut best_is_hopeless = false;
+    let mut best_rank = (false, h0, 0);
     let mut expanded = 0u64;
     let plan_to = |nodes: &[SearchNode<M::Node>], mut i: usize| {
         let mut path = Vec::new();
@@ -214,7 +218,6 @@ fn search<M: Mdp>(model: &mut M, config: AstarConfig, bounded: bool) -> Result<P
                 parent: i,
                 action: a,
                 g,
-                h,
             });
             let j = nodes.len() - 1;
             if t.succeeded() {
@@ -224,21 +227,12 @@ fn search<M: Mdp>(model: &mut M, config: AstarConfig, bounded: bool) -> Result<P
                     reaches_goal: true,
                 });
             }
-            let better = best == 0 || (h, g) < (nodes[best].h, nodes[best].g);
-            if bounded && g + h > config.max_depth {
-                // Kept as the plan's end only while no node that can still reach the goal is
-                // known (every action then leads out of reach: head for the lowest Φ).
-                if better && (best == 0 || best_is_hopeless) {
-                    best = j;
-                    best_is_hopeless = true;
-                }
-                continue;
+            let out_of_reach = bounded && g + h > config.max_depth;
+            let rank = (out_of_reach, h, g);
+            if best == 0 || rank < best_rank {
+                (best, best_rank) = (j, rank);
             }
-            if better || best_is_hopeless {
-                best = j;
-                best_is_hopeless = false;
-            }
-            if !t.terminal {
+            if !t.terminal && !out_of_reach {
                 open.push(Reverse((g + h, h, j)));
             }
         }
