@@ -1,6 +1,6 @@
 //! The layout a recording opens with.
 
-use rerun::blueprint::{
+use crate::rerun::blueprint::{
     components::PanelState, Blueprint, BlueprintPanel, ContainerLike, GraphView, Horizontal,
     SelectionPanel, Spatial2DView, Spatial3DView, StateTimelineView, Tabs, TextDocumentView,
     TextLogView, TimePanel, TimeSeriesView, Vertical,

@@ -28,6 +28,7 @@
 
 mod blueprint;
 mod machine;
+mod rerun;
 mod scene;
 mod sink;
 mod view;

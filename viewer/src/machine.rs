@@ -1,10 +1,11 @@
 //! The verb machine as a Rerun graph. Rerun's graph edges carry no text, so each edge's label
 //! is a small node of its own on the way from source to target.
 
+use crate::rerun;
+use crate::rerun::RecordingStream;
 use crate::ViewerError;
 use enact_vfsm::dot::MachineDescription;
 use enact_vfsm::StateKind;
-use rerun::RecordingStream;
 
 /// Where the machine is drawn.
 pub const MACHINE: &str = "verb/machine";

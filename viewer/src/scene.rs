@@ -1,8 +1,9 @@
 //! The world view: objects as shapes, headings, trails, the enemy's goal and the plan.
 
+use crate::rerun;
+use crate::rerun::{EntityPath, RecordingStream};
 use crate::ViewerError;
 use enact_worlds::{Scenario, Vocabulary, WorldKind};
-use rerun::{EntityPath, RecordingStream};
 
 /// One scenario's drawing state: what the objects are and where the movers have been.
 pub struct Scene {

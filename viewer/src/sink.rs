@@ -1,8 +1,9 @@
 //! Where a recording goes: `--rerun save FILE.rrd`, `--rerun spawn`, `--rerun connect ADDR`.
 
+use crate::rerun;
+use crate::rerun::{RecordingStream, RecordingStreamBuilder};
 use crate::view::{ViewerOutput, ViewerProcess};
 use crate::ViewerError;
-use rerun::{RecordingStream, RecordingStreamBuilder};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -156,7 +157,10 @@ mod tests {
     fn the_crate_the_viewer_and_the_code_agree_on_the_rerun_version() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
-        assert!(read("Cargo.toml").contains(&format!("rerun = {{ version = \"={VIEWER_VERSION}\"")));
+        for sdk_crate in ["re_sdk", "re_sdk_types"] {
+            let pin = format!("{sdk_crate} = {{ version = \"={VIEWER_VERSION}\"");
+            assert!(read("Cargo.toml").contains(&pin), "{pin}");
+        }
         assert!(read("requirements.txt").contains(&format!("rerun-sdk=={VIEWER_VERSION}\n")));
     }
 
