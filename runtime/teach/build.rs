@@ -5,13 +5,19 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 fn main() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../worlds/scenarios");
+    // The folder as cargo names it when the script runs, not when it was compiled: clones that
+    // share a target folder share this script's binary (cargo's unit hashes leave the workspace
+    // path out), and a compile-time path would read another clone's scenarios, or none once
+    // that clone is gone.
+    let manifest_dir = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
+    let root = Path::new(&manifest_dir).join("../../worlds/scenarios");
     println!("cargo:rerun-if-changed={}", root.display());
     let mut entries = Vec::new();
     for world in ["2d", "3d"] {
-        let Ok(verbs) = std::fs::read_dir(root.join(world)) else {
-            continue;
-        };
+        // A missing world folder fails the build: an empty built-in set would only show at run
+        // time, as "no built-in scenario set".
+        let verbs = std::fs::read_dir(root.join(world))
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", root.join(world).display()));
         for verb in verbs.flatten() {
             println!("cargo:rerun-if-changed={}", verb.path().display());
             let Ok(files) = std::fs::read_dir(verb.path()) else {
