@@ -16,8 +16,9 @@ fn main() {
     for world in ["2d", "3d"] {
         // A missing world folder fails the build: an empty built-in set would only show at run
         // time, as "no built-in scenario set".
-        let verbs = std::fs::read_dir(root.join(world))
-            .unwrap_or_else(|e| panic!("cannot read {}: {e}", root.join(world).display()));
+        let folder = root.join(world);
+        let verbs = std::fs::read_dir(&folder)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", folder.display()));
         for verb in verbs.flatten() {
             println!("cargo:rerun-if-changed={}", verb.path().display());
             let Ok(files) = std::fs::read_dir(verb.path()) else {

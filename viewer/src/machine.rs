@@ -1,8 +1,7 @@
 //! The verb machine as a Rerun graph. Rerun's graph edges carry no text, so each edge's label
 //! is a small node of its own on the way from source to target.
 
-use crate::rerun;
-use crate::rerun::RecordingStream;
+use crate::rerun::{self, RecordingStream};
 use crate::ViewerError;
 use enact_vfsm::dot::MachineDescription;
 use enact_vfsm::StateKind;

@@ -1,7 +1,6 @@
 //! The world view: objects as shapes, headings, trails, the enemy's goal and the plan.
 
-use crate::rerun;
-use crate::rerun::{EntityPath, RecordingStream};
+use crate::rerun::{self, EntityPath, RecordingStream};
 use crate::ViewerError;
 use enact_worlds::{Scenario, Vocabulary, WorldKind};
 

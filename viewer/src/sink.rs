@@ -1,7 +1,6 @@
 //! Where a recording goes: `--rerun save FILE.rrd`, `--rerun spawn`, `--rerun connect ADDR`.
 
-use crate::rerun;
-use crate::rerun::{RecordingStream, RecordingStreamBuilder};
+use crate::rerun::{self, RecordingStream, RecordingStreamBuilder};
 use crate::view::{ViewerOutput, ViewerProcess};
 use crate::ViewerError;
 use std::path::PathBuf;
