@@ -244,7 +244,7 @@ impl Extractor {
     }
 
     fn centre_distance(&self, s: &[f64], a: usize, b: usize) -> f64 {
-        libm::hypot(
+        crate::math::hypot(
             self.get(s, b, AX) - self.get(s, a, AX),
             self.get(s, b, AY) - self.get(s, a, AY),
         )
@@ -269,7 +269,7 @@ impl Extractor {
             );
             let ox = (lx.abs() - self.get(s, b, AR)).max(0.0);
             let oy = (ly.abs() - self.get(s, b, AHY)).max(0.0);
-            return libm::hypot(ox, oy) - self.radius(s, a);
+            return crate::math::hypot(ox, oy) - self.radius(s, a);
         }
         self.centre_distance(s, a, b) - self.radius(s, a) - self.radius(s, b)
     }
@@ -317,7 +317,7 @@ impl Extractor {
                 Relation::Carrying => {
                     self.held_by(current, b) == (a + 1) as f64
                         && previous.is_some_and(|p| {
-                            libm::hypot(
+                            crate::math::hypot(
                                 self.get(current, a, AX) - self.get(p, a, AX),
                                 self.get(current, a, AY) - self.get(p, a, AY),
                             ) > MOVE_EPSILON

@@ -16,6 +16,7 @@
 
 pub mod error;
 pub mod fluents;
+pub mod math;
 pub mod scenario;
 pub mod toml_at;
 pub mod world2d;

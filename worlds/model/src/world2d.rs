@@ -218,7 +218,8 @@ impl<'a> Motion<'a> {
             }
             for j in (0..n).filter(|&j| j != i) {
                 let (a, b) = (at(i), at(j));
-                let gap = libm::hypot(a.0 - b.0, a.1 - b.1) - self.radius(i) - self.radius(j);
+                let gap =
+                    crate::math::hypot(a.0 - b.0, a.1 - b.1) - self.radius(i) - self.radius(j);
                 if gap <= ti + self.travel(j, ticks) + margin {
                     return false;
                 }
@@ -240,7 +241,7 @@ impl<'a> Motion<'a> {
     fn enemy_velocity(&self, i: usize, at: (Real, Real)) -> (Real, Real) {
         let s = &self.state[i * STRIDE..(i + 1) * STRIDE];
         let (dx, dy) = (s[GOAL_X] - f64::from(at.0), s[GOAL_Y] - f64::from(at.1));
-        let d = libm::hypot(dx, dy);
+        let d = crate::math::hypot(dx, dy);
         if d < 1e-6 {
             return (0.0, 0.0);
         }
@@ -328,7 +329,7 @@ impl<'a> Motion<'a> {
             s[Y] = f64::from(p.1);
             if Some(i) == self.controlled {
                 s[HEADING] = wrap_angle(self.heading0 + self.turn_total);
-            } else if self.class(i) == "enemy" && libm::hypot(moved.0, moved.1) > 1e-6 {
+            } else if self.class(i) == "enemy" && crate::math::hypot(moved.0, moved.1) > 1e-6 {
                 s[HEADING] = libm::atan2(moved.1, moved.0);
             }
         }
@@ -343,7 +344,7 @@ fn standard_normals(r: &mut rand_pcg::Pcg64) -> (f64, f64) {
     // (0, 1]: the logarithm must not see zero.
     let u1: f64 = 1.0 - r.random::<f64>();
     let u2: f64 = r.random::<f64>();
-    let radius = libm::sqrt(-2.0 * libm::log(u1));
+    let radius = crate::math::sqrt(-2.0 * libm::log(u1));
     let angle = std::f64::consts::TAU * u2;
     (radius * libm::cos(angle), radius * libm::sin(angle))
 }
@@ -408,13 +409,13 @@ mod tests {
             // Not overlapping the block (the place is kept clear by the distance): a block
             // the agent would start inside of goes just beyond its reach.
             let block = 2 * STRIDE;
-            if libm::hypot(state[X] - state[block + X], state[Y] - state[block + Y]) <= 0.5 {
+            if crate::math::hypot(state[X] - state[block + X], state[Y] - state[block + Y]) <= 0.5 {
                 state[block + Y] = state[Y] + 0.55;
             }
             let fast = step(&scenario, &state, action, seed);
             let reference = all_ticks_in_rapier(&scenario, &state, action, seed);
             for i in 0..scenario.objects.len() {
-                let d = libm::hypot(
+                let d = crate::math::hypot(
                     fast[i * STRIDE + X] - reference[i * STRIDE + X],
                     fast[i * STRIDE + Y] - reference[i * STRIDE + Y],
                 );

@@ -98,7 +98,7 @@ fn side_gap(state: &[f64], a: usize, b: usize) -> f64 {
     );
     let ra = attr(state, a, HX).max(attr(state, a, HY));
     let rb = attr(state, b, HX).max(attr(state, b, HY));
-    libm::hypot(dx, dy) - ra - rb
+    crate::math::hypot(dx, dy) - ra - rb
 }
 
 /// One action. The caller has checked the state's length and the action's range.
