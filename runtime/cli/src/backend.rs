@@ -76,7 +76,7 @@ impl Verbs {
                     _ => {
                         let b = enact_builtin_plugins::builtin("vfsm-learner")
                             .ok_or_else(|| anyhow!("the built-in verb learner is missing"))?;
-                        runtime.load_bytes(b.name, b.wasm)?
+                        runtime.load_builtin(b.name, b.wasm)?
                     }
                 };
                 let settings = vec![("learner".to_string(), learning.to_string())];

@@ -299,7 +299,7 @@ pub fn run_execution(
             None => {
                 let b = enact_builtin_plugins::builtin(builtin)
                     .ok_or_else(|| anyhow!("built-in plugin `{builtin}` is missing"))?;
-                runtime.load_bytes(b.name, b.wasm)?
+                runtime.load_builtin(b.name, b.wasm)?
             }
         })
     };

@@ -13,7 +13,7 @@ pub fn list() -> Result<()> {
     let runtime = Runtime::new()?;
     println!("{:<16} {:<16} {:<20} description", "name", "kind", "wit");
     for b in enact_builtin_plugins::BUILTIN {
-        let loaded = runtime.load_bytes(b.name, b.wasm)?;
+        let loaded = runtime.load_builtin(b.name, b.wasm)?;
         let kinds: Vec<String> = loaded.kinds().iter().map(|k| k.to_string()).collect();
         println!(
             "{:<16} {:<16} {:<20} {}",

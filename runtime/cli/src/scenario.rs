@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 fn builtin(runtime: &Runtime, name: &str) -> Result<enact_host::Loaded> {
     let b = enact_builtin_plugins::builtin(name)
         .ok_or_else(|| anyhow!("the built-in plugin `{name}` is missing"))?;
-    Ok(runtime.load_bytes(b.name, b.wasm)?)
+    Ok(runtime.load_builtin(b.name, b.wasm)?)
 }
 
 fn rows(v: &Vocabulary, state: &[f64]) -> String {

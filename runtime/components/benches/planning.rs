@@ -128,7 +128,7 @@ impl Decision {
     fn components(&self, runtime: &Runtime) -> Combined {
         let load = |name: &str| {
             let b = enact_builtin_plugins::builtin(name).expect("builtin");
-            runtime.load_bytes(b.name, b.wasm).expect("load")
+            runtime.load_builtin(b.name, b.wasm).expect("load")
         };
         let mut world = ComponentWorld {
             world: WorldModel::new(&load("worlds"), Sandbox::default(), vec![]).expect("world"),
@@ -146,7 +146,7 @@ impl Decision {
 fn planner(runtime: &Runtime, name: &str, model: &Arc<Mutex<Combined>>) -> Planner {
     let b = enact_builtin_plugins::builtin(name).expect("builtin");
     let mut p = Planner::new(
-        &runtime.load_bytes(b.name, b.wasm).expect("load"),
+        &runtime.load_builtin(b.name, b.wasm).expect("load"),
         Sandbox::default(),
         vec![],
     )

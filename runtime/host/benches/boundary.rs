@@ -142,7 +142,7 @@ fn extractor(runtime: &Runtime) -> (FluentExtractor, Vec<f64>) {
 /// The verb-learner component with `w`'s verb, taught the same example sets.
 fn learner_for(runtime: &Runtime, w: &Workload) -> (VerbLearner, enact_host::VerbHandle) {
     let b = builtin("vfsm-learner").expect("built-in learner");
-    let loaded = runtime.load_bytes(b.name, b.wasm).expect("load");
+    let loaded = runtime.load_builtin(b.name, b.wasm).expect("load");
     let mut l = VerbLearner::new(&loaded, Sandbox::default(), vec![]).expect("instantiate");
     let v = l.create(w.signature).expect("create");
     l.declare(v, &w.propositions).expect("declare");

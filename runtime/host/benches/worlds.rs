@@ -35,8 +35,8 @@ fn worlds(c: &mut Criterion) {
     let runtime = Runtime::new().expect("runtime");
     let wb = builtin("worlds").expect("worlds");
     let xb = builtin("spatial-fluents").expect("spatial-fluents");
-    let world_component = runtime.load_bytes(wb.name, wb.wasm).expect("load");
-    let relation_component = runtime.load_bytes(xb.name, xb.wasm).expect("load");
+    let world_component = runtime.load_builtin(wb.name, wb.wasm).expect("load");
+    let relation_component = runtime.load_builtin(xb.name, xb.wasm).expect("load");
     let mut steps = c.benchmark_group("world_step");
     for world in ["2d", "3d"] {
         for n in [3usize, 10, 30] {

@@ -79,10 +79,16 @@ impl Drop for EpochTicker {
 /// The wasm engine, the host's imports, and the clock that enforces deadlines. Components
 /// loaded from it, and their instances, keep that clock running after the runtime is dropped.
 pub struct Runtime {
+    /// The engine of the plugins a user brings: their code checks its call's deadline.
     engine: Engine,
     linker: Linker<HostState>,
-    /// Compiled components by content hash: compiling is the slow part of loading.
-    compiled: std::sync::Mutex<std::collections::HashMap<ContentHash, (Component, Origin)>>,
+    /// The engine of the built-in components, whose code has no deadline checks (see
+    /// [`Runtime::load_builtin`]).
+    builtin_engine: Engine,
+    builtin_linker: Linker<HostState>,
+    /// Compiled components by engine (built-in or not) and content hash: compiling is the slow
+    /// part of loading, and one engine's code cannot run on the other.
+    compiled: std::sync::Mutex<std::collections::HashMap<(bool, ContentHash), (Component, Origin)>>,
     /// Compiled components on disk, shared by every process of this user.
     disk: Option<DiskCache>,
     ticker: Arc<EpochTicker>,
@@ -140,10 +146,36 @@ fn engine_error(e: impl std::fmt::Display) -> HostError {
     HostError::Engine(e.to_string())
 }
 
+/// An engine (component model; epoch interruption where `deadline_checks`) and a linker with
+/// the host's imports: WASI 0.2 (sandboxed per instance), logging, the combined model for
+/// planners and the simulator for policy learners.
+fn engine_and_linker(deadline_checks: bool) -> Result<(Engine, Linker<HostState>), HostError> {
+    let mut config = Config::new();
+    config
+        .wasm_component_model(true)
+        .epoch_interruption(deadline_checks);
+    // `perf record` can name the plugins' functions once wasmtime writes /tmp/perf-PID.map.
+    if std::env::var_os("ENACT_WASM_PERFMAP").is_some() {
+        config.profiler(wasmtime::ProfilingStrategy::PerfMap);
+    }
+    let engine = Engine::new(&config).map_err(engine_error)?;
+    let mut linker: Linker<HostState> = Linker::new(&engine);
+    wasmtime_wasi::p2::add_to_linker_sync(&mut linker).map_err(engine_error)?;
+    bounded_timers(&mut linker).map_err(engine_error)?;
+    log::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
+        .map_err(engine_error)?;
+    combined_model::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
+        .map_err(engine_error)?;
+    simulator::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
+        .map_err(engine_error)?;
+    Ok((engine, linker))
+}
+
 impl Runtime {
-    /// Sets up the engine (component model, epoch interruption) and the host's imports: WASI
-    /// 0.2 (sandboxed per instance), logging, the combined model for planners and the
-    /// simulator for policy learners.
+    /// Sets up the two engines (component model; epoch interruption for the plugins users bring,
+    /// none for the built-in components) and the host's imports: WASI 0.2 (sandboxed per
+    /// instance), logging, the combined model for planners and the simulator for policy
+    /// learners.
     pub fn new() -> Result<Runtime, HostError> {
         Runtime::with_cache(DiskCache::from_env())
     }
@@ -151,39 +183,51 @@ impl Runtime {
     /// [`Runtime::new`] with compiled components kept in `disk` (none: compiled in memory by
     /// every process).
     pub fn with_cache(disk: Option<DiskCache>) -> Result<Runtime, HostError> {
-        let mut config = Config::new();
-        config.wasm_component_model(true).epoch_interruption(true);
-        // `perf record` can name the plugins' functions once wasmtime writes /tmp/perf-PID.map.
-        if std::env::var_os("ENACT_WASM_PERFMAP").is_some() {
-            config.profiler(wasmtime::ProfilingStrategy::PerfMap);
-        }
-        let engine = Engine::new(&config).map_err(engine_error)?;
-        let mut linker: Linker<HostState> = Linker::new(&engine);
-        wasmtime_wasi::p2::add_to_linker_sync(&mut linker).map_err(engine_error)?;
-        bounded_timers(&mut linker).map_err(engine_error)?;
-        log::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
-            .map_err(engine_error)?;
-        combined_model::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
-            .map_err(engine_error)?;
-        simulator::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
-            .map_err(engine_error)?;
+        let (engine, linker) = engine_and_linker(true)?;
+        let (builtin_engine, builtin_linker) = engine_and_linker(false)?;
         let ticker = EpochTicker::start(&engine)?;
         Ok(Runtime {
             engine,
             linker,
+            builtin_engine,
+            builtin_linker,
             compiled: Default::default(),
             disk,
             ticker,
         })
     }
 
-    /// The engine.
+    /// The engine of the plugins users bring ([`Runtime::load_bytes`]).
     pub fn engine(&self) -> &Engine {
         &self.engine
     }
 
-    /// Compiles a component from bytes and finds the plugin kinds it implements.
+    /// The engine of the built-in components ([`Runtime::load_builtin`]).
+    pub fn builtin_engine(&self) -> &Engine {
+        &self.builtin_engine
+    }
+
+    /// Compiles a component from bytes and finds the plugin kinds it implements. Its code checks
+    /// its call's deadline ([`Sandbox::call_deadline`]): this is how every plugin a user brings
+    /// is loaded.
     pub fn load_bytes(&self, name: &str, bytes: &[u8]) -> Result<Loaded, HostError> {
+        self.load_on(false, name, bytes)
+    }
+
+    /// Loads one of the components built into this binary (`enact-builtin-plugins`), compiled
+    /// without deadline checks. They are the binary's own code, built from this repository, as
+    /// trusted as the same crates linked natively (`--engine native`, which no deadline bounds
+    /// either), and the checks cost their executions 13–16%: every function entry and loop
+    /// iteration tests the epoch, and the test's slow path, a call, makes Cranelift keep a
+    /// loop's values on the stack. Everything else of the sandbox holds: their memory limit,
+    /// WASI without files, network or real clock, and a trap stays the plugin's error. Bytes
+    /// that did not come from the binary go through [`Runtime::load_bytes`], even when they
+    /// are a copy of a built-in's.
+    pub fn load_builtin(&self, name: &str, bytes: &[u8]) -> Result<Loaded, HostError> {
+        self.load_on(true, name, bytes)
+    }
+
+    fn load_on(&self, builtin: bool, name: &str, bytes: &[u8]) -> Result<Loaded, HostError> {
         let plugin = name.to_string();
         if !bytes.starts_with(b"\0asm") {
             // Its content is not shown: a path to a private file would print its first bytes.
@@ -196,9 +240,13 @@ impl Runtime {
         if bytes.get(4..8) == Some(&[1, 0, 0, 0]) {
             return Err(HostError::NotComponent { plugin });
         }
-        let (component, origin) = self.compile(&plugin, bytes)?;
-        let pre = self
-            .linker
+        let (component, origin) = self.compile(builtin, &plugin, bytes)?;
+        let linker = if builtin {
+            &self.builtin_linker
+        } else {
+            &self.linker
+        };
+        let pre = linker
             .instantiate_pre(&component)
             .map_err(|e| HostError::Imports {
                 plugin: plugin.clone(),
@@ -222,17 +270,29 @@ impl Runtime {
         })
     }
 
-    fn compile(&self, plugin: &str, bytes: &[u8]) -> Result<(Component, Origin), HostError> {
-        // One hash serves the map below and the disk cache's file name.
-        let key = content_hash(bytes);
+    fn compile(
+        &self,
+        builtin: bool,
+        plugin: &str,
+        bytes: &[u8],
+    ) -> Result<(Component, Origin), HostError> {
+        let engine = if builtin {
+            &self.builtin_engine
+        } else {
+            &self.engine
+        };
+        // One hash serves the map below and the disk cache's file name (which also names the
+        // engine's configuration, so the two engines' code never meet there either).
+        let hash = content_hash(bytes);
+        let key = (builtin, hash);
         // A poisoned lock only means another thread panicked mid-insert; the map is still valid.
         let mut cache = self.compiled.lock().unwrap_or_else(|p| p.into_inner());
         if let Some(c) = cache.get(&key) {
             return Ok(c.clone());
         }
         let compiled = match &self.disk {
-            Some(disk) => disk.load_or_compile(&self.engine, plugin, bytes, &key),
-            None => Component::new(&self.engine, bytes).map(|c| (c, Origin::Compiled)),
+            Some(disk) => disk.load_or_compile(engine, plugin, bytes, &hash),
+            None => Component::new(engine, bytes).map(|c| (c, Origin::Compiled)),
         }
         .map_err(|e| HostError::Compile {
             plugin: plugin.to_string(),

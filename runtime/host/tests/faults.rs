@@ -3,7 +3,8 @@
 
 use enact_builtin_plugins::component_path;
 use enact_host::{
-    FluentExtractor, Grants, HostError, Kind, ObjectDecl, Runtime, Sandbox, WorldVocabulary,
+    DiskCache, FluentExtractor, Grants, HostError, Kind, ObjectDecl, Runtime, Sandbox,
+    WorldVocabulary,
 };
 use std::time::Duration;
 
@@ -65,6 +66,67 @@ fn an_endless_loop_is_stopped_at_its_deadline() {
         "{err}"
     );
     assert_eq!(x.declare(&vocabulary()).unwrap().len(), 1);
+}
+
+#[test]
+fn a_users_copy_of_bytes_loaded_as_a_built_in_keeps_its_deadline() {
+    // Built-in components are compiled without deadline checks; a plugin a user brings, even
+    // the same bytes, must never be handed that code: not from the runtime's map, nor from the
+    // disk cache in the next process.
+    within(Duration::from_secs(120), || {
+        let dir = tempfile::tempdir().unwrap();
+        let cached = || Runtime::with_cache(Some(DiskCache::at(dir.path().to_path_buf()))).unwrap();
+        let bytes = std::fs::read(component_path("misbehaving_extractor")).unwrap();
+        let first = cached();
+        first
+            .load_builtin("misbehaving_extractor.wasm", &bytes)
+            .unwrap();
+        for runtime in [&first, &cached()] {
+            let loaded = runtime
+                .load_bytes("misbehaving_extractor.wasm", &bytes)
+                .unwrap();
+            let sandbox = Sandbox {
+                call_deadline: Duration::from_millis(300),
+                ..Sandbox::default()
+            };
+            let config = vec![("fault".into(), "loop".into())];
+            let mut x = FluentExtractor::new(&loaded, sandbox, config).unwrap();
+            x.declare(&vocabulary()).unwrap();
+            let err = x.extract(None, &[0.0, 0.0]).unwrap_err();
+            assert!(matches!(err, HostError::Deadline { .. }), "{err:?}");
+        }
+    });
+}
+
+#[test]
+fn a_built_in_component_keeps_its_memory_limit_and_its_traps() {
+    // Only the deadline checks are left out of the built-ins' code: the limiter and trap
+    // handling are the store's, the same on both engines.
+    let runtime = Runtime::new().unwrap();
+    let bytes = std::fs::read(component_path("misbehaving_extractor")).unwrap();
+    let loaded = runtime
+        .load_builtin("misbehaving_extractor.wasm", &bytes)
+        .unwrap();
+    let sandbox = Sandbox {
+        memory_limit: 64 << 20,
+        ..Sandbox::default()
+    };
+    let config = vec![("fault".into(), "hog".into())];
+    let mut x = FluentExtractor::new(&loaded, sandbox, config).unwrap();
+    x.declare(&vocabulary()).unwrap();
+    let err = x.extract(None, &[0.0, 0.0]).unwrap_err();
+    assert!(
+        matches!(&err, HostError::OutOfMemory { limit_mib: 64, .. }),
+        "{err:?}"
+    );
+    let config = vec![("fault".into(), "trap".into())];
+    let mut x = FluentExtractor::new(&loaded, Sandbox::default(), config).unwrap();
+    x.declare(&vocabulary()).unwrap();
+    let err = x.extract(None, &[0.0, 0.0]).unwrap_err();
+    assert!(
+        matches!(&err, HostError::Trap { message, .. } if message.contains("deliberate trap")),
+        "{err:?}"
+    );
 }
 
 #[test]
@@ -256,8 +318,10 @@ fn within<T: Send + 'static>(limit: Duration, f: impl FnOnce() -> T + Send + 'st
     std::thread::spawn(move || {
         let _ = tx.send(f());
     });
-    rx.recv_timeout(limit)
-        .unwrap_or_else(|_| panic!("still running after {limit:?}"))
+    rx.recv_timeout(limit).unwrap_or_else(|e| match e {
+        std::sync::mpsc::RecvTimeoutError::Timeout => panic!("still running after {limit:?}"),
+        std::sync::mpsc::RecvTimeoutError::Disconnected => panic!("failed (see above)"),
+    })
 }
 
 fn clock_granted(deadline: Duration) -> Sandbox {

@@ -231,7 +231,7 @@ impl Baseline {
                 let builtin = enact_builtin_plugins::builtin(name)
                     .ok_or_else(|| TeachError::MissingBuiltin(name.to_string()))?;
                 let loaded = runtime()?
-                    .load_bytes(builtin.name, builtin.wasm)
+                    .load_builtin(builtin.name, builtin.wasm)
                     .map_err(enact_components::plugin)?;
                 let mut component =
                     PolicyLearner::new(&loaded, Sandbox::default(), config, &signature.to_string())

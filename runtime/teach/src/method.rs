@@ -172,7 +172,7 @@ impl ComponentVfsm {
         let builtin = enact_builtin_plugins::builtin("vfsm-learner")
             .ok_or_else(|| TeachError::MissingBuiltin("vfsm-learner".into()))?;
         let loaded = runtime()?
-            .load_bytes(builtin.name, builtin.wasm)
+            .load_builtin(builtin.name, builtin.wasm)
             .map_err(enact_components::plugin)?;
         let learner = VerbLearner::new(&loaded, Sandbox::default(), vec![])
             .map_err(enact_components::plugin)?;

@@ -24,7 +24,7 @@ impl Plugins {
                 let b = enact_builtin_plugins::builtin(name).ok_or_else(|| {
                     CosimError::Plugin(format!("there is no built-in plugin `{name}`"))
                 })?;
-                runtime.load_bytes(b.name, b.wasm)?
+                runtime.load_builtin(b.name, b.wasm)?
             }
             PluginSource::File(path) => runtime.load_file(path)?,
             PluginSource::Native => {
