@@ -217,7 +217,7 @@ impl Runtime {
     /// Loads one of the components built into this binary (`enact-builtin-plugins`), compiled
     /// without deadline checks. They are the binary's own code, built from this repository, as
     /// trusted as the same crates linked natively (`--engine native`, which no deadline bounds
-    /// either), and the checks cost their executions 13–16%: every function entry and loop
+    /// either), and the checks cost their executions 7–16%: every function entry and loop
     /// iteration tests the epoch, and the test's slow path, a call, makes Cranelift keep a
     /// loop's values on the stack. Everything else of the sandbox holds: their memory limit,
     /// WASI without files, network or real clock, and a trap stays the plugin's error. Bytes
