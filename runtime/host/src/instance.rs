@@ -79,13 +79,11 @@ impl Drop for EpochTicker {
 /// The wasm engine, the host's imports, and the clock that enforces deadlines. Components
 /// loaded from it, and their instances, keep that clock running after the runtime is dropped.
 pub struct Runtime {
-    /// The engine of the plugins a user brings: their code checks its call's deadline.
-    engine: Engine,
-    linker: Linker<HostState>,
-    /// The engine of the built-in components, whose code has no deadline checks (see
+    /// Where the plugins a user brings run: their code checks its call's deadline.
+    plugins: Backend,
+    /// Where the built-in components run: their code has no deadline checks (see
     /// [`Runtime::load_builtin`]).
-    builtin_engine: Engine,
-    builtin_linker: Linker<HostState>,
+    builtins: Backend,
     /// Compiled components by engine (built-in or not) and content hash: compiling is the slow
     /// part of loading, and one engine's code cannot run on the other.
     compiled: std::sync::Mutex<std::collections::HashMap<(bool, ContentHash), (Component, Origin)>>,
@@ -146,10 +144,16 @@ fn engine_error(e: impl std::fmt::Display) -> HostError {
     HostError::Engine(e.to_string())
 }
 
+/// An engine and the linker of the host's imports on it.
+struct Backend {
+    engine: Engine,
+    linker: Linker<HostState>,
+}
+
 /// An engine (component model; epoch interruption where `deadline_checks`) and a linker with
 /// the host's imports: WASI 0.2 (sandboxed per instance), logging, the combined model for
 /// planners and the simulator for policy learners.
-fn engine_and_linker(deadline_checks: bool) -> Result<(Engine, Linker<HostState>), HostError> {
+fn backend(deadline_checks: bool) -> Result<Backend, HostError> {
     let mut config = Config::new();
     config
         .wasm_component_model(true)
@@ -168,7 +172,7 @@ fn engine_and_linker(deadline_checks: bool) -> Result<(Engine, Linker<HostState>
         .map_err(engine_error)?;
     simulator::add_to_linker::<HostState, HasSelf<HostState>>(&mut linker, |s| s)
         .map_err(engine_error)?;
-    Ok((engine, linker))
+    Ok(Backend { engine, linker })
 }
 
 impl Runtime {
@@ -183,14 +187,12 @@ impl Runtime {
     /// [`Runtime::new`] with compiled components kept in `disk` (none: compiled in memory by
     /// every process).
     pub fn with_cache(disk: Option<DiskCache>) -> Result<Runtime, HostError> {
-        let (engine, linker) = engine_and_linker(true)?;
-        let (builtin_engine, builtin_linker) = engine_and_linker(false)?;
-        let ticker = EpochTicker::start(&engine)?;
+        let plugins = backend(true)?;
+        let builtins = backend(false)?;
+        let ticker = EpochTicker::start(&plugins.engine)?;
         Ok(Runtime {
-            engine,
-            linker,
-            builtin_engine,
-            builtin_linker,
+            plugins,
+            builtins,
             compiled: Default::default(),
             disk,
             ticker,
@@ -199,12 +201,12 @@ impl Runtime {
 
     /// The engine of the plugins users bring ([`Runtime::load_bytes`]).
     pub fn engine(&self) -> &Engine {
-        &self.engine
+        &self.plugins.engine
     }
 
     /// The engine of the built-in components ([`Runtime::load_builtin`]).
     pub fn builtin_engine(&self) -> &Engine {
-        &self.builtin_engine
+        &self.builtins.engine
     }
 
     /// Compiles a component from bytes and finds the plugin kinds it implements. Its code checks
@@ -227,6 +229,14 @@ impl Runtime {
         self.load_on(true, name, bytes)
     }
 
+    fn backend(&self, builtin: bool) -> &Backend {
+        if builtin {
+            &self.builtins
+        } else {
+            &self.plugins
+        }
+    }
+
     fn load_on(&self, builtin: bool, name: &str, bytes: &[u8]) -> Result<Loaded, HostError> {
         let plugin = name.to_string();
         if !bytes.starts_with(b"\0asm") {
@@ -241,12 +251,9 @@ impl Runtime {
             return Err(HostError::NotComponent { plugin });
         }
         let (component, origin) = self.compile(builtin, &plugin, bytes)?;
-        let linker = if builtin {
-            &self.builtin_linker
-        } else {
-            &self.linker
-        };
-        let pre = linker
+        let pre = self
+            .backend(builtin)
+            .linker
             .instantiate_pre(&component)
             .map_err(|e| HostError::Imports {
                 plugin: plugin.clone(),
@@ -276,11 +283,7 @@ impl Runtime {
         plugin: &str,
         bytes: &[u8],
     ) -> Result<(Component, Origin), HostError> {
-        let engine = if builtin {
-            &self.builtin_engine
-        } else {
-            &self.engine
-        };
+        let engine = &self.backend(builtin).engine;
         // One hash serves the map below and the disk cache's file name (which also names the
         // engine's configuration, so the two engines' code never meet there either).
         let hash = content_hash(bytes);
