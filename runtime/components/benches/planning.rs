@@ -4,6 +4,9 @@
 //!   2D `go` scenario, with the world, relations and planner linked natively or as components.
 //! - `decision/astar_3d_go_{native,wasm}`: one A* search from the start of a 3D `go` scenario
 //!   (the expansions per second are printed).
+//! - After them, the UCT decision's cost floor: the world steps, relation extractions and verb
+//!   steps its simulations made, replayed alone, natively and through the world and relation
+//!   components (the least a decision through those components can cost, whatever the planner).
 //! - At the end, `go-via` taught directly against `go-via` composed from `go`: the machine
 //!   sizes and the planning time of whole executions over the shipped `go-via` scenarios.
 //!
@@ -125,7 +128,8 @@ impl Decision {
         )
     }
 
-    fn components(&self, runtime: &Runtime) -> Combined {
+    /// The world and relation components, the world reset to this scenario.
+    fn component_parts(&self, runtime: &Runtime) -> (ComponentWorld, ComponentRelations) {
         let load = |name: &str| {
             let b = enact_builtin_plugins::builtin(name).expect("builtin");
             runtime.load_builtin(b.name, b.wasm).expect("load")
@@ -139,6 +143,11 @@ impl Decision {
             extractor: FluentExtractor::new(&load("spatial-fluents"), Sandbox::default(), vec![])
                 .expect("relations"),
         };
+        (world, relations)
+    }
+
+    fn components(&self, runtime: &Runtime) -> Combined {
+        let (world, relations) = self.component_parts(runtime);
         self.combined(Box::new(world), Box::new(relations))
     }
 }
@@ -253,7 +262,7 @@ fn planning(c: &mut Criterion) {
         tw / tn
     );
 
-    uct_floor(&go2d, uct_config, tn);
+    uct_floor(&go2d, &runtime, uct_config, tn, tw);
 
     // go-via taught directly (learned from demonstrations) against go-via composed from go.
     let composed = Arc::new(ground_truth::load(go2d.scenario.world, "go-via").expect("go-via"));
@@ -297,9 +306,16 @@ fn planning(c: &mut Criterion) {
 }
 
 /// The cost floor of a UCT decision: the world steps, relation extractions and verb steps its
-/// simulations made, replayed alone (no tree, no search nodes), against the decision's own time
-/// `decision` (s). Prints the floor per ply, split into free and contact steps.
-fn uct_floor(d: &Decision, config: UctConfig, decision: f64) {
+/// simulations made, replayed alone (no tree, no search nodes), natively and through the world
+/// and relation components, against the decisions' own times (s). Prints each floor per ply,
+/// split into free and contact steps, and what the components' floor is of the native one.
+fn uct_floor(
+    d: &Decision,
+    runtime: &Runtime,
+    config: UctConfig,
+    decision_native: f64,
+    decision_wasm: f64,
+) {
     /// Logs every step a search makes.
     struct Logged {
         inner: Combined,
@@ -344,56 +360,140 @@ fn uct_floor(d: &Decision, config: UctConfig, decision: f64) {
         .iter()
         .map(|(n, a, s)| enact_worlds::world2d::contact_ticks(&d.scenario, &n.state, *a, *s) > 0)
         .collect();
-    let mut relations = NativeRelations::default();
-    relations
-        .declare(&enact_worlds::vocabulary(&d.scenario))
-        .expect("declare");
-    // Best of five replays, each part timed over every ply.
-    let (mut world_free, mut world_contact, mut extract, mut track) =
-        (f64::MAX, f64::MAX, f64::MAX, f64::MAX);
-    for _ in 0..5 {
-        let (mut wf, mut wc, mut ex, mut tr) = (0.0, 0.0, 0.0, 0.0);
-        for ((node, action, seed), &touches) in plies.iter().zip(&contact) {
-            let t = std::time::Instant::now();
-            let next = enact_worlds::step(&d.scenario, &node.state, *action, *seed).expect("step");
-            let w = t.elapsed().as_secs_f64();
-            if touches {
-                wc += w;
-            } else {
-                wf += w;
-            }
-            let t = std::time::Instant::now();
-            let fluents = relations
-                .extract(Some(&node.state), &next)
-                .expect("extract");
-            ex += t.elapsed().as_secs_f64();
-            let t = std::time::Instant::now();
-            black_box(
-                node.then(d.verb.as_ref(), &d.lifting, next, fluents)
-                    .expect("then"),
-            );
-            tr += t.elapsed().as_secs_f64();
-        }
-        world_free = world_free.min(wf);
-        world_contact = world_contact.min(wc);
-        extract = extract.min(ex);
-        track = track.min(tr);
-    }
-    let n = plies.len() as f64;
-    let touching = contact.iter().filter(|&&c| c).count();
-    let floor = world_free + world_contact + extract + track;
-    println!(
-        "UCT floor on 2d/go/09: {} plies ({touching} with a contact); per ply: free world step {:.2} us, contact world step {:.1} us, relations {:.2} us, tracking {:.2} us; floor {:.1} ms = {:.2} us per ply; the decision {:.1} ms is {:.2}x its floor",
-        plies.len(),
-        world_free / (n - touching as f64).max(1.0) * 1e6,
-        world_contact / (touching as f64).max(1.0) * 1e6,
-        extract / n * 1e6,
-        track / n * 1e6,
-        floor * 1e3,
-        floor / n * 1e6,
-        decision * 1e3,
-        decision / floor
+    let (mut native_world, mut native_relations) = (
+        NativeWorld::unmemoised(d.scenario.clone()),
+        NativeRelations::default(),
     );
+    let (mut world, mut relations) = d.component_parts(runtime);
+    for r in [&mut native_relations as &mut dyn Relations, &mut relations] {
+        r.declare(&enact_worlds::vocabulary(&d.scenario))
+            .expect("declare");
+    }
+    // The same work on both sides: the components reach the native states to the bit.
+    for (node, action, seed) in &plies {
+        let native = enact_worlds::step(&d.scenario, &node.state, *action, *seed).expect("step");
+        let component = world.step(&node.state, *action, *seed).expect("step");
+        assert!(
+            native
+                .iter()
+                .map(|v| v.to_bits())
+                .eq(component.iter().map(|v| v.to_bits())),
+            "the world component and the native world differ"
+        );
+    }
+    // Best of seven replays each, native and components taking turns, so that the machine's
+    // load moves both alike.
+    let (mut native, mut components) = (Floor::unmeasured(), Floor::unmeasured());
+    for _ in 0..7 {
+        native.keep_least(replay(
+            d,
+            &plies,
+            &contact,
+            &mut native_world,
+            &mut native_relations,
+        ));
+        components.keep_least(replay(d, &plies, &contact, &mut world, &mut relations));
+    }
+    let n = plies.len();
+    let touching = contact.iter().filter(|&&c| c).count();
+    let per_ply = |f: &Floor| {
+        format!(
+            "free world step {:.2} us, contact world step {:.1} us, relations {:.2} us, tracking {:.2} us",
+            f.world_free / (n - touching).max(1) as f64 * 1e6,
+            f.world_contact / touching.max(1) as f64 * 1e6,
+            f.extract / n as f64 * 1e6,
+            f.track / n as f64 * 1e6,
+        )
+    };
+    println!(
+        "UCT floor on 2d/go/09: {n} plies ({touching} with a contact); per ply: {}; floor {:.1} ms = {:.2} us per ply; the decision {:.1} ms is {:.2}x its floor",
+        per_ply(&native),
+        native.total() * 1e3,
+        native.total() / n as f64 * 1e6,
+        decision_native * 1e3,
+        decision_native / native.total()
+    );
+    println!(
+        "The same plies through the world and relation components (tracking native): per ply: {}; floor {:.1} ms, {:.2}x the native floor (world steps {:.2}x, relations {:.2}x); the decision through components {:.1} ms is {:.2}x this floor. No planner can take a decision through these components in less than {:.2}x the native floor.",
+        per_ply(&components),
+        components.total() * 1e3,
+        components.total() / native.total(),
+        (components.world_free + components.world_contact) / (native.world_free + native.world_contact),
+        components.extract / native.extract,
+        decision_wasm * 1e3,
+        decision_wasm / components.total(),
+        components.total() / native.total()
+    );
+}
+
+/// The time a decision's plies took, replayed, each part summed over every ply.
+struct Floor {
+    world_free: f64,
+    world_contact: f64,
+    extract: f64,
+    track: f64,
+}
+
+impl Floor {
+    fn unmeasured() -> Floor {
+        Floor {
+            world_free: f64::MAX,
+            world_contact: f64::MAX,
+            extract: f64::MAX,
+            track: f64::MAX,
+        }
+    }
+
+    /// Keeps, part by part, the least of this and `other`.
+    fn keep_least(&mut self, other: Floor) {
+        self.world_free = self.world_free.min(other.world_free);
+        self.world_contact = self.world_contact.min(other.world_contact);
+        self.extract = self.extract.min(other.extract);
+        self.track = self.track.min(other.track);
+    }
+
+    fn total(&self) -> f64 {
+        self.world_free + self.world_contact + self.extract + self.track
+    }
+}
+
+/// Replays `plies` once through `world` and `relations` (declared), with the verb's tracking
+/// natively.
+fn replay(
+    d: &Decision,
+    plies: &[(Node, u32, u64)],
+    contact: &[bool],
+    world: &mut dyn WorldSim,
+    relations: &mut dyn Relations,
+) -> Floor {
+    let mut floor = Floor {
+        world_free: 0.0,
+        world_contact: 0.0,
+        extract: 0.0,
+        track: 0.0,
+    };
+    for ((node, action, seed), &touches) in plies.iter().zip(contact) {
+        let t = std::time::Instant::now();
+        let next = world.step(&node.state, *action, *seed).expect("step");
+        let w = t.elapsed().as_secs_f64();
+        if touches {
+            floor.world_contact += w;
+        } else {
+            floor.world_free += w;
+        }
+        let t = std::time::Instant::now();
+        let fluents = relations
+            .extract(Some(&node.state), &next)
+            .expect("extract");
+        floor.extract += t.elapsed().as_secs_f64();
+        let t = std::time::Instant::now();
+        black_box(
+            node.then(d.verb.as_ref(), &d.lifting, next, fluents)
+                .expect("then"),
+        );
+        floor.track += t.elapsed().as_secs_f64();
+    }
+    floor
 }
 
 criterion_group!(benches, planning);
