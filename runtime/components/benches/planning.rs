@@ -371,7 +371,9 @@ fn uct_floor(
     }
     // The same work on both sides: the components reach the native states to the bit.
     for (node, action, seed) in &plies {
-        let native = enact_worlds::step(&d.scenario, &node.state, *action, *seed).expect("step");
+        let native = native_world
+            .step(&node.state, *action, *seed)
+            .expect("step");
         let component = world.step(&node.state, *action, *seed).expect("step");
         assert!(
             native
@@ -427,6 +429,7 @@ fn uct_floor(
 }
 
 /// The time a decision's plies took, replayed, each part summed over every ply.
+#[derive(Default)]
 struct Floor {
     world_free: f64,
     world_contact: f64,
@@ -466,12 +469,7 @@ fn replay(
     world: &mut dyn WorldSim,
     relations: &mut dyn Relations,
 ) -> Floor {
-    let mut floor = Floor {
-        world_free: 0.0,
-        world_contact: 0.0,
-        extract: 0.0,
-        track: 0.0,
-    };
+    let mut floor = Floor::default();
     for ((node, action, seed), &touches) in plies.iter().zip(contact) {
         let t = std::time::Instant::now();
         let next = world.step(&node.state, *action, *seed).expect("step");
