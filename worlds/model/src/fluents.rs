@@ -262,11 +262,8 @@ impl Extractor {
                 self.get(s, a, AX) - self.get(s, b, AX),
                 self.get(s, a, AY) - self.get(s, b, AY),
             );
-            let h = self.get(s, b, AH);
-            let (lx, ly) = (
-                dx * libm::cos(h) + dy * libm::sin(h),
-                -dx * libm::sin(h) + dy * libm::cos(h),
-            );
+            let (sin, cos) = libm::sincos(self.get(s, b, AH));
+            let (lx, ly) = (dx * cos + dy * sin, -dx * sin + dy * cos);
             let ox = (lx.abs() - self.get(s, b, AR)).max(0.0);
             let oy = (ly.abs() - self.get(s, b, AHY)).max(0.0);
             return crate::math::hypot(ox, oy) - self.radius(s, a);
@@ -329,11 +326,8 @@ impl Extractor {
                             self.get(current, a, AX) - self.get(current, b, AX),
                             self.get(current, a, AY) - self.get(current, b, AY),
                         );
-                        let h = self.get(current, b, AH);
-                        let (lx, ly) = (
-                            dx * libm::cos(h) + dy * libm::sin(h),
-                            -dx * libm::sin(h) + dy * libm::cos(h),
-                        );
+                        let (sin, cos) = libm::sincos(self.get(current, b, AH));
+                        let (lx, ly) = (dx * cos + dy * sin, -dx * sin + dy * cos);
                         lx.abs() <= self.get(current, b, AR)
                             && ly.abs() <= self.get(current, b, AHY)
                     }

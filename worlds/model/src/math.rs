@@ -9,6 +9,10 @@
 //! `f64::sqrt` is IEEE 754's correctly rounded square root on every target (`sqrtsd`,
 //! `f64.sqrt`), so it is the same function as `libm::sqrt`; [`hypot`] is `libm::hypot` (musl's
 //! algorithm) line for line around it. The tests check both against `libm` bit for bit.
+//!
+//! Where a world needs both the sine and the cosine of an angle it calls `libm::sincos`: one
+//! argument reduction instead of two, and the same kernels, so the same bits as `libm::sin` and
+//! `libm::cos` (the tests check that too, since the worlds' trajectories depend on it).
 
 /// `√x`, correctly rounded: the same bits as `libm::sqrt`, in one instruction on every target.
 #[inline]
@@ -103,6 +107,11 @@ mod tests {
             for &y in &values {
                 assert!(same(hypot(x, y), libm::hypot(x, y)), "hypot({x:e}, {y:e})");
             }
+            let (sin, cos) = libm::sincos(x);
+            assert!(
+                same(sin, libm::sin(x)) && same(cos, libm::cos(x)),
+                "sincos({x:e})"
+            );
         }
     }
 
@@ -112,6 +121,19 @@ mod tests {
             let (x, y) = (f64::from_bits(x), f64::from_bits(y));
             prop_assert!(same(hypot(x, y), libm::hypot(x, y)), "hypot({:e}, {:e})", x, y);
             prop_assert!(same(sqrt(x), libm::sqrt(x)), "sqrt({:e})", x);
+        }
+
+        #[test]
+        fn sincos_is_sin_and_cos_on_any_doubles(x in any::<u64>()) {
+            let x = f64::from_bits(x);
+            let (sin, cos) = libm::sincos(x);
+            prop_assert!(same(sin, libm::sin(x)) && same(cos, libm::cos(x)), "sincos({:e})", x);
+        }
+
+        #[test]
+        fn sincos_is_sin_and_cos_at_world_angles(x in -20.0..20.0f64) {
+            let (sin, cos) = libm::sincos(x);
+            prop_assert!(same(sin, libm::sin(x)) && same(cos, libm::cos(x)), "sincos({})", x);
         }
 
         #[test]

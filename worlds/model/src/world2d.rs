@@ -231,10 +231,8 @@ impl<'a> Motion<'a> {
     /// The controlled agent's velocity in tick `tick`: its heading turns evenly over the action.
     fn agent_velocity(&self, tick: usize) -> (Real, Real) {
         let h = self.heading0 + self.turn_total * (tick as f64 + 0.5) / TICKS as f64;
-        (
-            (self.speed * libm::cos(h)) as Real,
-            (self.speed * libm::sin(h)) as Real,
-        )
+        let (sin, cos) = libm::sincos(h);
+        ((self.speed * cos) as Real, (self.speed * sin) as Real)
     }
 
     /// Enemy `i`'s velocity at `at`: straight for its goal at its speed, not past it.
@@ -346,7 +344,8 @@ fn standard_normals(r: &mut rand_pcg::Pcg64) -> (f64, f64) {
     let u2: f64 = r.random::<f64>();
     let radius = crate::math::sqrt(-2.0 * libm::log(u1));
     let angle = std::f64::consts::TAU * u2;
-    (radius * libm::cos(angle), radius * libm::sin(angle))
+    let (sin, cos) = libm::sincos(angle);
+    (radius * cos, radius * sin)
 }
 
 #[cfg(test)]
