@@ -21,7 +21,7 @@ use enact_exec::{
 };
 use enact_host::{FluentExtractor, Planner, Runtime, Sandbox, WorldModel};
 use enact_planning::{astar, uct, AstarConfig, UctConfig};
-use enact_vfsm::{Binding, Outcome, VerbModel};
+use enact_vfsm::{Binding, Learner, Outcome, VerbModel};
 use enact_worlds::Scenario;
 use std::hint::black_box;
 use std::path::Path;
@@ -264,9 +264,12 @@ fn planning(c: &mut Criterion) {
 
     uct_floor(&go2d, &runtime, uct_config, tn, tw);
 
-    // go-via taught directly (learned from demonstrations) against go-via composed from go.
+    // go-via taught directly (learned from demonstrations, by each learner) against go-via
+    // composed from go: the paper's comparison of planning time (80 s against 8 s).
     let composed = Arc::new(ground_truth::load(go2d.scenario.world, "go-via").expect("go-via"));
     let mut direct = VerbModel::new(composed.signature().clone());
+    let mut direct_signature =
+        VerbModel::with_learner(composed.signature().clone(), Learner::signature());
     let vias: Vec<Scenario> = (1..=6)
         .map(|i| Scenario::parse(&scenario_text(&format!("2d/go-via/{i:02}.toml"))).expect("s"))
         .collect();
@@ -279,8 +282,11 @@ fn planning(c: &mut Criterion) {
         let demo = native_run(s, &composed, via_uct, 30, 100 + i as u64);
         let label = demo.outcome;
         direct.learn(&demo.trace().states, label).expect("learn");
+        direct_signature
+            .learn(&demo.trace().states, label)
+            .expect("learn");
     }
-    let direct = Arc::new(direct);
+    let (direct, direct_signature) = (Arc::new(direct), Arc::new(direct_signature));
     let report = |name: &str, verb: &Arc<VerbModel>| {
         let (mut ms, mut ok) = (0.0, 0);
         for (i, s) in vias.iter().enumerate() {
@@ -297,11 +303,19 @@ fn planning(c: &mut Criterion) {
         );
         ms
     };
-    let t_direct = report("taught directly from 6 demonstrations", &direct);
+    let t_direct = report(
+        "taught directly from 6 demonstrations (core paths)",
+        &direct,
+    );
+    let t_signature = report(
+        "taught directly from 6 demonstrations (signature learner)",
+        &direct_signature,
+    );
     let t_composed = report("composed from go", &composed);
     println!(
-        "planning time, taught directly / composed: {:.2}",
-        t_direct / t_composed
+        "planning time, taught directly / composed: {:.2} (core paths), {:.2} (signature learner)",
+        t_direct / t_composed,
+        t_signature / t_composed
     );
 }
 
