@@ -27,6 +27,12 @@ use std::hint::black_box;
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 
+/// The allocator of the `enact` binary (`runtime/cli/src/main.rs`): a search allocates a node,
+/// a state and three bitsets a step, and under glibc's allocator the native decision timed here
+/// was not the one users run.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn scenario_text(rel: &str) -> String {
     std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR"))
