@@ -96,6 +96,9 @@ fn is_subject(class: &str) -> bool {
 struct PairValues {
     a: usize,
     b: usize,
+    /// The centres' distance in the current state: the gap and the distance change both need
+    /// it (a third of a 2D extraction's square roots had been this one computed twice).
+    distance: Option<f64>,
     gap: Option<f64>,
     band: Option<Relation>,
     change: Option<Relation>,
@@ -106,14 +109,33 @@ impl PairValues {
         PairValues {
             a,
             b,
+            distance: None,
             gap: None,
             band: None,
             change: None,
         }
     }
 
-    fn gap(&mut self, x: &Extractor, s: &[f64]) -> f64 {
-        *self.gap.get_or_insert_with(|| x.gap(s, self.a, self.b))
+    /// The distance between the centres in `current`.
+    fn distance(&mut self, x: &Extractor, current: &[f64]) -> f64 {
+        *self
+            .distance
+            .get_or_insert_with(|| x.centre_distance(current, self.a, self.b))
+    }
+
+    /// The gap between the outlines in `current`.
+    fn gap(&mut self, x: &Extractor, current: &[f64]) -> f64 {
+        if let Some(gap) = self.gap {
+            return gap;
+        }
+        let (a, b) = (self.a, self.b);
+        let gap = if x.is_wall[b] {
+            x.wall_gap(current, a, b)
+        } else {
+            self.distance(x, current) - x.radius(current, a) - x.radius(current, b)
+        };
+        self.gap = Some(gap);
+        gap
     }
 
     fn band(&mut self, x: &Extractor, s: &[f64]) -> Relation {
@@ -122,17 +144,20 @@ impl PairValues {
 
     /// Closer, farther or the same since `previous`.
     fn change(&mut self, x: &Extractor, previous: &[f64], current: &[f64]) -> Relation {
+        if let Some(change) = self.change {
+            return change;
+        }
         let (a, b) = (self.a, self.b);
-        *self.change.get_or_insert_with(|| {
-            let change = x.centre_distance(current, a, b) - x.centre_distance(previous, a, b);
-            if change < -DISTANCE_EPSILON {
-                Relation::Decreased
-            } else if change > DISTANCE_EPSILON {
-                Relation::Increased
-            } else {
-                Relation::Constant
-            }
-        })
+        let moved = self.distance(x, current) - x.centre_distance(previous, a, b);
+        let change = if moved < -DISTANCE_EPSILON {
+            Relation::Decreased
+        } else if moved > DISTANCE_EPSILON {
+            Relation::Increased
+        } else {
+            Relation::Constant
+        };
+        self.change = Some(change);
+        change
     }
 }
 
@@ -254,21 +279,18 @@ impl Extractor {
         self.get(s, o, AR).max(self.get(s, o, AHY))
     }
 
-    /// The gap between the outlines of subject `a` and object `b` in the plane.
-    fn gap(&self, s: &[f64], a: usize, b: usize) -> f64 {
-        if self.is_wall[b] {
-            // Point-to-rotated-rectangle distance from a's centre, minus a's radius.
-            let (dx, dy) = (
-                self.get(s, a, AX) - self.get(s, b, AX),
-                self.get(s, a, AY) - self.get(s, b, AY),
-            );
-            let (sin, cos) = libm::sincos(self.get(s, b, AH));
-            let (lx, ly) = (dx * cos + dy * sin, -dx * sin + dy * cos);
-            let ox = (lx.abs() - self.get(s, b, AR)).max(0.0);
-            let oy = (ly.abs() - self.get(s, b, AHY)).max(0.0);
-            return crate::math::hypot(ox, oy) - self.radius(s, a);
-        }
-        self.centre_distance(s, a, b) - self.radius(s, a) - self.radius(s, b)
+    /// The gap between the outline of subject `a` and wall `b` in the plane: the distance from
+    /// a's centre to the rotated rectangle, minus a's radius.
+    fn wall_gap(&self, s: &[f64], a: usize, b: usize) -> f64 {
+        let (dx, dy) = (
+            self.get(s, a, AX) - self.get(s, b, AX),
+            self.get(s, a, AY) - self.get(s, b, AY),
+        );
+        let (sin, cos) = libm::sincos(self.get(s, b, AH));
+        let (lx, ly) = (dx * cos + dy * sin, -dx * sin + dy * cos);
+        let ox = (lx.abs() - self.get(s, b, AR)).max(0.0);
+        let oy = (ly.abs() - self.get(s, b, AHY)).max(0.0);
+        crate::math::hypot(ox, oy) - self.radius(s, a)
     }
 
     fn held_by(&self, s: &[f64], o: usize) -> f64 {
