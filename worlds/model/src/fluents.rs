@@ -279,15 +279,20 @@ impl Extractor {
         self.get(s, o, AR).max(self.get(s, o, AHY))
     }
 
-    /// The gap between the outline of subject `a` and wall `b` in the plane: the distance from
-    /// a's centre to the rotated rectangle, minus a's radius.
-    fn wall_gap(&self, s: &[f64], a: usize, b: usize) -> f64 {
+    /// Where `a`'s centre is in `b`'s frame: along and across `b`'s heading, from `b`'s centre.
+    fn in_frame_of(&self, s: &[f64], a: usize, b: usize) -> (f64, f64) {
         let (dx, dy) = (
             self.get(s, a, AX) - self.get(s, b, AX),
             self.get(s, a, AY) - self.get(s, b, AY),
         );
         let (sin, cos) = libm::sincos(self.get(s, b, AH));
-        let (lx, ly) = (dx * cos + dy * sin, -dx * sin + dy * cos);
+        (dx * cos + dy * sin, -dx * sin + dy * cos)
+    }
+
+    /// The gap between the outline of subject `a` and wall `b` in the plane: the distance from
+    /// a's centre to the rotated rectangle, minus a's radius.
+    fn wall_gap(&self, s: &[f64], a: usize, b: usize) -> f64 {
+        let (lx, ly) = self.in_frame_of(s, a, b);
         let ox = (lx.abs() - self.get(s, b, AR)).max(0.0);
         let oy = (ly.abs() - self.get(s, b, AHY)).max(0.0);
         crate::math::hypot(ox, oy) - self.radius(s, a)
@@ -344,12 +349,7 @@ impl Extractor {
                 }
                 Relation::At => {
                     self.held_by(current, a) == 0.0 && {
-                        let (dx, dy) = (
-                            self.get(current, a, AX) - self.get(current, b, AX),
-                            self.get(current, a, AY) - self.get(current, b, AY),
-                        );
-                        let (sin, cos) = libm::sincos(self.get(current, b, AH));
-                        let (lx, ly) = (dx * cos + dy * sin, -dx * sin + dy * cos);
+                        let (lx, ly) = self.in_frame_of(current, a, b);
                         lx.abs() <= self.get(current, b, AR)
                             && ly.abs() <= self.get(current, b, AHY)
                     }
