@@ -12,7 +12,7 @@
 //! - Contacts come from rapier3d with motion locked to the plane; the world is rebuilt from the
 //!   state at every step in which a contact can happen, from the first tick in which it can.
 
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, MAX_OBJECTS};
 use crate::{rng, wrap_angle};
 use rapier3d::prelude::*;
 
@@ -130,6 +130,9 @@ struct Motion<'a> {
     scenario: &'a Scenario,
     state: &'a [f64],
     controlled: Option<usize>,
+    /// Which objects are enemies, a bit each. It is asked per object and tick: comparing class
+    /// names there was a third of a 2D step's instructions with 30 objects (callgrind).
+    enemies: [u64; MAX_OBJECTS.div_ceil(64)],
     /// Signed speed of the controlled agent (m/s).
     speed: f64,
     /// Its heading change over the action (rad).
@@ -149,6 +152,13 @@ impl<'a> Motion<'a> {
     fn new(scenario: &'a Scenario, state: &'a [f64], action: u32, seed: u64) -> Motion<'a> {
         let controlled =
             (0..scenario.objects.len()).find(|&i| scenario.objects[i].class == "agent");
+        let mut enemies = [0u64; MAX_OBJECTS.div_ceil(64)];
+        // A scenario has at most MAX_OBJECTS objects (checked when it is parsed).
+        for (i, o) in scenario.objects.iter().enumerate().take(MAX_OBJECTS) {
+            if o.class == "enemy" {
+                enemies[i / 64] |= 1 << (i % 64);
+            }
+        }
         let (forward, turn) = action_effect(action);
         let mut r = rng(seed);
         let (mut speed_factor, mut heading_noise) = (1.0, 0.0);
@@ -162,6 +172,7 @@ impl<'a> Motion<'a> {
             scenario,
             state,
             controlled,
+            enemies,
             speed: forward * SPEED * speed_factor,
             turn_total: turn * TURN_RATE * duration + heading_noise,
             heading0: controlled.map_or(0.0, |c| state[c * STRIDE + HEADING]),
@@ -186,6 +197,34 @@ impl<'a> Motion<'a> {
         self.scenario.objects[i].class.as_str()
     }
 
+    fn is_enemy(&self, i: usize) -> bool {
+        self.enemies[i / 64] >> (i % 64) & 1 == 1
+    }
+
+    /// The enemies' indices in order, from their bits: nothing to test for the objects that are
+    /// not enemies, once per tick.
+    fn enemy_indices(&self) -> impl Iterator<Item = usize> + '_ {
+        let words = self
+            .scenario
+            .objects
+            .len()
+            .div_ceil(64)
+            .min(self.enemies.len());
+        self.enemies[..words]
+            .iter()
+            .enumerate()
+            .flat_map(|(w, &word)| {
+                let mut bits = word;
+                std::iter::from_fn(move || {
+                    (bits != 0).then(|| {
+                        let i = bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        w * 64 + i
+                    })
+                })
+            })
+    }
+
     fn radius(&self, i: usize) -> f64 {
         self.state[i * STRIDE + RADIUS].max(0.01)
     }
@@ -195,7 +234,7 @@ impl<'a> Motion<'a> {
         let duration = ticks as f64 * TICK;
         if Some(i) == self.controlled {
             self.speed.abs() * duration
-        } else if self.class(i) == "enemy" {
+        } else if self.is_enemy(i) {
             self.state[i * STRIDE + ENEMY_SPEED].abs() * duration
         } else {
             0.0
@@ -263,7 +302,7 @@ impl<'a> Motion<'a> {
                 positions[c].0 += vx * dt;
                 positions[c].1 += vy * dt;
             }
-            for i in (0..n).filter(|&i| self.class(i) == "enemy") {
+            for i in self.enemy_indices() {
                 let (vx, vy) = self.enemy_velocity(i, positions[i]);
                 positions[i].0 += vx * dt;
                 positions[i].1 += vy * dt;
@@ -297,7 +336,7 @@ impl<'a> Motion<'a> {
                 .restitution(0.0);
             handles.push(world.insert(body, collider).0);
         }
-        let enemies: Vec<usize> = (0..n).filter(|&i| self.class(i) == "enemy").collect();
+        let enemies: Vec<usize> = self.enemy_indices().collect();
         for tick in from..TICKS {
             if let Some(c) = self.controlled {
                 let (vx, vy) = self.agent_velocity(tick);
@@ -327,7 +366,7 @@ impl<'a> Motion<'a> {
             s[Y] = f64::from(p.1);
             if Some(i) == self.controlled {
                 s[HEADING] = wrap_angle(self.heading0 + self.turn_total);
-            } else if self.class(i) == "enemy" && crate::math::hypot(moved.0, moved.1) > 1e-6 {
+            } else if self.is_enemy(i) && crate::math::hypot(moved.0, moved.1) > 1e-6 {
                 s[HEADING] = libm::atan2(moved.1, moved.0);
             }
         }
@@ -385,6 +424,33 @@ mod tests {
             .collect();
         motion.contact_ticks(&mut positions, 0);
         motion.finish(positions)
+    }
+
+    /// The enemy bits agree with the classes, past the first word too.
+    #[test]
+    fn enemies_are_found_by_their_bits() {
+        let mut text = String::from(
+            "world = \"2d\"\n[command]\nverb = \"go\"\nbinding = { Robot = \"o0\" }\n",
+        );
+        let enemies = [3usize, 64, 69];
+        for i in 0..70 {
+            let class = match i {
+                0 => "agent",
+                i if enemies.contains(&i) => "enemy",
+                _ => "place",
+            };
+            text.push_str(&format!(
+                "[[object]]\nname = \"o{i}\"\nclass = \"{class}\"\nx = {}.0\ny = 0.0\n",
+                2 * i
+            ));
+        }
+        let scenario = Scenario::parse(&text).expect("scenario");
+        let state = reset(&scenario, 0);
+        let motion = Motion::new(&scenario, &state, 1, 0);
+        assert_eq!(motion.enemy_indices().collect::<Vec<_>>(), enemies);
+        for i in 0..70 {
+            assert_eq!(motion.is_enemy(i), enemies.contains(&i), "object {i}");
+        }
     }
 
     proptest::proptest! {
