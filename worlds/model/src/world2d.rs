@@ -12,7 +12,7 @@
 //! - Contacts come from rapier3d with motion locked to the plane; the world is rebuilt from the
 //!   state at every step in which a contact can happen, from the first tick in which it can.
 
-use crate::scenario::{Scenario, MAX_OBJECTS};
+use crate::scenario::Scenario;
 use crate::{rng, wrap_angle};
 use rapier3d::prelude::*;
 
@@ -130,9 +130,10 @@ struct Motion<'a> {
     scenario: &'a Scenario,
     state: &'a [f64],
     controlled: Option<usize>,
-    /// Which objects are enemies, a bit each. It is asked per object and tick: comparing class
-    /// names there was a third of a 2D step's instructions with 30 objects (callgrind).
-    enemies: [u64; MAX_OBJECTS.div_ceil(64)],
+    /// The enemies' indices, in order (none, and so no allocation, in most scenarios). They are
+    /// asked for per tick and per pair: comparing class names there was a third of a 2D step's
+    /// instructions with 30 objects (callgrind).
+    enemies: Vec<usize>,
     /// Signed speed of the controlled agent (m/s).
     speed: f64,
     /// Its heading change over the action (rad).
@@ -152,13 +153,9 @@ impl<'a> Motion<'a> {
     fn new(scenario: &'a Scenario, state: &'a [f64], action: u32, seed: u64) -> Motion<'a> {
         let controlled =
             (0..scenario.objects.len()).find(|&i| scenario.objects[i].class == "agent");
-        let mut enemies = [0u64; MAX_OBJECTS.div_ceil(64)];
-        // A scenario has at most MAX_OBJECTS objects (checked when it is parsed).
-        for (i, o) in scenario.objects.iter().enumerate().take(MAX_OBJECTS) {
-            if o.class == "enemy" {
-                enemies[i / 64] |= 1 << (i % 64);
-            }
-        }
+        let enemies = (0..scenario.objects.len())
+            .filter(|&i| scenario.objects[i].class == "enemy")
+            .collect();
         let (forward, turn) = action_effect(action);
         let mut r = rng(seed);
         let (mut speed_factor, mut heading_noise) = (1.0, 0.0);
@@ -198,31 +195,7 @@ impl<'a> Motion<'a> {
     }
 
     fn is_enemy(&self, i: usize) -> bool {
-        self.enemies[i / 64] >> (i % 64) & 1 == 1
-    }
-
-    /// The enemies' indices in order, from their bits: nothing to test for the objects that are
-    /// not enemies, once per tick.
-    fn enemy_indices(&self) -> impl Iterator<Item = usize> + '_ {
-        let words = self
-            .scenario
-            .objects
-            .len()
-            .div_ceil(64)
-            .min(self.enemies.len());
-        self.enemies[..words]
-            .iter()
-            .enumerate()
-            .flat_map(|(w, &word)| {
-                let mut bits = word;
-                std::iter::from_fn(move || {
-                    (bits != 0).then(|| {
-                        let i = bits.trailing_zeros() as usize;
-                        bits &= bits - 1;
-                        w * 64 + i
-                    })
-                })
-            })
+        self.enemies.contains(&i)
     }
 
     fn radius(&self, i: usize) -> f64 {
@@ -302,7 +275,7 @@ impl<'a> Motion<'a> {
                 positions[c].0 += vx * dt;
                 positions[c].1 += vy * dt;
             }
-            for i in self.enemy_indices() {
+            for &i in &self.enemies {
                 let (vx, vy) = self.enemy_velocity(i, positions[i]);
                 positions[i].0 += vx * dt;
                 positions[i].1 += vy * dt;
@@ -336,13 +309,12 @@ impl<'a> Motion<'a> {
                 .restitution(0.0);
             handles.push(world.insert(body, collider).0);
         }
-        let enemies: Vec<usize> = self.enemy_indices().collect();
         for tick in from..TICKS {
             if let Some(c) = self.controlled {
                 let (vx, vy) = self.agent_velocity(tick);
                 world.bodies[handles[c]].set_linvel(Vector::new(vx, vy, 0.0), true);
             }
-            for &i in &enemies {
+            for &i in &self.enemies {
                 let p = world.bodies[handles[i]].translation();
                 let (vx, vy) = self.enemy_velocity(i, (p.x, p.y));
                 world.bodies[handles[i]].set_linvel(Vector::new(vx, vy, 0.0), true);
@@ -426,9 +398,9 @@ mod tests {
         motion.finish(positions)
     }
 
-    /// The enemy bits agree with the classes, past the first word too.
+    /// The enemies found once per step agree with the classes.
     #[test]
-    fn enemies_are_found_by_their_bits() {
+    fn enemies_are_found_by_their_class() {
         let mut text = String::from(
             "world = \"2d\"\n[command]\nverb = \"go\"\nbinding = { Robot = \"o0\" }\n",
         );
@@ -447,7 +419,7 @@ mod tests {
         let scenario = Scenario::parse(&text).expect("scenario");
         let state = reset(&scenario, 0);
         let motion = Motion::new(&scenario, &state, 1, 0);
-        assert_eq!(motion.enemy_indices().collect::<Vec<_>>(), enemies);
+        assert_eq!(motion.enemies, enemies);
         for i in 0..70 {
             assert_eq!(motion.is_enemy(i), enemies.contains(&i), "object {i}");
         }
