@@ -5,7 +5,7 @@
 
 use enact_plugin_sdk::verb_learner::enact::plugin::types::PluginError;
 use enact_plugin_sdk::verb_learner::exports::enact::plugin::verb_learner::{
-    Guest, GuestVerb, Label, Outcome, Proposition, Summary, UpdateEffect, Verb, VerbBorrow,
+    Guest, GuestVerb, Label, Outcome, Proposition, Summary, Tracked, UpdateEffect, Verb, VerbBorrow,
 };
 use enact_plugin_sdk::{config, index_set};
 use enact_vfsm::{
@@ -171,6 +171,21 @@ impl GuestVerb for VerbState {
             .borrow()
             .machine()
             .heuristic(&self.checked_active(&active))
+    }
+
+    fn advance(&self, active: Vec<u32>, observed: Vec<u64>) -> Tracked {
+        let model = self.model.borrow();
+        let machine = model.machine();
+        let active = machine.step(
+            &self.checked_active(&active),
+            &self.translate(&observed),
+            model.match_mode(),
+        );
+        Tracked {
+            outcome: Outcome::from(machine.outcome(&active)),
+            heuristic: machine.heuristic(&active),
+            active: active.to_vec(),
+        }
     }
 
     fn run(&self, states: Vec<u64>, stride: u32) -> Outcome {

@@ -127,4 +127,21 @@ impl VerbMachine for ComponentVerb {
         let verb = h.verb;
         h.learner.heuristic(verb, active).map_err(plugin)
     }
+    fn advance(
+        &self,
+        active: &[u32],
+        observed: &BitSet,
+    ) -> Result<(ActiveSet, Outcome, Option<u32>), ExecError> {
+        let mut h = self.declared()?;
+        let verb = h.verb;
+        let tracked = h
+            .learner
+            .advance(verb, active, observed.words())
+            .map_err(plugin)?;
+        Ok((
+            tracked.active.into_iter().collect(),
+            tracked.outcome.into(),
+            tracked.heuristic,
+        ))
+    }
 }

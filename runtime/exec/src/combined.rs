@@ -184,9 +184,7 @@ impl Node {
         let (active, outcome, heuristic) = if observed == self.observed {
             (self.active.clone(), self.outcome, self.heuristic)
         } else {
-            let active = verb.step(&self.active, &relational)?;
-            let (o, h) = (verb.outcome(&active)?, verb.heuristic(&active)?);
-            (active, o, h)
+            verb.advance(&self.active, &relational)?
         };
         Ok(Node {
             outcome,

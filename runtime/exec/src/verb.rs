@@ -22,6 +22,18 @@ pub trait VerbMachine: Send + Sync {
     fn outcome(&self, active: &[u32]) -> Result<Outcome, ExecError>;
     /// Φ of an active set.
     fn heuristic(&self, active: &[u32]) -> Result<Option<u32>, ExecError>;
+    /// [`step`](Self::step), then the [`outcome`](Self::outcome) and
+    /// [`heuristic`](Self::heuristic) of its result: what a planner's every simulated step
+    /// needs, which a component answers in one call.
+    fn advance(
+        &self,
+        active: &[u32],
+        observed: &BitSet,
+    ) -> Result<(ActiveSet, Outcome, Option<u32>), ExecError> {
+        let active = self.step(active, observed)?;
+        let (outcome, heuristic) = (self.outcome(&active)?, self.heuristic(&active)?);
+        Ok((active, outcome, heuristic))
+    }
 }
 
 impl VerbMachine for VerbModel {

@@ -2,7 +2,7 @@
 
 use crate::bindings::exports::enact::plugin::verb_learner::Guest;
 pub use crate::bindings::exports::enact::plugin::verb_learner::{
-    Label, Outcome, Proposition, Summary, UpdateEffect,
+    Label, Outcome, Proposition, Summary, Tracked, UpdateEffect,
 };
 use crate::error::HostError;
 use crate::instance::{Instance, Loaded};
@@ -155,6 +155,19 @@ impl VerbLearner {
         let r = self.resource(v, "verb.heuristic")?;
         self.instance.call("verb.heuristic", |g, s| {
             g.verb().call_heuristic(s, r, active)
+        })
+    }
+
+    /// One tracking step with the outcome and Φ of its result, in one call.
+    pub fn advance(
+        &mut self,
+        v: VerbHandle,
+        active: &[u32],
+        observed: &[u64],
+    ) -> Result<Tracked, HostError> {
+        let r = self.resource(v, "verb.advance")?;
+        self.instance.call("verb.advance", |g, s| {
+            g.verb().call_advance(s, r, active, &observed.to_vec())
         })
     }
 

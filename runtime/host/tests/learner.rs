@@ -1,9 +1,11 @@
 //! The verb-learner component's tracking ignores the indices beyond the declared propositions,
-//! in one `verb.run` call over a packed trace (one word per state, or more) and step by step.
+//! in one `verb.run` call over a packed trace (one word per state, or more) and step by step;
+//! `verb.advance` answers what `verb.step`, `verb.outcome` and `verb.heuristic` answer.
 
 use enact_builtin_plugins::builtin;
 use enact_host::learner::{pack, Label, Outcome, Proposition};
 use enact_host::{Runtime, Sandbox, VerbLearner};
+use proptest::prelude::*;
 
 /// `go(A,B)` over P0, P1, P2, taught one success: {P0} then {P0, P1}. The machine's first stage
 /// loops on P0, so observing {P0, P1} twice in a row would reach acceptance, and once does not.
@@ -50,4 +52,30 @@ fn a_packed_run_ignores_undeclared_propositions() {
         active = l.step(v, &active, &observed).expect("step");
     }
     assert_eq!(l.outcome(v, &active).expect("outcome"), Outcome::Success);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// From any active set (states the machine does not have among them) and any observation
+    /// (undeclared propositions and words too), one `advance` is `step`, then the `outcome`
+    /// and `heuristic` of its result.
+    #[test]
+    fn advance_is_step_then_outcome_and_heuristic(
+        active in proptest::collection::vec(0u32..6, 0..4),
+        trace in proptest::collection::vec(proptest::collection::vec(any::<u64>(), 1..3), 1..6),
+    ) {
+        let runtime = Runtime::new().expect("runtime");
+        let (mut l, v) = taught(&runtime);
+        let mut stepped = active.clone();
+        let mut advanced = active;
+        for observed in &trace {
+            stepped = l.step(v, &stepped, observed).expect("step");
+            let tracked = l.advance(v, &advanced, observed).expect("advance");
+            prop_assert_eq!(&tracked.active, &stepped);
+            prop_assert_eq!(tracked.outcome, l.outcome(v, &stepped).expect("outcome"));
+            prop_assert_eq!(tracked.heuristic, l.heuristic(v, &stepped).expect("heuristic"));
+            advanced = tracked.active;
+        }
+    }
 }
