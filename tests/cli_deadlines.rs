@@ -3,7 +3,8 @@
 //! check`, `execute` and `run` over each transport (where `iceoryx2` and `zenoh` run each node
 //! as an `enact node` process). One fixture (`plugins/fixtures/stalling`) is every kind at once;
 //! its settings say which kind misbehaves, how (`loop`, or `sleep` again and again) and where
-//! (`init`, or the kind's first call after it).
+//! (`init`, the kind's first call after it, or for the verb learner its tracking calls, which
+//! planning and the tracker node make).
 //!
 //! Each command must end well before the generous limit below; the time it took is printed.
 //! (No test asserts a duration: the machines are noisy. The limit only keeps a regression from
@@ -26,6 +27,9 @@ struct KindCase {
     first_call: &'static str,
     /// Whether `plugins check` makes that first call.
     checked_call: bool,
+    /// The first call a run makes once it tracks through the kind (the verb learner's
+    /// `verb.advance`), where the fixture's `at = "track"` misbehaves.
+    tracking_call: Option<&'static str>,
 }
 
 const KINDS: [KindCase; 5] = [
@@ -35,6 +39,7 @@ const KINDS: [KindCase; 5] = [
         execute_option: Some("--world-plugin"),
         first_call: "vocabulary",
         checked_call: true,
+        tracking_call: None,
     },
     KindCase {
         kind: "fluent-extractor",
@@ -42,6 +47,7 @@ const KINDS: [KindCase; 5] = [
         execute_option: Some("--extractor-plugin"),
         first_call: "declare",
         checked_call: true,
+        tracking_call: None,
     },
     KindCase {
         kind: "verb-learner",
@@ -49,6 +55,7 @@ const KINDS: [KindCase; 5] = [
         execute_option: Some("--learner-plugin"),
         first_call: "load",
         checked_call: false,
+        tracking_call: Some("verb.advance"),
     },
     KindCase {
         kind: "planner",
@@ -56,6 +63,7 @@ const KINDS: [KindCase; 5] = [
         execute_option: Some("--planner-plugin"),
         first_call: "recommend",
         checked_call: false,
+        tracking_call: None,
     },
     KindCase {
         kind: "policy-learner",
@@ -63,6 +71,7 @@ const KINDS: [KindCase; 5] = [
         execute_option: None,
         first_call: "create",
         checked_call: true,
+        tracking_call: None,
     },
 ];
 
@@ -138,12 +147,16 @@ fn stopped_by_deadline(o: &Output, took: Duration, what: &str, call: &str) {
     eprintln!("{what}: stopped after {:.1} s", took.as_secs_f64());
 }
 
-/// The faults tried and where: looping and sleeping, in `init` and in the first call.
+/// The faults tried and where: looping and sleeping, in `init` and in the first call (and in
+/// tracking, for a kind that tracks).
 fn faults(kind: &KindCase) -> Vec<(&'static str, &'static str, &'static str)> {
     let mut out = Vec::new();
     for fault in ["loop", "sleep"] {
         out.push((fault, "init", "init"));
         out.push((fault, "call", kind.first_call));
+        if let Some(call) = kind.tracking_call {
+            out.push((fault, "track", call));
+        }
     }
     out
 }
@@ -153,7 +166,8 @@ fn plugins_check_stops_every_kind_that_loops_or_sleeps() {
     let cases: Vec<_> = KINDS
         .iter()
         .flat_map(|kind| faults(kind).into_iter().map(move |f| (kind, f)))
-        .filter(|(kind, (_, at, _))| *at != "call" || kind.checked_call)
+        // `plugins check` makes the first call only where it says so, and tracks nothing.
+        .filter(|(kind, (_, at, _))| *at == "init" || (*at == "call" && kind.checked_call))
         .collect();
     each_at_once(&cases, |&(kind, (fault, at, call))| {
         let what = format!("plugins check: {} {fault} in {call}", kind.kind);
@@ -311,6 +325,9 @@ fn a_teaching_graphs_learner_that_loops_or_sleeps_is_stopped_naming_it() {
     let cases: Vec<_> = ["inproc", "zenoh"]
         .into_iter()
         .flat_map(|transport| faults(learner).into_iter().map(move |f| (transport, f)))
+        // The learner node learns and saves, it does not track (the tracker node's tracking
+        // is aimed at by the graph runs above).
+        .filter(|(_, (_, at, _))| *at != "track")
         .filter(|(transport, (fault, at, _))| {
             *transport == "inproc" || (*fault == "loop") == (*at == "call")
         })

@@ -158,10 +158,10 @@ impl Node {
     ) -> Result<Node, ExecError> {
         let relational = lifting.lift(&fluents);
         let observed = lifting.lift_full(&fluents);
-        let active = verb.step(&verb.initial()?, &relational)?;
+        let (active, outcome, heuristic) = verb.advance(&verb.initial()?, &relational)?;
         Ok(Node {
-            outcome: verb.outcome(&active)?,
-            heuristic: verb.heuristic(&active)?,
+            outcome,
+            heuristic,
             state,
             fluents,
             relational,

@@ -30,7 +30,7 @@ impl Guest for NearExtractor {
         config::only(&settings, &["threshold"]).map_err(PluginError::InvalidConfig)?;
         let threshold: f64 =
             config::get(&settings, "threshold", 1.0).map_err(PluginError::InvalidConfig)?;
-        if !(threshold > 0.0) {
+        if threshold.is_nan() || threshold <= 0.0 {
             return Err(PluginError::InvalidConfig(
                 "`threshold` must be positive".into(),
             ));
