@@ -648,7 +648,7 @@ fn a_users_own_learner_component_is_used_and_a_wrong_one_refused() {
         ],
         d,
     );
-    fails_with(&o, "plugin `near_extractor.wasm` is not a verb-learner plugin: no exported instance named `enact:plugin/verb-learner@0.1.0`");
+    fails_with(&o, "plugin `near_extractor.wasm` is not a verb-learner plugin: no exported instance named `enact:plugin/verb-learner@0.2.0`");
     assert!(!d.join("go2.json").exists());
 }
 
@@ -662,7 +662,7 @@ fn plugins_list_and_check() {
     assert!(
         list.lines().any(|l| l.starts_with("vfsm-learner")
             && l.contains("verb-learner")
-            && l.contains("enact:plugin@0.1.0")),
+            && l.contains("enact:plugin@0.2.0")),
         "{list}"
     );
 
@@ -694,7 +694,7 @@ fn plugins_list_and_check() {
     fails_with(&o, "implements no plugin kind");
     fails_with(
         &o,
-        "instance export `enact:plugin/fluent-extractor@0.1.0` does not have export `init`",
+        "instance export `enact:plugin/fluent-extractor@0.2.0` does not have export `init`",
     );
 
     fs::write(d.join("notes.wasm"), "hello").unwrap();

@@ -1,6 +1,6 @@
 // A fluent extractor in JavaScript: `Near(a, b)` for every ordered pair of distinct objects
 // whose centres are closer than the `threshold` setting (metres, default 1.0).
-import { log } from 'enact:plugin/log@0.1.0';
+import { log } from 'enact:plugin/log@0.2.0';
 
 let threshold = 1.0;
 let layout = null;

@@ -21,7 +21,7 @@ pub use wit_bindgen;
 pub mod world_model {
     wit_bindgen::generate!({
         path: "../../wit",
-        world: "enact:plugin/world-model-plugin@0.1.0",
+        world: "enact:plugin/world-model-plugin@0.2.0",
         pub_export_macro: true,
         export_macro_name: "export_world_model",
         default_bindings_module: "enact_plugin_sdk::world_model",
@@ -33,7 +33,7 @@ pub mod world_model {
 pub mod fluent_extractor {
     wit_bindgen::generate!({
         path: "../../wit",
-        world: "enact:plugin/fluent-extractor-plugin@0.1.0",
+        world: "enact:plugin/fluent-extractor-plugin@0.2.0",
         pub_export_macro: true,
         export_macro_name: "export_fluent_extractor",
         default_bindings_module: "enact_plugin_sdk::fluent_extractor",
@@ -45,7 +45,7 @@ pub mod fluent_extractor {
 pub mod verb_learner {
     wit_bindgen::generate!({
         path: "../../wit",
-        world: "enact:plugin/verb-learner-plugin@0.1.0",
+        world: "enact:plugin/verb-learner-plugin@0.2.0",
         pub_export_macro: true,
         export_macro_name: "export_verb_learner",
         default_bindings_module: "enact_plugin_sdk::verb_learner",
@@ -57,7 +57,7 @@ pub mod verb_learner {
 pub mod planner {
     wit_bindgen::generate!({
         path: "../../wit",
-        world: "enact:plugin/planner-plugin@0.1.0",
+        world: "enact:plugin/planner-plugin@0.2.0",
         pub_export_macro: true,
         export_macro_name: "export_planner",
         default_bindings_module: "enact_plugin_sdk::planner",
@@ -69,7 +69,7 @@ pub mod planner {
 pub mod policy_learner {
     wit_bindgen::generate!({
         path: "../../wit",
-        world: "enact:plugin/policy-learner-plugin@0.1.0",
+        world: "enact:plugin/policy-learner-plugin@0.2.0",
         pub_export_macro: true,
         export_macro_name: "export_policy_learner",
         default_bindings_module: "enact_plugin_sdk::policy_learner",

@@ -17,8 +17,15 @@ pub enum Kind {
     PolicyLearner,
 }
 
+/// The version of the WIT package (`wit/*.wit`), in one place.
+macro_rules! wit_version {
+    () => {
+        "0.2.0"
+    };
+}
+
 /// The WIT package every interface belongs to, with its version.
-pub const WIT_PACKAGE: &str = "enact:plugin@0.1.0";
+pub const WIT_PACKAGE: &str = concat!("enact:plugin@", wit_version!());
 
 impl Kind {
     /// Every kind.
@@ -43,12 +50,12 @@ impl Kind {
 
     /// The WIT world a component of this kind targets.
     pub fn world(self) -> String {
-        format!("enact:plugin/{}-plugin@0.1.0", self.name())
+        format!("enact:plugin/{}-plugin@{}", self.name(), wit_version!())
     }
 
     /// The interface a component of this kind exports.
     pub fn export(self) -> String {
-        format!("enact:plugin/{}@0.1.0", self.name())
+        format!("enact:plugin/{}@{}", self.name(), wit_version!())
     }
 }
 
