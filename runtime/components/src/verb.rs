@@ -6,13 +6,25 @@ use enact_exec::{ExecError, VerbMachine};
 use enact_host::learner::{Declarations, Label as WLabel};
 use enact_host::{VerbHandle, VerbLearner};
 use enact_vfsm::{ActiveSet, BitSet, Label, Outcome, Proposition, Signature};
+use std::collections::HashMap;
 use std::sync::Mutex;
 
 struct Held {
     learner: VerbLearner,
     verb: VerbHandle,
     declarations: Declarations,
+    /// What `verb.advance` answered, by its arguments. Tracking is pure (the contract), so a
+    /// search that observes the same relational state from the same active set again, as
+    /// every UCT simulation through a stage does, is answered here instead of by a call
+    /// into the component. Emptied when the verb learns.
+    advanced: HashMap<(ActiveSet, BitSet), Advanced, rustc_hash::FxBuildHasher>,
 }
+
+/// The active set a tracking step reaches, its outcome and its Φ.
+type Advanced = (ActiveSet, Outcome, Option<u32>);
+
+/// The most answers [`Held::advanced`] keeps (some 100 B each) before it starts again.
+const ADVANCED_LIMIT: usize = 100_000;
 
 /// A verb held by a verb-learner component. Propositions are numbered on the host and
 /// declared to the component before it is asked to track.
@@ -32,6 +44,7 @@ impl ComponentVerb {
                 learner,
                 verb,
                 declarations: Declarations::new(),
+                advanced: HashMap::default(),
             }),
         })
     }
@@ -50,6 +63,7 @@ impl ComponentVerb {
         let words: Vec<Vec<u64>> = sets.iter().map(|s| s.words().to_vec()).collect();
         let label = WLabel::from(label);
         h.learner.update(verb, &words, label).map_err(plugin)?;
+        h.advanced.clear();
         Ok(())
     }
 
@@ -78,6 +92,7 @@ impl ComponentVerb {
             learner,
             verb,
             declarations,
+            ..
         } = &mut *h;
         declarations.sync(learner, *verb).map_err(plugin)?;
         Ok(h)
@@ -133,15 +148,24 @@ impl VerbMachine for ComponentVerb {
         observed: &BitSet,
     ) -> Result<(ActiveSet, Outcome, Option<u32>), ExecError> {
         let mut h = self.declared()?;
+        let key = (ActiveSet::from_slice(active), observed.clone());
+        if let Some(known) = h.advanced.get(&key) {
+            return Ok(known.clone());
+        }
         let verb = h.verb;
         let tracked = h
             .learner
             .advance(verb, active, observed.words())
             .map_err(plugin)?;
-        Ok((
+        let answer: Advanced = (
             tracked.active.into_iter().collect(),
             tracked.outcome.into(),
             tracked.heuristic,
-        ))
+        );
+        if h.advanced.len() >= ADVANCED_LIMIT {
+            h.advanced.clear();
+        }
+        h.advanced.insert(key, answer.clone());
+        Ok(answer)
     }
 }
