@@ -73,6 +73,16 @@ impl VerbState {
         let n = self.model.borrow().machine().state_count() as u32;
         Self::active(&list.iter().copied().filter(|&s| s < n).collect::<Vec<_>>())
     }
+
+    /// The active states after one observation in the host's numbering (`step` and `advance`).
+    fn stepped(&self, active: &[u32], observed: &[u64]) -> ActiveSet {
+        let model = self.model.borrow();
+        model.machine().step(
+            &self.checked_active(active),
+            &self.translate(observed),
+            model.match_mode(),
+        )
+    }
 }
 
 impl GuestVerb for VerbState {
@@ -149,12 +159,7 @@ impl GuestVerb for VerbState {
     }
 
     fn step(&self, active: Vec<u32>, observed: Vec<u64>) -> Vec<u32> {
-        let model = self.model.borrow();
-        let active = self.checked_active(&active);
-        model
-            .machine()
-            .step(&active, &self.translate(&observed), model.match_mode())
-            .to_vec()
+        self.stepped(&active, &observed).to_vec()
     }
 
     fn outcome(&self, active: Vec<u32>) -> Outcome {
@@ -174,13 +179,9 @@ impl GuestVerb for VerbState {
     }
 
     fn advance(&self, active: Vec<u32>, observed: Vec<u64>) -> Tracked {
+        let active = self.stepped(&active, &observed);
         let model = self.model.borrow();
         let machine = model.machine();
-        let active = machine.step(
-            &self.checked_active(&active),
-            &self.translate(&observed),
-            model.match_mode(),
-        );
         Tracked {
             outcome: Outcome::from(machine.outcome(&active)),
             heuristic: machine.heuristic(&active),
