@@ -163,7 +163,7 @@ fn main() {
     let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     let built = wasm_target.join("wasm32-wasip2/release");
     let mut generated = String::new();
-    let mut builtin = String::from("/// The built-in plugins, as `components.toml` lists them.\npub const BUILTIN: &[Builtin] = &[\n");
+    let mut builtin = String::from("/// The built-in plugins, as `components.toml` lists them.\npub static BUILTIN: &[Builtin] = &[\n");
     for c in &table.component {
         let from = built.join(format!("{}.wasm", c.stem));
         let to = out.join(format!("{}.wasm", c.stem));

@@ -4,20 +4,20 @@
 //! built component as a file, examples and test fixtures included. Both come from one table,
 //! `components.toml`, through the build script.
 
-/// A plugin that ships inside the binary.
-#[derive(Clone, Copy, Debug)]
-pub struct Builtin {
-    /// The name users give it (`--plugin verb-learner`).
-    pub name: &'static str,
-    /// One line on what it is.
-    pub description: &'static str,
-    /// The component.
-    pub wasm: &'static [u8],
+pub use enact_host::Builtin;
+
+/// Registers [`BUILTIN`] with the host ([`enact_host::builtin`]), where the libraries that load a
+/// built-in component by name find it. The `enact` binary does this first thing; so must any
+/// other program or test that teaches or co-simulates through built-in components.
+pub fn register() {
+    enact_host::builtin::register(BUILTIN);
 }
 
-/// A built-in plugin by name.
+/// A built-in plugin by name ([`register`]ing the list first, so that whatever the caller goes
+/// on to call finds it too).
 pub fn builtin(name: &str) -> Option<&'static Builtin> {
-    BUILTIN.iter().find(|b| b.name == name)
+    register();
+    enact_host::builtin::find(name)
 }
 
 /// The path of a built component file in [`COMPONENT_DIR`], by file stem (`near_extractor`).

@@ -73,11 +73,7 @@ impl Verbs {
                 let runtime = Box::new(Runtime::new()?);
                 let loaded = match choice {
                     EngineChoice::File(path) => runtime.load_file(path)?,
-                    _ => {
-                        let b = enact_builtin_plugins::builtin("vfsm-learner")
-                            .ok_or_else(|| anyhow!("the built-in verb learner is missing"))?;
-                        runtime.load_builtin(b.name, b.wasm)?
-                    }
+                    _ => runtime.load_registered("vfsm-learner")?,
                 };
                 let settings = vec![("learner".to_string(), learning.to_string())];
                 let learner = Box::new(VerbLearner::new(&loaded, Sandbox::default(), settings)?);

@@ -296,11 +296,7 @@ pub fn run_execution(
     let load = |file: &Option<PathBuf>, builtin: &str| -> Result<enact_host::Loaded> {
         Ok(match file {
             Some(path) => runtime.load_file(path)?,
-            None => {
-                let b = enact_builtin_plugins::builtin(builtin)
-                    .ok_or_else(|| anyhow!("built-in plugin `{builtin}` is missing"))?;
-                runtime.load_builtin(b.name, b.wasm)?
-            }
+            None => runtime.load_registered(builtin)?,
         })
     };
     let settings = |file: &Option<PathBuf>, builtin: Vec<(String, String)>| match file {

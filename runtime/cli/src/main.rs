@@ -110,6 +110,8 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // The components inside this binary, where every library that loads one by name finds it.
+    enact_builtin_plugins::register();
     let cli = Cli::parse();
     let default = match cli.verbose {
         0 => "warn",

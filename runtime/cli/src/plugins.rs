@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 pub fn list() -> Result<()> {
     let runtime = Runtime::new()?;
     println!("{:<16} {:<16} {:<20} description", "name", "kind", "wit");
-    for b in enact_builtin_plugins::BUILTIN {
+    for b in enact_host::builtin::registered() {
         let loaded = runtime.load_builtin(b.name, b.wasm)?;
         let kinds: Vec<String> = loaded.kinds().iter().map(|k| k.to_string()).collect();
         println!(

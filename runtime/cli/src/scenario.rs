@@ -9,12 +9,6 @@ use enact_host::{FluentExtractor, Runtime, Sandbox, WorldModel};
 use enact_worlds::Vocabulary;
 use std::path::{Path, PathBuf};
 
-fn builtin(runtime: &Runtime, name: &str) -> Result<enact_host::Loaded> {
-    let b = enact_builtin_plugins::builtin(name)
-        .ok_or_else(|| anyhow!("the built-in plugin `{name}` is missing"))?;
-    Ok(runtime.load_builtin(b.name, b.wasm)?)
-}
-
 fn rows(v: &Vocabulary, state: &[f64]) -> String {
     let stride = v.attributes.len();
     let width = v.objects.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
@@ -43,12 +37,16 @@ pub fn show(file: &Path, seed: u64, actions: &[String]) -> Result<()> {
         enact_worlds::Scenario::parse(&text).map_err(|e| anyhow!("{}: {e}", file.display()))?;
     let runtime = Runtime::new()?;
     let mut world = ComponentWorld {
-        world: WorldModel::new(&builtin(&runtime, "worlds")?, Sandbox::default(), vec![])?,
+        world: WorldModel::new(
+            &runtime.load_registered("worlds")?,
+            Sandbox::default(),
+            vec![],
+        )?,
         scenario: text.clone(),
     };
     let mut relations = ComponentRelations {
         extractor: FluentExtractor::new(
-            &builtin(&runtime, "spatial-fluents")?,
+            &runtime.load_registered("spatial-fluents")?,
             Sandbox::default(),
             vec![],
         )?,

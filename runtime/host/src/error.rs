@@ -22,6 +22,10 @@ pub enum HostError {
     /// No built-in plugin has this name.
     #[error("no built-in plugin is called `{0}` (see `enact plugins list`)")]
     UnknownBuiltin(String),
+    /// A built-in component was asked for by a process that registered none
+    /// ([`crate::builtin::register`]).
+    #[error("built-in plugin `{0}` was asked for, but this process registered no built-in components (a program using Enact's libraries calls `enact_builtin_plugins::register()` first)")]
+    NoBuiltins(String),
     /// The bytes are not WebAssembly.
     #[error("plugin `{plugin}` is not a WebAssembly file: {reason}")]
     NotWasm {
@@ -137,6 +141,7 @@ impl HostError {
             | HostError::OutOfMemory { plugin, .. }
             | HostError::Plugin { plugin, .. }
             | HostError::Grant { plugin, .. } => Some(plugin),
+            HostError::UnknownBuiltin(plugin) | HostError::NoBuiltins(plugin) => Some(plugin),
             _ => None,
         }
     }

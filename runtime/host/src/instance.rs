@@ -229,6 +229,17 @@ impl Runtime {
         self.load_on(true, name, bytes)
     }
 
+    /// Loads a registered built-in component by name ([`crate::builtin`]), as
+    /// [`Runtime::load_builtin`] does.
+    pub fn load_registered(&self, name: &str) -> Result<Loaded, HostError> {
+        if crate::builtin::registered().is_empty() {
+            return Err(HostError::NoBuiltins(name.to_string()));
+        }
+        let builtin = crate::builtin::find(name)
+            .ok_or_else(|| HostError::UnknownBuiltin(name.to_string()))?;
+        self.load_builtin(builtin.name, builtin.wasm)
+    }
+
     fn backend(&self, builtin: bool) -> &Backend {
         if builtin {
             &self.builtins

@@ -8,6 +8,7 @@
 //! the host stays up, and the next call runs on a fresh instance.
 
 pub mod bindings;
+pub mod builtin;
 pub mod cache;
 pub mod combined;
 pub mod error;
@@ -26,6 +27,7 @@ pub mod text;
 pub mod world;
 
 pub use bindings::enact::plugin::types::{FluentDecl, ObjectDecl, WorldVocabulary};
+pub use builtin::Builtin;
 pub use cache::{DiskCache, Origin};
 pub use combined::CombinedModel;
 pub use error::HostError;

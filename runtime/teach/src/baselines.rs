@@ -228,10 +228,8 @@ impl Baseline {
                         vec![("pad".to_string(), "false".to_string())],
                     ),
                 };
-                let builtin = enact_builtin_plugins::builtin(name)
-                    .ok_or_else(|| TeachError::MissingBuiltin(name.to_string()))?;
                 let loaded = runtime()?
-                    .load_builtin(builtin.name, builtin.wasm)
+                    .load_registered(name)
                     .map_err(enact_components::plugin)?;
                 let mut component =
                     PolicyLearner::new(&loaded, Sandbox::default(), config, &signature.to_string())

@@ -85,9 +85,6 @@ pub enum TeachError {
     /// The plugin runtime could not start (shared by every use in the process).
     #[error("cannot start the plugin runtime: {0}")]
     Runtime(#[source] std::sync::Arc<enact_host::HostError>),
-    /// A built-in plugin this binary should embed is not there.
-    #[error("built-in plugin `{0}` is missing")]
-    MissingBuiltin(String),
     /// A world name that is not one of ours.
     #[error("unknown world `{0}` (2d or 3d)")]
     UnknownWorld(String),

@@ -169,10 +169,8 @@ pub struct ComponentVfsm {
 impl ComponentVfsm {
     /// Loads a model (empty or from the lexicon) into a fresh verb-learner component.
     pub fn new(world: WorldKind, model: &VerbModel) -> Result<ComponentVfsm, TeachError> {
-        let builtin = enact_builtin_plugins::builtin("vfsm-learner")
-            .ok_or_else(|| TeachError::MissingBuiltin("vfsm-learner".into()))?;
         let loaded = runtime()?
-            .load_builtin(builtin.name, builtin.wasm)
+            .load_registered("vfsm-learner")
             .map_err(enact_components::plugin)?;
         let learner = VerbLearner::new(&loaded, Sandbox::default(), vec![])
             .map_err(enact_components::plugin)?;

@@ -20,12 +20,7 @@ impl Plugins {
     pub(super) fn load(&mut self, source: &PluginSource) -> Result<enact_host::Loaded, CosimError> {
         let runtime = self.runtime()?;
         Ok(match source {
-            PluginSource::Builtin(name) => {
-                let b = enact_builtin_plugins::builtin(name).ok_or_else(|| {
-                    CosimError::Plugin(format!("there is no built-in plugin `{name}`"))
-                })?;
-                runtime.load_builtin(b.name, b.wasm)?
-            }
+            PluginSource::Builtin(name) => runtime.load_registered(name)?,
             PluginSource::File(path) => runtime.load_file(path)?,
             PluginSource::Native => {
                 return Err(CosimError::Plugin("a native part has no component".into()))
