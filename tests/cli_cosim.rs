@@ -144,7 +144,11 @@ fn wait_with_limit(mut child: Child, limit: Duration) -> Output {
     while child.try_wait().unwrap().is_none() {
         if start.elapsed() > limit {
             let _ = child.kill();
-            panic!("still running after {limit:?}");
+            let o = child.wait_with_output().unwrap();
+            panic!(
+                "still running after {limit:?}; its stderr:\n{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
         }
         std::thread::sleep(Duration::from_millis(50));
     }
@@ -550,7 +554,11 @@ fn wait_sampling_memory(mut child: Child, limit: Duration) -> (Output, u64) {
         peak = peak.max(resident_kib(child.id()));
         if start.elapsed() > limit {
             let _ = child.kill();
-            panic!("still running after {limit:?}");
+            let o = child.wait_with_output().unwrap();
+            panic!(
+                "still running after {limit:?}; its stderr:\n{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
         }
         std::thread::sleep(Duration::from_millis(20));
     }

@@ -410,6 +410,11 @@ impl Bus for Iceoryx2Bus {
 pub struct ZenohSettings {
     /// `router` for the process others join (a run's coordinator), `client` for joiners.
     pub router: bool,
+    /// A joiner in zenoh's `peer` mode: it learns the other peers from the router (gossip) and
+    /// links to each directly, so a message between two peers crosses one link instead of two
+    /// through the router. It listens on `listen` (a free loopback port when empty), which
+    /// the other peers must be able to reach.
+    pub peer: bool,
     /// Endpoints to listen on (`tcp/127.0.0.1:7447`).
     pub listen: Vec<String>,
     /// Endpoints to connect to.
@@ -464,13 +469,24 @@ impl ZenohSettings {
         if let Some(d) = &self.dictionary {
             auth.insert("dictionary_file".into(), d.display().to_string().into());
         }
+        let mode = match (self.router, self.peer) {
+            (true, _) => "router",
+            (false, true) => "peer",
+            (false, false) => "client",
+        };
+        let listen = if self.peer && self.listen.is_empty() {
+            vec!["tcp/127.0.0.1:0".to_string()]
+        } else {
+            self.listen.clone()
+        };
         let mut config = serde_json::json!({
-            "mode": if self.router { "router" } else { "client" },
-            "listen": { "endpoints": self.listen },
+            "mode": mode,
+            "listen": { "endpoints": listen },
             "connect": { "endpoints": self.connect },
             "scouting": {
                 "multicast": { "enabled": self.multicast_scouting },
-                "gossip": { "enabled": false },
+                // The router tells peers about each other (clients take no part in gossip).
+                "gossip": { "enabled": self.router || self.peer },
             },
             "transport": { "auth": { "usrpwd": auth } },
             // No admin space and no plugins: this process exposes nothing but its topics.
@@ -553,6 +569,28 @@ pub struct ZenohBus {
 }
 
 impl ZenohBus {
+    /// Waits, at most `limit`, until a peer's session is linked directly to `others` other
+    /// peers, so that its messages do not change route once a run has started; whether it is.
+    pub fn await_peer_links(session: &zenoh::Session, others: usize, limit: Duration) -> bool {
+        use zenoh::Wait;
+        let start = Instant::now();
+        loop {
+            let linked = session.info().peers_zid().wait().count();
+            if linked >= others {
+                return true;
+            }
+            if start.elapsed() >= limit {
+                tracing::warn!(
+                    linked,
+                    others,
+                    "not linked to every other peer of the run; the rest goes through the router"
+                );
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
     /// A bus over an open session.
     pub fn new(run: &str, session: zenoh::Session) -> ZenohBus {
         ZenohBus {

@@ -26,6 +26,27 @@ fn peer_main(spec: &str) {
     let parts: Vec<&str> = spec.splitn(3, ' ').collect();
     let (transport, run) = (parts[0], parts[1]);
     match transport {
+        "zenoh-router" => {
+            let _session = ZenohSettings {
+                router: true,
+                listen: vec![parts[2].to_string()],
+                ..ZenohSettings::default()
+            }
+            .open()
+            .expect("zenoh");
+            // Until the bench kills it.
+            std::thread::sleep(Duration::from_secs(600));
+        }
+        "zenoh-peer" => {
+            let session = ZenohSettings {
+                peer: true,
+                connect: vec![parts[2].to_string()],
+                ..ZenohSettings::default()
+            }
+            .open()
+            .expect("zenoh");
+            echo(&mut ZenohBus::new(run, session));
+        }
         "iceoryx2" => {
             echo(&mut Iceoryx2Bus::open(run, &format!("{run}-echo"), false).expect("iceoryx2"))
         }
@@ -141,6 +162,48 @@ fn latency(transport: TransportKind) {
     }
 }
 
+/// A round trip between two joiners of a zenoh run, neither of them its router (as between two
+/// nodes of a graph): clients relayed by the router, or peers linked directly.
+fn latency_between_joiners(peer: bool) {
+    let run = enact_cosim::transport::fresh_run_id();
+    let endpoint = format!(
+        "tcp/127.0.0.1:{}",
+        enact_cosim::run::free_loopback_port().expect("port")
+    );
+    // The router in a process of its own, as a run's coordinator is.
+    let mut router = spawn_peer(&format!("zenoh-router {run} {endpoint}"));
+    std::thread::sleep(Duration::from_millis(500));
+    let session = ZenohSettings {
+        peer,
+        connect: vec![endpoint.clone()],
+        ..ZenohSettings::default()
+    }
+    .open()
+    .expect("zenoh");
+    let kind = if peer { "zenoh-peer" } else { "zenoh" };
+    let mut echo_peer = spawn_peer(&format!("{kind} {run} {endpoint}"));
+    let mut bus = ZenohBus::new(&run, session);
+    let mut inbox = bus.mailbox(&["pong".to_string()]).expect("mailbox");
+    let mut outlet = bus.publisher("ping").expect("publisher");
+    let label = if peer {
+        "zenoh, peers linked directly"
+    } else {
+        "zenoh, clients through the router"
+    };
+    for (size_label, size, n) in [("32 B", 32, 5000), ("64 KiB", 64 * 1024, 1000)] {
+        let t = round_trips(outlet.as_mut(), inbox.as_mut(), size, n);
+        println!(
+            "round trip  {label} {size_label:>6}: median {:>8.1} µs, p99 {:>8.1} µs ({n} trips)",
+            median(t.clone()),
+            percentile(t, 0.99)
+        );
+    }
+    outlet.send(&[]).expect("send");
+    let _ = echo_peer.wait();
+    let _ = router.kill();
+    let _ = router.wait();
+}
+
 fn spawn_peer(spec: &str) -> std::process::Child {
     std::process::Command::new(std::env::current_exe().expect("exe"))
         .env(PEER, spec)
@@ -211,6 +274,8 @@ fn main() {
     ] {
         latency(t);
     }
+    latency_between_joiners(false);
+    latency_between_joiners(true);
     if !std::env::args().any(|a| a == "latency") {
         throughput();
     }

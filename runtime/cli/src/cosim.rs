@@ -221,6 +221,20 @@ pub struct NodeArgs {
     /// zenoh: the coordinator's endpoint.
     #[arg(long, value_name = "tcp/HOST:PORT")]
     pub connect: Option<String>,
+    /// zenoh: join as a peer, linked directly to the run's other peers (the coordinator tells
+    /// each about the others), not only through the coordinator. `enact run` starts its own
+    /// nodes so unless the run has `--users` or TLS.
+    #[arg(long)]
+    pub peer: bool,
+    /// zenoh, with `--peer`: the endpoint the other peers reach this node on (a free loopback
+    /// port by default, which suits nodes on the coordinator's host only).
+    #[arg(long, value_name = "tcp/HOST:PORT", requires = "peer")]
+    pub listen: Option<String>,
+    /// zenoh, with `--peer`: how many peers the run has, this one included; the node joins the
+    /// run once linked to all the others (at most the graph's startup timeout), so that no
+    /// message changes route while the run goes.
+    #[arg(long, value_name = "N", requires = "peer")]
+    pub peers: Option<usize>,
     #[command(flatten)]
     pub credentials: CredentialArgs,
     #[command(flatten)]
@@ -388,13 +402,25 @@ pub fn node(args: &NodeArgs) -> Result<()> {
                 anyhow!("zenoh needs `--connect tcp/HOST:PORT` (the coordinator)")
             })?;
             args.tls.fits(Some(&connect), "connect")?;
+            if args.peer && (args.credentials.pair().is_some() || args.tls.tls_ca.is_some()) {
+                return Err(anyhow!(
+                    "--peer works without --user and TLS only: a peer's direct links would carry \
+                     no credentials and no certificate"
+                ));
+            }
             let session = ZenohSettings {
+                peer: args.peer,
+                listen: args.listen.iter().cloned().collect(),
                 connect: vec![connect],
                 credentials: args.credentials.pair(),
                 tls: args.tls.client()?,
                 ..ZenohSettings::default()
             }
             .open()?;
+            if let Some(peers) = args.peers {
+                let limit = std::time::Duration::from_secs_f64(graph.run.startup_timeout_s);
+                ZenohBus::await_peer_links(&session, peers.saturating_sub(1), limit);
+            }
             let mut bus = ZenohBus::new(&args.run, session);
             enact_cosim::nodes::run_node(&graph, &args.name, &mut bus).with_context(context)
         }

@@ -386,6 +386,12 @@ impl<'g> Coordinator<'g> {
         let mut nodes = Nodes {
             workers: BTreeMap::new(),
         };
+        // The nodes this process starts; over zenoh they link to one another as peers.
+        let local_nodes = graph
+            .nodes
+            .keys()
+            .filter(|n| !options.external.contains(*n))
+            .count();
         for name in graph.nodes.keys() {
             let worker = if options.external.contains(name) {
                 Worker::External
@@ -406,6 +412,17 @@ impl<'g> Coordinator<'g> {
                     .stdout(Stdio::null());
                 if let Some(e) = &zenoh_endpoint {
                     command.args(["--connect", e]);
+                    // The nodes started here share this host: as zenoh peers they link to one
+                    // another on loopback and a message crosses one link, not two through the
+                    // router (README, the co-simulation figures). With credentials or TLS
+                    // they stay clients: peer links would need every node to check the
+                    // others' credentials and show a certificate of its own.
+                    if credentials.is_none() && options.tls.is_none() {
+                        command
+                            .arg("--peer")
+                            .arg("--peers")
+                            .arg(local_nodes.to_string());
+                    }
                 }
                 if let Some(tls) = &options.tls {
                     command.arg("--tls-ca").arg(&tls.ca);
