@@ -11,8 +11,8 @@ fn free_port() -> u16 {
         .expect("a free loopback port")
 }
 
-#[test]
-fn peers_keep_talking_after_their_router_is_gone() {
+/// A router on a free loopback port, and its endpoint.
+fn open_router() -> (zenoh::Session, String) {
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
     let router = ZenohSettings {
         router: true,
@@ -21,6 +21,12 @@ fn peers_keep_talking_after_their_router_is_gone() {
     }
     .open()
     .expect("router");
+    (router, endpoint)
+}
+
+#[test]
+fn peers_keep_talking_after_their_router_is_gone() {
+    let (router, endpoint) = open_router();
     let peer = || {
         ZenohSettings {
             peer: true,
@@ -55,14 +61,7 @@ fn peers_keep_talking_after_their_router_is_gone() {
     assert_eq!((slot, bytes.as_slice()), (0, b"step 0".as_slice()));
 
     // Clients, by contrast, reach each other only through the router.
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
-    let router = ZenohSettings {
-        router: true,
-        listen: vec![endpoint.clone()],
-        ..ZenohSettings::default()
-    }
-    .open()
-    .expect("router");
+    let (router, endpoint) = open_router();
     let client = || {
         ZenohSettings {
             connect: vec![endpoint.clone()],

@@ -143,23 +143,28 @@ fn latency(transport: TransportKind) {
             Box::new(ZenohBus::new(&run, session))
         }
     };
-    let mut inbox = bus.mailbox(&["pong".to_string()]).expect("mailbox");
-    let mut outlet = bus.publisher("ping").expect("publisher");
-    for (label, size, n) in [("32 B", 32, 5000), ("64 KiB", 64 * 1024, 1000)] {
-        let t = round_trips(outlet.as_mut(), inbox.as_mut(), size, n);
-        println!(
-            "round trip  {transport:<8} {label:>6}: median {:>8.1} µs, p99 {:>8.1} µs ({n} trips)",
-            median(t.clone()),
-            percentile(t, 0.99)
-        );
-    }
-    outlet.send(&[]).expect("send");
+    print_round_trips(&format!("{transport:<8}"), bus.as_mut());
     if let Some(mut p) = peer {
         let _ = p.wait();
     }
     if let Some(t) = thread {
         let _ = t.join();
     }
+}
+
+/// Prints the round trips to the echo peer on `bus` (32 B and 64 KiB), then ends the peer.
+fn print_round_trips(label: &str, bus: &mut dyn Bus) {
+    let mut inbox = bus.mailbox(&["pong".to_string()]).expect("mailbox");
+    let mut outlet = bus.publisher("ping").expect("publisher");
+    for (size_label, size, n) in [("32 B", 32, 5000), ("64 KiB", 64 * 1024, 1000)] {
+        let t = round_trips(outlet.as_mut(), inbox.as_mut(), size, n);
+        println!(
+            "round trip  {label} {size_label:>6}: median {:>8.1} µs, p99 {:>8.1} µs ({n} trips)",
+            median(t.clone()),
+            percentile(t, 0.99)
+        );
+    }
+    outlet.send(&[]).expect("send");
 }
 
 /// A round trip between two joiners of a zenoh run, neither of them its router (as between two
@@ -182,23 +187,12 @@ fn latency_between_joiners(peer: bool) {
     .expect("zenoh");
     let kind = if peer { "zenoh-peer" } else { "zenoh" };
     let mut echo_peer = spawn_peer(&format!("{kind} {run} {endpoint}"));
-    let mut bus = ZenohBus::new(&run, session);
-    let mut inbox = bus.mailbox(&["pong".to_string()]).expect("mailbox");
-    let mut outlet = bus.publisher("ping").expect("publisher");
     let label = if peer {
         "zenoh, peers linked directly"
     } else {
         "zenoh, clients through the router"
     };
-    for (size_label, size, n) in [("32 B", 32, 5000), ("64 KiB", 64 * 1024, 1000)] {
-        let t = round_trips(outlet.as_mut(), inbox.as_mut(), size, n);
-        println!(
-            "round trip  {label} {size_label:>6}: median {:>8.1} µs, p99 {:>8.1} µs ({n} trips)",
-            median(t.clone()),
-            percentile(t, 0.99)
-        );
-    }
-    outlet.send(&[]).expect("send");
+    print_round_trips(label, &mut ZenohBus::new(&run, session));
     let _ = echo_peer.wait();
     let _ = router.kill();
     let _ = router.wait();
