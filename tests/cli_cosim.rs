@@ -1149,3 +1149,44 @@ fn a_teaching_graph_gives_the_lexicon_of_enact_teach_on_every_transport() {
         common::stderr(&out)
     );
 }
+
+#[test]
+fn a_peer_with_credentials_is_refused_before_it_connects() {
+    let graph = repo().join("worlds/graphs/go-2d.toml");
+    let graph = graph.to_str().unwrap();
+    let node = |extra: &[&str]| {
+        let mut args = vec![
+            "node",
+            graph,
+            "--name",
+            "planner",
+            "--run",
+            "r1",
+            "--transport",
+            "zenoh",
+            "--connect",
+            "tcp/127.0.0.1:9",
+        ];
+        args.extend(extra);
+        enact()
+            .args(&args)
+            .env("ENACT_ZENOH_PASSWORD", "secret")
+            .output()
+            .unwrap()
+    };
+    let o = node(&["--peer", "--user", "alice"]);
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("--peer works without --user and TLS only"),
+        "{stderr}"
+    );
+    // `--peers` and `--listen` belong to a peer.
+    let o = node(&["--peers", "4"]);
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("--peer"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
