@@ -25,40 +25,27 @@ fn echo(bus: &mut dyn Bus) {
 fn peer_main(spec: &str) {
     let parts: Vec<&str> = spec.splitn(3, ' ').collect();
     let (transport, run) = (parts[0], parts[1]);
-    match transport {
-        "zenoh-router" => {
-            let _session = ZenohSettings {
-                router: true,
-                listen: vec![parts[2].to_string()],
-                ..ZenohSettings::default()
-            }
-            .open()
-            .expect("zenoh");
-            // Until the bench kills it.
-            std::thread::sleep(Duration::from_secs(600));
-        }
-        "zenoh-peer" => {
-            let session = ZenohSettings {
-                peer: true,
-                connect: vec![parts[2].to_string()],
-                ..ZenohSettings::default()
-            }
-            .open()
-            .expect("zenoh");
-            echo(&mut ZenohBus::new(run, session));
-        }
-        "iceoryx2" => {
-            echo(&mut Iceoryx2Bus::open(run, &format!("{run}-echo"), false).expect("iceoryx2"))
-        }
-        _ => {
-            let session = ZenohSettings {
-                connect: vec![parts[2].to_string()],
-                ..ZenohSettings::default()
-            }
-            .open()
-            .expect("zenoh");
-            echo(&mut ZenohBus::new(run, session));
-        }
+    if transport == "iceoryx2" {
+        echo(&mut Iceoryx2Bus::open(run, &format!("{run}-echo"), false).expect("iceoryx2"));
+        return;
+    }
+    // zenoh: the router listens on the endpoint, a peer or a client connects to it.
+    let endpoint = vec![parts[2].to_string()];
+    let router = transport == "zenoh-router";
+    let session = ZenohSettings {
+        router,
+        peer: transport == "zenoh-peer",
+        listen: if router { endpoint.clone() } else { vec![] },
+        connect: if router { vec![] } else { endpoint },
+        ..ZenohSettings::default()
+    }
+    .open()
+    .expect("zenoh");
+    if router {
+        // Until the bench kills it.
+        std::thread::sleep(Duration::from_secs(600));
+    } else {
+        echo(&mut ZenohBus::new(run, session));
     }
 }
 
