@@ -139,16 +139,21 @@ fn fails_naming(o: &Output, transport: &str, needles: &[&str], graph: &Path) {
     );
 }
 
+/// Kills a child that outlived `limit` and fails with what it wrote to stderr.
+fn kill_past_limit(mut child: Child, limit: Duration) -> ! {
+    let _ = child.kill();
+    let o = child.wait_with_output().unwrap();
+    panic!(
+        "still running after {limit:?}; its stderr:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
 fn wait_with_limit(mut child: Child, limit: Duration) -> Output {
     let start = Instant::now();
     while child.try_wait().unwrap().is_none() {
         if start.elapsed() > limit {
-            let _ = child.kill();
-            let o = child.wait_with_output().unwrap();
-            panic!(
-                "still running after {limit:?}; its stderr:\n{}",
-                String::from_utf8_lossy(&o.stderr)
-            );
+            kill_past_limit(child, limit);
         }
         std::thread::sleep(Duration::from_millis(50));
     }
@@ -553,12 +558,7 @@ fn wait_sampling_memory(mut child: Child, limit: Duration) -> (Output, u64) {
     while child.try_wait().unwrap().is_none() {
         peak = peak.max(resident_kib(child.id()));
         if start.elapsed() > limit {
-            let _ = child.kill();
-            let o = child.wait_with_output().unwrap();
-            panic!(
-                "still running after {limit:?}; its stderr:\n{}",
-                String::from_utf8_lossy(&o.stderr)
-            );
+            kill_past_limit(child, limit);
         }
         std::thread::sleep(Duration::from_millis(20));
     }
