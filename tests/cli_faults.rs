@@ -135,3 +135,22 @@ fn devices_pipes_and_private_files_are_refused_without_being_read_or_shown() {
         "{stderr}"
     );
 }
+
+/// A reader that goes away (`enact … | head`) ends the command quietly with SIGPIPE's status,
+/// not a panic; the process ignores SIGPIPE itself, so a socket closed under a co-simulation
+/// (rustls writes TLS alerts with `writev`, which raises it) cannot kill a coordinator.
+#[test]
+fn a_closed_output_ends_the_command_quietly() {
+    let mut child = Command::new(bin())
+        .args(["plugins", "list"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The reader is gone before the command writes anything.
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(141), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}

@@ -9,6 +9,8 @@ use enact_cosim::{TransportKind, ZenohSettings};
 use std::time::{Duration, Instant};
 
 const PEER: &str = "ENACT_BENCH_ECHO";
+/// Set in the process that takes one latency measurement.
+const MEASURE: &str = "ENACT_BENCH_MEASURE";
 
 /// The echo peer: every `ping` comes back on `pong`; an empty message ends it.
 fn echo(bus: &mut dyn Bus) {
@@ -32,20 +34,23 @@ fn peer_main(spec: &str) {
     // zenoh: the router listens on the endpoint, a peer or a client connects to it.
     let endpoint = vec![parts[2].to_string()];
     let router = transport == "zenoh-router";
-    let session = ZenohSettings {
+    let settings = ZenohSettings {
         router,
         peer: transport == "zenoh-peer",
         listen: if router { endpoint.clone() } else { vec![] },
         connect: if router { vec![] } else { endpoint },
         ..ZenohSettings::default()
-    }
-    .open()
-    .expect("zenoh");
+    };
+    let session = settings.open().expect("zenoh");
     if router {
         // Until the bench kills it.
         std::thread::sleep(Duration::from_secs(600));
     } else {
-        echo(&mut ZenohBus::new(run, session));
+        echo(&mut ZenohBus::with_pieces(
+            run,
+            session,
+            settings.low_latency(),
+        ));
     }
 }
 
@@ -127,7 +132,7 @@ fn latency(transport: TransportKind) {
             .open()
             .expect("zenoh");
             peer = Some(spawn_peer(&format!("zenoh {run} {endpoint}")));
-            Box::new(ZenohBus::new(&run, session))
+            Box::new(ZenohBus::with_pieces(&run, session, false))
         }
     };
     print_round_trips(&format!("{transport:<8}"), bus.as_mut());
@@ -165,13 +170,12 @@ fn latency_between_joiners(peer: bool) {
     // The router in a process of its own, as a run's coordinator is.
     let mut router = spawn_peer(&format!("zenoh-router {run} {endpoint}"));
     std::thread::sleep(Duration::from_millis(500));
-    let session = ZenohSettings {
+    let settings = ZenohSettings {
         peer,
         connect: vec![endpoint.clone()],
         ..ZenohSettings::default()
-    }
-    .open()
-    .expect("zenoh");
+    };
+    let session = settings.open().expect("zenoh");
     let kind = if peer { "zenoh-peer" } else { "zenoh" };
     let mut echo_peer = spawn_peer(&format!("{kind} {run} {endpoint}"));
     let label = if peer {
@@ -179,7 +183,10 @@ fn latency_between_joiners(peer: bool) {
     } else {
         "zenoh, clients through the router"
     };
-    print_round_trips(label, &mut ZenohBus::new(&run, session));
+    print_round_trips(
+        label,
+        &mut ZenohBus::with_pieces(&run, session, settings.low_latency()),
+    );
     let _ = echo_peer.wait();
     let _ = router.kill();
     let _ = router.wait();
@@ -248,15 +255,31 @@ fn main() {
         peer_main(&spec);
         return;
     }
-    for t in [
-        TransportKind::Inproc,
-        TransportKind::Iceoryx2,
-        TransportKind::Zenoh,
-    ] {
-        latency(t);
+    if let Ok(measure) = std::env::var(MEASURE) {
+        match measure.as_str() {
+            "inproc" => latency(TransportKind::Inproc),
+            "iceoryx2" => latency(TransportKind::Iceoryx2),
+            "zenoh" => latency(TransportKind::Zenoh),
+            "zenoh-clients" => latency_between_joiners(false),
+            _ => latency_between_joiners(true),
+        }
+        return;
     }
-    latency_between_joiners(false);
-    latency_between_joiners(true);
+    // Each in a fresh process, as a node has its one session: measured after the others in
+    // one process, the peers' round trip came out 95–109 µs instead of 46–66 µs.
+    for measure in [
+        "inproc",
+        "iceoryx2",
+        "zenoh",
+        "zenoh-clients",
+        "zenoh-peers",
+    ] {
+        let status = std::process::Command::new(std::env::current_exe().expect("exe"))
+            .env(MEASURE, measure)
+            .status()
+            .expect("a measurement");
+        assert!(status.success(), "{measure}: {status}");
+    }
     if !std::env::args().any(|a| a == "latency") {
         throughput();
     }

@@ -101,15 +101,29 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
+/// Ends the process quietly, with the status a shell gives a process killed by SIGPIPE (141),
+/// when the reader of our output goes away (`enact demo | head`), as Unix tools do, instead of
+/// panicking on the failed write. SIGPIPE itself stays ignored (Rust's default): restored to
+/// its default action, it killed a co-simulation's coordinator when rustls wrote a TLS alert
+/// (with `writev`, which does not take `MSG_NOSIGNAL`) to a node's socket already closed.
+fn end_quietly_when_output_is_closed() {
+    let report = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let message = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to std") && message.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        report(info);
+    }));
+}
+
 fn main() -> ExitCode {
-    // Die quietly when the reader of our output goes away (`enact demo | head`), as Unix tools do,
-    // instead of panicking on the failed write.
-    #[cfg(unix)]
-    #[allow(unsafe_code)]
-    // SAFETY: called first thing, before any thread exists; SIG_DFL is a valid disposition.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
+    end_quietly_when_output_is_closed();
     // The components inside this binary, where every library that loads one by name finds it.
     enact_builtin_plugins::register();
     let cli = Cli::parse();

@@ -368,7 +368,8 @@ impl<'g> Coordinator<'g> {
                 }
                 .open()?;
                 zenoh_endpoint = Some(endpoint);
-                Box::new(ZenohBus::new(&run_id, session))
+                // The router's links are ordinary ones, which fragment.
+                Box::new(ZenohBus::with_pieces(&run_id, session, false))
             }
         };
 
