@@ -9,6 +9,9 @@ pub mod message;
 pub mod pieces;
 pub mod transport;
 
+/// The zenoh crate these sessions come from, for code that uses a session directly.
+pub use zenoh;
+
 pub use transport::{
     fresh_run_id, presence_key, Bus, Departures, Mailbox, Outlet, Presence, RunLock, Tls,
     TransportKind, ZenohSettings,

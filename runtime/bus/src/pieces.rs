@@ -25,6 +25,10 @@ pub const PIECE: usize = 30 * 1024;
 pub const MAX_PIECES: u32 = 8192;
 /// The most messages a receiver assembles at once.
 pub const MAX_OPEN: usize = 32;
+/// The most bytes of pieces a receiver holds at once, over all its open messages (a message of
+/// [`MAX_PIECES`] fits): pieces that never complete their messages, which a sender that died
+/// or an attacker leaves, cannot hold more.
+pub const MAX_HELD: usize = 256 << 20;
 /// The first bytes of every piece's attachment: which format this is.
 pub const MAGIC: [u8; 4] = *b"ENP1";
 /// The length of a piece's attachment.
@@ -109,6 +113,8 @@ pub fn split(bytes: &[u8], sender: u64, message: u64) -> Result<Option<Vec<Piece
 struct Open {
     pieces: Vec<Option<Vec<u8>>>,
     missing: u32,
+    /// Bytes of pieces held.
+    held: usize,
 }
 
 /// Puts pieces together again, for one receiver.
@@ -117,6 +123,8 @@ pub struct Assembly {
     open: HashMap<(u64, u64), Open>,
     /// The open messages, oldest first.
     order: VecDeque<(u64, u64)>,
+    /// Bytes of pieces held over all open messages.
+    held: usize,
 }
 
 impl Assembly {
@@ -132,24 +140,19 @@ impl Assembly {
         let key = (tag.sender, tag.message);
         if !self.open.contains_key(&key) {
             if self.open.len() >= MAX_OPEN {
-                if let Some(oldest) = self.order.pop_front() {
-                    self.open.remove(&oldest);
-                    tracing::warn!(
-                        sender = oldest.0,
-                        message = oldest.1,
-                        "dropped a message never completed"
-                    );
-                }
+                self.drop_oldest(None);
             }
             self.open.insert(
                 key,
                 Open {
                     pieces: vec![None; tag.count as usize],
                     missing: tag.count,
+                    held: 0,
                 },
             );
             self.order.push_back(key);
         }
+        while self.held + piece.len() > MAX_HELD && self.drop_oldest(Some(key)) {}
         let open = self.open.get_mut(&key)?;
         let fits = open.pieces.len() == tag.count as usize;
         let slot = match open.pieces.get_mut(tag.index as usize) {
@@ -161,12 +164,39 @@ impl Assembly {
         };
         *slot = Some(piece.to_vec());
         open.missing -= 1;
+        open.held += piece.len();
+        self.held += piece.len();
         if open.missing > 0 {
             return None;
         }
         let done = self.open.remove(&key)?;
         self.order.retain(|k| *k != key);
+        self.held -= done.held;
         Some(done.pieces.into_iter().flatten().flatten().collect())
+    }
+
+    /// Drops the oldest open message but `keep`; whether there was one.
+    fn drop_oldest(&mut self, keep: Option<(u64, u64)>) -> bool {
+        let Some(i) = self.order.iter().position(|k| Some(*k) != keep) else {
+            return false;
+        };
+        let Some(oldest) = self.order.remove(i) else {
+            return false;
+        };
+        if let Some(dropped) = self.open.remove(&oldest) {
+            self.held -= dropped.held;
+        }
+        tracing::warn!(
+            sender = oldest.0,
+            message = oldest.1,
+            "dropped a message never completed"
+        );
+        true
+    }
+
+    /// Bytes of pieces held.
+    pub fn held(&self) -> usize {
+        self.held
     }
 
     /// How many messages are in assembly.
@@ -237,6 +267,29 @@ mod tests {
     }
 
     #[test]
+    fn a_receiver_holds_at_most_max_held_bytes() {
+        let mut assembly = Assembly::default();
+        // Messages of MAX_PIECES pieces, each sent but for its last piece: never complete.
+        let per_message = (MAX_PIECES as usize - 1) * PIECE;
+        let piece = vec![0u8; PIECE];
+        for message in 0..3u64 {
+            for index in 0..MAX_PIECES - 1 {
+                let tag = Tag {
+                    sender: 9,
+                    message,
+                    index,
+                    count: MAX_PIECES,
+                };
+                assert_eq!(assembly.take(tag, &piece), None);
+                assert!(assembly.held() <= MAX_HELD);
+            }
+        }
+        // Two do not fit: only the newest is left, whole.
+        assert_eq!(assembly.open(), 1);
+        assert_eq!(assembly.held(), per_message);
+    }
+
+    #[test]
     fn pieces_that_do_not_fit_are_dropped() {
         let mut assembly = Assembly::default();
         let tag = |index, count| Tag {
@@ -302,6 +355,7 @@ mod tests {
                 prop_assert!(messages.contains(whole));
             }
             prop_assert_eq!(assembly.open(), 0);
+            prop_assert_eq!(assembly.held(), 0);
         }
     }
 }
