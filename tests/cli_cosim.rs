@@ -747,36 +747,16 @@ fn garbage_and_spoofed_zenoh_messages_are_dropped_and_the_run_completes() {
     let attacker = {
         let (done, run_id) = (done.clone(), run_id.clone());
         std::thread::spawn(move || {
-            use enact_cosim::pieces::{Tag, PIECE};
-            use enact_cosim::zenoh::Wait;
-            let raw = session.clone();
             let mut bus = ZenohBus::new(&run_id, session);
             let mut outlets: Vec<_> = ["state", "fluents", "action", "control"]
                 .iter()
                 .map(|t| bus.publisher(t).unwrap())
                 .collect();
-            let mut round = 0u64;
             while !done.load(std::sync::atomic::Ordering::Relaxed) {
                 for o in outlets.iter_mut() {
                     let _ = o.send(&[0xff, 0x13, 0x37, 0x00, 0x42]);
                 }
                 let _ = outlets[3].send(&spoofed);
-                // Garbage in pieces, and pieces that never complete their message or do not
-                // fit it.
-                let _ = outlets[0].send(&vec![0xab; 3 * PIECE]);
-                round += 1;
-                for (index, count, len) in [(0, 3, PIECE), (1, 2, 7), (2, 3, PIECE)] {
-                    let tag = Tag {
-                        sender: 0x6d616c6c6f7279,
-                        message: round,
-                        index,
-                        count,
-                    };
-                    let _ = raw
-                        .put(format!("enact/{run_id}/state"), vec![0xcd; len])
-                        .attachment(tag.encode().to_vec())
-                        .wait();
-                }
                 std::thread::sleep(Duration::from_millis(10));
             }
         })
@@ -785,13 +765,11 @@ fn garbage_and_spoofed_zenoh_messages_are_dropped_and_the_run_completes() {
     done.store(true, std::sync::atomic::Ordering::Relaxed);
     let _ = attacker.join();
     let attacked = without_timing(&o);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    for dropped in [
-        "dropped a malformed message",
-        "dropped a piece that does not fit",
-    ] {
-        assert!(stderr.contains(dropped), "{dropped}: {stderr}");
-    }
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("dropped a malformed message"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert_eq!(attacked, without_timing(&run(&["run", graph, "--json"])));
 }
 
@@ -978,58 +956,6 @@ fn a_killed_hand_started_node_is_named_at_once_not_after_the_step_timeout() {
         "the coordinator named the killed node {:.2} s after the kill",
         killed.elapsed().as_secs_f64()
     );
-}
-
-/// `clients/python/follow_run.py` joins pieces exactly as the bus splits them (the format of
-/// docs/cosim.md): a message of four pieces given last piece first, with a whole message and a
-/// foreign attachment between them.
-#[test]
-fn the_python_client_joins_the_pieces_the_bus_sends() {
-    use std::fmt::Write;
-    let hex = |bytes: &[u8]| {
-        bytes.iter().fold(String::new(), |mut out, b| {
-            let _ = write!(out, "{b:02x}");
-            out
-        })
-    };
-    let message: Vec<u8> = (0..100_000u32).map(|i| (i * 7 % 251) as u8).collect();
-    let mut pieces = enact_cosim::pieces::split(&message, 42, 7)
-        .unwrap()
-        .unwrap();
-    assert_eq!(pieces.len(), 4);
-    pieces.rotate_right(1);
-    let mut lines = vec![format!("- {}", hex(b"whole"))];
-    for (k, (tag, piece)) in pieces.iter().enumerate() {
-        lines.push(format!("{} {}", hex(&tag.encode()), hex(piece)));
-        if k == 1 {
-            lines.push(format!("{} {}", hex(b"not ours"), hex(b"foreign")));
-        }
-    }
-    let script = "import sys; sys.path.insert(0, sys.argv[1]); from follow_run import Pieces\n\
-                  p = Pieces()\n\
-                  for line in sys.stdin:\n    \
-                      a, b = line.split()\n    \
-                      out = p.take(None if a == '-' else bytes.fromhex(a), bytes.fromhex(b))\n    \
-                      if out is not None: print(out.hex())\n";
-    let mut python = Command::new("python3")
-        .args(["-c", script])
-        .arg(repo().join("clients/python"))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    {
-        use std::io::Write as _;
-        let mut stdin = python.stdin.take().unwrap();
-        stdin.write_all(lines.join("\n").as_bytes()).unwrap();
-        stdin.write_all(b"\n").unwrap();
-    }
-    let o = python.wait_with_output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let out = String::from_utf8_lossy(&o.stdout);
-    let got: Vec<&str> = out.lines().collect();
-    assert_eq!(got, [hex(b"whole"), hex(b"foreign"), hex(&message)]);
 }
 
 /// Issue 21: a Python client with only the official zenoh bindings follows a live run over

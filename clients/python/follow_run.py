@@ -15,38 +15,9 @@ actions), when the coordinator sends `Stop`.
 import argparse
 import json
 import queue
-import struct
 import sys
 
 import zenoh
-
-
-class Pieces:
-    """Puts together the messages the bus sends in pieces (those above 30 KiB; docs/cosim.md):
-    each piece's attachment is b"ENP1", then sender u64, message u64, index u32, count u32."""
-
-    MAX_OPEN = 32
-
-    def __init__(self):
-        self.open = {}
-
-    def take(self, attachment, payload):
-        """The whole message, or None while pieces are missing."""
-        if attachment is None or len(attachment) != 28 or attachment[:4] != b"ENP1":
-            return payload
-        sender, message, index, count = struct.unpack("<QQII", attachment[4:])
-        if not index < count:
-            return None
-        if (sender, message) not in self.open and len(self.open) >= self.MAX_OPEN:
-            del self.open[next(iter(self.open))]
-        parts = self.open.setdefault((sender, message), [None] * count)
-        if len(parts) != count:
-            return None
-        parts[index] = payload
-        if any(p is None for p in parts):
-            return None
-        del self.open[(sender, message)]
-        return b"".join(parts)
 
 
 def bits(words):
@@ -123,24 +94,16 @@ def main():
         # Every topic of the run: `control` and the data topics (`state`, `fluents`, ...).
         subscriber = session.declare_subscriber(
             prefix + "**",
-            lambda sample: inbox.put((
-                str(sample.key_expr),
-                sample.attachment.to_bytes() if sample.attachment is not None else None,
-                sample.payload.to_bytes(),
-            )),
+            lambda sample: inbox.put((str(sample.key_expr), sample.payload.to_bytes())),
         )
-        pieces = Pieces()
         print(f"following run {args.run} at {args.connect}", flush=True)
         run, printed, stopping = Run(), 0, False
         while True:
             try:
                 # After `Stop`, what is still on its way from other publishers is read too.
-                key, attachment, payload = inbox.get(timeout=0.5 if stopping else None)
+                key, payload = inbox.get(timeout=0.5 if stopping else None)
             except queue.Empty:
                 break
-            payload = pieces.take(attachment, payload)
-            if payload is None:
-                continue
             topic = key[len(prefix):]
             message = json.loads(payload)
             if topic == "control":

@@ -6,11 +6,7 @@
 //! the node behaviours and the lockstep on top of it.
 
 pub mod message;
-pub mod pieces;
 pub mod transport;
-
-/// The zenoh crate these sessions come from, for code that uses a session directly.
-pub use zenoh;
 
 pub use transport::{
     fresh_run_id, presence_key, Bus, Departures, Mailbox, Outlet, Presence, RunLock, Tls,
@@ -83,19 +79,6 @@ pub enum BusError {
     /// An endpoint to listen on is taken.
     #[error("{0} is in use: another run or experiment listens there (give another with --listen)")]
     PortInUse(String),
-    /// A message larger than zenoh's pieces can carry.
-    #[error(
-        "a message of {bytes} bytes on `{topic}` is larger than the {limit} bytes zenoh's \
-         pieces can carry"
-    )]
-    TooLarge {
-        /// The topic it was for.
-        topic: String,
-        /// Its size.
-        bytes: usize,
-        /// The largest message (bytes).
-        limit: usize,
-    },
     /// A message could not be encoded.
     #[error("encoding a message: {0}")]
     Encode(#[source] serde_json::Error),

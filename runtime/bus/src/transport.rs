@@ -5,7 +5,7 @@
 //! runs on one host or one zenoh network do not see each other. Delivery is reliable and, per
 //! publisher, in order on every transport; nodes rely on that for lockstep.
 
-use crate::{pieces, BusError};
+use crate::BusError;
 use std::collections::HashMap;
 use std::str::FromStr;
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
@@ -459,12 +459,6 @@ impl Tls {
 }
 
 impl ZenohSettings {
-    /// Whether the session asks for zenoh's low-latency transport, which a peer's direct links
-    /// to other peers then use (and which does not fragment: see [`crate::pieces`]).
-    pub fn low_latency(&self) -> bool {
-        self.peer && !self.router
-    }
-
     /// The zenoh configuration.
     pub fn config(&self) -> Result<zenoh::Config, BusError> {
         let mut auth = serde_json::Map::new();
@@ -485,7 +479,6 @@ impl ZenohSettings {
         } else {
             self.listen.clone()
         };
-        let low_latency = self.low_latency();
         let mut config = serde_json::json!({
             "mode": mode,
             "listen": { "endpoints": listen },
@@ -493,27 +486,9 @@ impl ZenohSettings {
             "scouting": {
                 "multicast": { "enabled": self.multicast_scouting },
                 // The router tells peers about each other (clients take no part in gossip).
-                "gossip": {
-                    "enabled": self.router || self.peer,
-                    // Of two peers, only the one with the greater id opens their link: opened
-                    // from both ends at once, one of the two was refused mid-handshake, and with
-                    // the low-latency transport a run then hung at its start now and then (2 of
-                    // 6 runs of deliver-3d).
-                    "autoconnect_strategy": { "to_router": "always", "to_peer": "greater-zid" },
-                },
+                "gossip": { "enabled": self.router || self.peer },
             },
-            "transport": {
-                "auth": { "usrpwd": auth },
-                // Between peers, the low-latency transport: the sending thread writes a message
-                // to the socket itself, with no transmit task to wake, which halves the round
-                // trip between two nodes (the bench, docs/cosim.md). zenoh uses it on a link
-                // only where both ends ask for it, so the router's links (to peers, clients and
-                // other zenoh programs) keep the ordinary transport: with it on the router too,
-                // declarations were lost now and then and a run hung at its start (1 in 18
-                // runs). It needs QoS off, and it does not fragment: large messages go in
-                // pieces (`pieces.rs`).
-                "unicast": { "lowlatency": low_latency, "qos": { "enabled": !low_latency } },
-            },
+            "transport": { "auth": { "usrpwd": auth } },
             // No admin space and no plugins: this process exposes nothing but its topics.
             "adminspace": { "enabled": false },
         });
@@ -591,10 +566,6 @@ impl ZenohSettings {
 pub struct ZenohBus {
     run: String,
     session: zenoh::Session,
-    /// Publishers declared so far: each publisher's number, for the tags of its pieces.
-    publishers: u64,
-    /// Whether messages above [`pieces::PIECE`] go in pieces (see [`ZenohBus::with_pieces`]).
-    pieces: bool,
 }
 
 impl ZenohBus {
@@ -620,23 +591,11 @@ impl ZenohBus {
         }
     }
 
-    /// A bus over an open session, sending large messages in pieces: right whatever the
-    /// session's links.
+    /// A bus over an open session.
     pub fn new(run: &str, session: zenoh::Session) -> ZenohBus {
-        ZenohBus::with_pieces(run, session, true)
-    }
-
-    /// A bus over an open session; `pieces` says whether messages above [`pieces::PIECE`] go
-    /// in pieces, which a session needs only where it has low-latency links
-    /// ([`ZenohSettings::low_latency`]): zenoh fragments a large message on an ordinary link
-    /// itself, and there one message costs less than several (a round trip of 31,000 bytes
-    /// in two pieces took 350–490 µs, of 30,000 bytes whole 90–120 µs).
-    pub fn with_pieces(run: &str, session: zenoh::Session, pieces: bool) -> ZenohBus {
         ZenohBus {
             run: run.to_string(),
             session,
-            publishers: 0,
-            pieces,
         }
     }
 }
@@ -644,40 +603,15 @@ impl ZenohBus {
 struct ZenohOutlet {
     publisher: zenoh::pubsub::Publisher<'static>,
     topic: String,
-    /// This publisher among all of the network's, for the tags of its pieces.
-    sender: u64,
-    /// Messages sent in pieces so far.
-    split: u64,
-    /// Whether large messages go in pieces.
-    pieces: bool,
 }
 
 impl Outlet for ZenohOutlet {
     fn send(&mut self, bytes: &[u8]) -> Result<(), BusError> {
         use zenoh::Wait;
-        let failed = || BusError::zenoh(format!("sending on `{}`", self.topic));
-        let too_large = |bytes| BusError::TooLarge {
-            topic: self.topic.clone(),
-            bytes,
-            limit: pieces::PIECE * pieces::MAX_PIECES as usize,
-        };
-        if !self.pieces {
-            return self.publisher.put(bytes.to_vec()).wait().map_err(failed());
-        }
-        match pieces::split(bytes, self.sender, self.split).map_err(too_large)? {
-            None => self.publisher.put(bytes.to_vec()).wait().map_err(failed()),
-            Some(parts) => {
-                self.split += 1;
-                for (tag, piece) in parts {
-                    self.publisher
-                        .put(piece.to_vec())
-                        .attachment(tag.encode().to_vec())
-                        .wait()
-                        .map_err(failed())?;
-                }
-                Ok(())
-            }
-        }
+        self.publisher
+            .put(bytes.to_vec())
+            .wait()
+            .map_err(BusError::zenoh(format!("sending on `{}`", self.topic)))
     }
 }
 
@@ -695,20 +629,9 @@ impl Bus for ZenohBus {
             .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
             .wait()
             .map_err(BusError::zenoh(format!("publisher on `{topic}`")))?;
-        self.publishers += 1;
-        // Unique on the network: the session's id is, and so is the publisher's number in it.
-        let sender = {
-            use std::hash::{Hash, Hasher};
-            let mut h = std::hash::DefaultHasher::new();
-            (self.session.zid().to_string(), self.publishers).hash(&mut h);
-            h.finish()
-        };
         Ok(Box::new(ZenohOutlet {
             publisher,
             topic: topic.to_string(),
-            sender,
-            split: 0,
-            pieces: self.pieces,
         }))
     }
     fn mailbox(&mut self, topics: &[String]) -> Result<Box<dyn Mailbox>, BusError> {
@@ -717,25 +640,11 @@ impl Bus for ZenohBus {
         let mut keep: Vec<Box<dyn std::any::Any + Send>> = Vec::new();
         for (i, t) in topics.iter().enumerate() {
             let tx = tx.clone();
-            let assembly = Mutex::new(pieces::Assembly::default());
             let subscriber = self
                 .session
                 .declare_subscriber(key(&self.run, t))
                 .callback(move |sample| {
-                    let payload = sample.payload().to_bytes();
-                    let tag = sample
-                        .attachment()
-                        .and_then(|a| pieces::Tag::decode(&a.to_bytes()));
-                    let whole = match tag {
-                        None => Some(payload.to_vec()),
-                        Some(tag) => match assembly.lock() {
-                            Ok(mut assembly) => assembly.take(tag, &payload),
-                            Err(_) => None,
-                        },
-                    };
-                    if let Some(bytes) = whole {
-                        let _ = tx.send((i, bytes));
-                    }
+                    let _ = tx.send((i, sample.payload().to_bytes().to_vec()));
                 })
                 .wait()
                 .map_err(BusError::zenoh(format!("subscriber on `{t}`")))?;

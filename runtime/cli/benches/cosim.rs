@@ -34,23 +34,20 @@ fn peer_main(spec: &str) {
     // zenoh: the router listens on the endpoint, a peer or a client connects to it.
     let endpoint = vec![parts[2].to_string()];
     let router = transport == "zenoh-router";
-    let settings = ZenohSettings {
+    let session = ZenohSettings {
         router,
         peer: transport == "zenoh-peer",
         listen: if router { endpoint.clone() } else { vec![] },
         connect: if router { vec![] } else { endpoint },
         ..ZenohSettings::default()
-    };
-    let session = settings.open().expect("zenoh");
+    }
+    .open()
+    .expect("zenoh");
     if router {
         // Until the bench kills it.
         std::thread::sleep(Duration::from_secs(600));
     } else {
-        echo(&mut ZenohBus::with_pieces(
-            run,
-            session,
-            settings.low_latency(),
-        ));
+        echo(&mut ZenohBus::new(run, session));
     }
 }
 
@@ -132,7 +129,7 @@ fn latency(transport: TransportKind) {
             .open()
             .expect("zenoh");
             peer = Some(spawn_peer(&format!("zenoh {run} {endpoint}")));
-            Box::new(ZenohBus::with_pieces(&run, session, false))
+            Box::new(ZenohBus::new(&run, session))
         }
     };
     print_round_trips(&format!("{transport:<8}"), bus.as_mut());
@@ -170,12 +167,13 @@ fn latency_between_joiners(peer: bool) {
     // The router in a process of its own, as a run's coordinator is.
     let mut router = spawn_peer(&format!("zenoh-router {run} {endpoint}"));
     std::thread::sleep(Duration::from_millis(500));
-    let settings = ZenohSettings {
+    let session = ZenohSettings {
         peer,
         connect: vec![endpoint.clone()],
         ..ZenohSettings::default()
-    };
-    let session = settings.open().expect("zenoh");
+    }
+    .open()
+    .expect("zenoh");
     let kind = if peer { "zenoh-peer" } else { "zenoh" };
     let mut echo_peer = spawn_peer(&format!("{kind} {run} {endpoint}"));
     let label = if peer {
@@ -183,10 +181,7 @@ fn latency_between_joiners(peer: bool) {
     } else {
         "zenoh, clients through the router"
     };
-    print_round_trips(
-        label,
-        &mut ZenohBus::with_pieces(&run, session, settings.low_latency()),
-    );
+    print_round_trips(label, &mut ZenohBus::new(&run, session));
     let _ = echo_peer.wait();
     let _ = router.kill();
     let _ = router.wait();
@@ -266,7 +261,8 @@ fn main() {
         return;
     }
     // Each in a fresh process, as a node has its one session: measured after the others in
-    // one process, the peers' round trip came out 95–109 µs instead of 46–66 µs.
+    // one process, a round trip came out up to twice as long (peers on zenoh's low-latency
+    // transport, tried on 2026-12-22: 95–109 µs instead of 46–66 µs).
     for measure in [
         "inproc",
         "iceoryx2",

@@ -408,20 +408,20 @@ pub fn node(args: &NodeArgs) -> Result<()> {
                      no credentials and no certificate"
                 ));
             }
-            let settings = ZenohSettings {
+            let session = ZenohSettings {
                 peer: args.peer,
                 listen: args.listen.iter().cloned().collect(),
                 connect: vec![connect],
                 credentials: args.credentials.pair(),
                 tls: args.tls.client()?,
                 ..ZenohSettings::default()
-            };
-            let session = settings.open()?;
+            }
+            .open()?;
             if let Some(peers) = args.peers {
                 let limit = std::time::Duration::from_secs_f64(graph.run.startup_timeout_s);
                 ZenohBus::await_peer_links(&session, peers.saturating_sub(1), limit);
             }
-            let mut bus = ZenohBus::with_pieces(&args.run, session, settings.low_latency());
+            let mut bus = ZenohBus::new(&args.run, session);
             enact_cosim::nodes::run_node(&graph, &args.name, &mut bus).with_context(context)
         }
     }

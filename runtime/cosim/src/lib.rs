@@ -19,9 +19,7 @@ pub mod teaching;
 pub mod trace;
 pub mod wire;
 
-pub use enact_bus::{
-    message, pieces, transport, zenoh, BusError, Tls, TransportKind, ZenohSettings,
-};
+pub use enact_bus::{message, transport, BusError, Tls, TransportKind, ZenohSettings};
 pub use graph::{Graph, NodeKind, Port};
 pub use run::{run, Progress, RunEvent, RunOptions, RunResult};
 

@@ -368,8 +368,7 @@ impl<'g> Coordinator<'g> {
                 }
                 .open()?;
                 zenoh_endpoint = Some(endpoint);
-                // The router's links are ordinary ones, which fragment.
-                Box::new(ZenohBus::with_pieces(&run_id, session, false))
+                Box::new(ZenohBus::new(&run_id, session))
             }
         };
 
