@@ -250,26 +250,25 @@ fn main() {
         peer_main(&spec);
         return;
     }
+    let measurements: [(&str, fn()); 5] = [
+        ("inproc", || latency(TransportKind::Inproc)),
+        ("iceoryx2", || latency(TransportKind::Iceoryx2)),
+        ("zenoh", || latency(TransportKind::Zenoh)),
+        ("zenoh-clients", || latency_between_joiners(false)),
+        ("zenoh-peers", || latency_between_joiners(true)),
+    ];
     if let Ok(measure) = std::env::var(MEASURE) {
-        match measure.as_str() {
-            "inproc" => latency(TransportKind::Inproc),
-            "iceoryx2" => latency(TransportKind::Iceoryx2),
-            "zenoh" => latency(TransportKind::Zenoh),
-            "zenoh-clients" => latency_between_joiners(false),
-            _ => latency_between_joiners(true),
-        }
+        let (_, take) = measurements
+            .iter()
+            .find(|(name, _)| *name == measure)
+            .expect("a known measurement");
+        take();
         return;
     }
     // Each in a fresh process, as a node has its one session: measured after the others in
     // one process, a round trip came out up to twice as long (peers on zenoh's low-latency
     // transport, tried on 2026-12-22: 95–109 µs instead of 46–66 µs).
-    for measure in [
-        "inproc",
-        "iceoryx2",
-        "zenoh",
-        "zenoh-clients",
-        "zenoh-peers",
-    ] {
+    for (measure, _) in measurements {
         let status = std::process::Command::new(std::env::current_exe().expect("exe"))
             .env(MEASURE, measure)
             .status()
