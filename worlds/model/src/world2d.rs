@@ -11,9 +11,18 @@
 //! - The enemy moves straight for its goal at its speed (its known path), without noise.
 //! - Contacts come from rapier3d with motion locked to the plane; the world is rebuilt from the
 //!   state at every step in which a contact can happen, from the first tick in which it can.
+//! - Where the controlled agent is the only body that can move (every other object a place or an
+//!   obstacle, as in every `go` and `go-via` scenario), nothing can push it and it can push
+//!   nothing, so it needs no dynamics solver: it slides. Each tick it moves as far as it can
+//!   along its velocity before it comes within [`SLIDE_GAP`] of a fixed body (parry's ball cast,
+//!   the geometry under rapier), and the rest of the tick's motion goes on along that body's
+//!   outline, as a frictionless contact would take it. Rapier's solver cost about 46,000
+//!   instructions a tick for one touching pair, whatever it solved; the slide a few hundred.
 
 use crate::scenario::Scenario;
 use crate::{rng, wrap_angle};
+use rapier3d::parry::query::details::cast_shapes_ball_ball;
+use rapier3d::parry::query::ShapeCastOptions;
 use rapier3d::prelude::*;
 
 /// The classes of the 2D world.
@@ -46,6 +55,15 @@ pub const TURN_RATE: f64 = std::f64::consts::PI;
 pub const SPEED_NOISE: f64 = 0.1;
 /// Standard deviation of the heading noise per action (rad).
 pub const HEADING_NOISE: f64 = 0.05;
+/// How close a sliding agent comes to a fixed body (m): well inside the `Collision` relation's
+/// gap (`fluents::CONTACT_GAP`), as rapier's contacts were.
+pub const SLIDE_GAP: f32 = 0.001;
+/// How many times one tick's slide may meet a fixed body (a corner between two touching bodies
+/// takes two); past that the tick ends where the agent is.
+const SLIDE_HITS: usize = 4;
+/// The least share of a motion that must go into a fixed body for the body to stop it (the
+/// cosine of the angle between the motion and the contact normal).
+const SLIDE_TANGENT: f32 = 1e-4;
 
 const STRIDE: usize = 7;
 const X: usize = 0;
@@ -119,8 +137,9 @@ pub fn step(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f
     motion.finish(positions)
 }
 
-/// How many of an action's ticks go through rapier (0 for a step free of contact): what a
-/// benchmark needs to tell the cost of a step. The caller has checked the state and action.
+/// How many of an action's ticks are resolved with contacts, by the slide or by rapier (0 for a
+/// step free of contact): what a benchmark needs to tell the cost of a step. The caller has
+/// checked the state and action.
 pub fn contact_ticks(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> usize {
     TICKS - Motion::new(scenario, state, action, seed).free_start().1
 }
@@ -140,6 +159,9 @@ struct Motion<'a> {
     turn_total: f64,
     /// Its heading at the start.
     heading0: f64,
+    /// Whether the controlled agent is the only body that can move: then it slides
+    /// ([`Motion::slide_ticks`]) instead of going through rapier.
+    slides: bool,
 }
 
 /// A margin for the engine's contact distance and rounding over a whole action (m).
@@ -165,11 +187,17 @@ impl<'a> Motion<'a> {
             heading_noise = HEADING_NOISE * b;
         }
         let duration = TICKS as f64 * TICK;
+        let slides = controlled.is_some()
+            && (0..scenario.objects.len()).all(|i| {
+                Some(i) == controlled
+                    || matches!(scenario.objects[i].class.as_str(), "place" | "obstacle")
+            });
         Motion {
             scenario,
             state,
             controlled,
             enemies,
+            slides,
             speed: forward * SPEED * speed_factor,
             turn_total: turn * TURN_RATE * duration + heading_noise,
             heading0: controlled.map_or(0.0, |c| state[c * STRIDE + HEADING]),
@@ -284,8 +312,89 @@ impl<'a> Motion<'a> {
         ticks
     }
 
-    /// Runs ticks `from..TICKS` through rapier, in a world built from `positions`.
+    /// Runs ticks `from..TICKS` with contacts: the slide where only the agent moves, rapier
+    /// otherwise.
     fn contact_ticks(&self, positions: &mut [(Real, Real)], from: usize) {
+        match self.controlled {
+            Some(agent) if self.slides => self.slide_ticks(positions, agent, from),
+            _ => self.rapier_ticks(positions, from),
+        }
+    }
+
+    /// Slides the controlled `agent` through ticks `from..TICKS` among fixed bodies: along
+    /// its velocity until it comes within [`SLIDE_GAP`] of one, then along that body's outline
+    /// (the motion into it taken away, as a frictionless contact does). A tick with no body in
+    /// reach adds the same velocity times the tick as a free tick does, bit for bit.
+    fn slide_ticks(&self, positions: &mut [(Real, Real)], agent: usize, from: usize) {
+        let dt = TICK as Real;
+        let ball = Ball::new(self.radius(agent) as Real);
+        let mut at = Vector::new(positions[agent].0, positions[agent].1, 0.0);
+        for tick in from..TICKS {
+            let (vx, vy) = self.agent_velocity(tick);
+            let mut remaining = Vector::new(vx * dt, vy * dt, 0.0);
+            for _ in 0..SLIDE_HITS {
+                let length = remaining.length();
+                if length <= 1e-7 {
+                    break;
+                }
+                let direction = remaining / length;
+                let Some((time, normal)) =
+                    self.first_hit(positions, agent, &ball, at, direction, length)
+                else {
+                    at += remaining;
+                    break;
+                };
+                at += direction * time;
+                remaining -= direction * time;
+                let into = remaining.dot(normal);
+                if into > 0.0 {
+                    remaining -= normal * into;
+                }
+            }
+        }
+        positions[agent] = (at.x, at.y);
+    }
+
+    /// The first fixed body the agent's `ball` at `at` meets within `length` along `direction`
+    /// (a unit vector): how far it gets, and the normal at the contact, pointing from the agent
+    /// into the body. A body it is already within [`SLIDE_GAP`] of is met at once unless the
+    /// motion leaves it.
+    fn first_hit(
+        &self,
+        positions: &[(Real, Real)],
+        agent: usize,
+        ball: &Ball,
+        at: Vector,
+        direction: Vector,
+        length: Real,
+    ) -> Option<(Real, Vector)> {
+        let options = ShapeCastOptions {
+            max_time_of_impact: length,
+            target_distance: SLIDE_GAP,
+            stop_at_penetration: false,
+            compute_impact_geometry_on_penetration: true,
+        };
+        let mut first: Option<(Real, Vector)> = None;
+        for (j, p) in positions.iter().enumerate() {
+            if j == agent {
+                continue;
+            }
+            let relative = Pose::from_translation(Vector::new(p.0, p.1, 0.0) - at);
+            let other = Ball::new(self.radius(j) as Real);
+            if let Some(hit) = cast_shapes_ball_ball(&relative, -direction, ball, &other, options) {
+                // Motion along the outline (what is left after a hit, up to rounding) leaves a
+                // round body: it is no hit, or the agent would stop at every slide.
+                let tangential = hit.normal1.dot(direction) <= SLIDE_TANGENT;
+                if !tangential && first.is_none_or(|(time, _)| hit.time_of_impact < time) {
+                    first = Some((hit.time_of_impact, hit.normal1));
+                }
+            }
+        }
+        first
+    }
+
+    /// Runs ticks `from..TICKS` through rapier, in a world built from `positions`.
+    fn rapier_ticks(&self, positions: &mut [(Real, Real)], from: usize) {
         let n = positions.len();
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
@@ -388,14 +497,67 @@ mod tests {
         .expect("scenario")
     }
 
-    /// The whole action through rapier, as every step that could touch anything once was.
-    fn all_ticks_in_rapier(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f64> {
+    /// The whole action with contacts (slid or through rapier, as the scenario has it), as
+    /// every step that could touch anything once was.
+    fn all_ticks_with_contacts(
+        scenario: &Scenario,
+        state: &[f64],
+        action: u32,
+        seed: u64,
+    ) -> Vec<f64> {
         let motion = Motion::new(scenario, state, action, seed);
-        let mut positions: Vec<(Real, Real)> = (0..scenario.objects.len())
-            .map(|i| (state[i * STRIDE + X] as Real, state[i * STRIDE + Y] as Real))
-            .collect();
+        let mut positions = start_positions(scenario, state);
         motion.contact_ticks(&mut positions, 0);
         motion.finish(positions)
+    }
+
+    /// The whole action through rapier, whatever the scenario.
+    fn all_ticks_in_rapier(scenario: &Scenario, state: &[f64], action: u32, seed: u64) -> Vec<f64> {
+        let motion = Motion::new(scenario, state, action, seed);
+        let mut positions = start_positions(scenario, state);
+        motion.rapier_ticks(&mut positions, 0);
+        motion.finish(positions)
+    }
+
+    fn start_positions(scenario: &Scenario, state: &[f64]) -> Vec<(Real, Real)> {
+        (0..scenario.objects.len())
+            .map(|i| (state[i * STRIDE + X] as Real, state[i * STRIDE + Y] as Real))
+            .collect()
+    }
+
+    /// An agent among two places that touch each other (a corner to be caught in).
+    fn places_scenario() -> Scenario {
+        Scenario::parse(
+            r#"world = "2d"
+               [command]
+               verb = "go"
+               binding = { Robot = "agent", Target = "place1" }
+               [[object]]
+               name = "agent"
+               class = "agent"
+               x = 0.0
+               y = 0.0
+               [[object]]
+               name = "place1"
+               class = "place"
+               x = 1.0
+               y = 0.0
+               [[object]]
+               name = "place2"
+               class = "place"
+               x = 1.0
+               y = 1.0"#,
+        )
+        .expect("scenario")
+    }
+
+    /// Only the agent moves among places: it slides; a block or an enemy brings rapier back.
+    #[test]
+    fn the_agent_slides_only_where_nothing_else_can_move() {
+        let places = places_scenario();
+        assert!(Motion::new(&places, &reset(&places, 0), 1, 0).slides);
+        let with_block = go_scenario();
+        assert!(!Motion::new(&with_block, &reset(&with_block, 0), 1, 0).slides);
     }
 
     /// The enemies found once per step agree with the classes.
@@ -450,7 +612,7 @@ mod tests {
                 state[block + Y] = state[Y] + 0.55;
             }
             let fast = step(&scenario, &state, action, seed);
-            let reference = all_ticks_in_rapier(&scenario, &state, action, seed);
+            let reference = all_ticks_with_contacts(&scenario, &state, action, seed);
             for i in 0..scenario.objects.len() {
                 let d = crate::math::hypot(
                     fast[i * STRIDE + X] - reference[i * STRIDE + X],
@@ -462,6 +624,41 @@ mod tests {
                     reference[i * STRIDE + HEADING].to_bits()
                 );
             }
+        }
+
+        /// Where only the agent moves: free ticks then the slide end where the slide from the
+        /// first tick ends, bit for bit; the agent never comes nearer a place than the slide's
+        /// gap (less rounding); and it ends within 2 cm of where rapier's frictionless
+        /// contacts take it.
+        #[test]
+        fn the_slide_keeps_clear_of_fixed_bodies_and_follows_rapier(
+            distance in 0.76f64..1.3,
+            bearing in -2.0f64..2.0,
+            heading in -3.2f64..3.2,
+            action in 0u32..9,
+            seed in 0u64..1_000_000,
+        ) {
+            let scenario = places_scenario();
+            let mut state = reset(&scenario, 0);
+            // The agent somewhere around place1, clear of both places.
+            state[X] = 1.0 - distance * libm::cos(bearing);
+            state[Y] = -distance * libm::sin(bearing);
+            state[HEADING] = heading;
+            let place2 = 2 * STRIDE;
+            let gap2 = crate::math::hypot(state[X] - state[place2 + X], state[Y] - state[place2 + Y]) - 0.75;
+            proptest::prop_assume!(gap2 > 0.01);
+            let fast = step(&scenario, &state, action, seed);
+            let slid = all_ticks_with_contacts(&scenario, &state, action, seed);
+            for (a, b) in fast.iter().zip(&slid) {
+                proptest::prop_assert_eq!(a.to_bits(), b.to_bits());
+            }
+            for place in [STRIDE, place2] {
+                let gap = crate::math::hypot(fast[X] - fast[place + X], fast[Y] - fast[place + Y]) - 0.75;
+                proptest::prop_assert!(gap > f64::from(SLIDE_GAP) - 1e-4, "gap {} to object {}", gap, place / STRIDE);
+            }
+            let reference = all_ticks_in_rapier(&scenario, &state, action, seed);
+            let d = crate::math::hypot(fast[X] - reference[X], fast[Y] - reference[Y]);
+            proptest::prop_assert!(d < 2e-2, "the slide ends {} m from rapier", d);
         }
     }
 }
