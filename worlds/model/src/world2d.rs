@@ -472,12 +472,13 @@ fn standard_normals(r: &mut rand_pcg::Pcg64) -> (f64, f64) {
 mod tests {
     use super::*;
 
-    fn go_scenario() -> Scenario {
-        Scenario::parse(
+    /// The agent at the origin, `place1` 1 m ahead, and a third object.
+    fn agent_place_and(name: &str, class: &str, x: f64, y: f64) -> Scenario {
+        Scenario::parse(&format!(
             r#"world = "2d"
                [command]
                verb = "go"
-               binding = { Robot = "agent", Target = "place1" }
+               binding = {{ Robot = "agent", Target = "place1" }}
                [[object]]
                name = "agent"
                class = "agent"
@@ -489,12 +490,17 @@ mod tests {
                x = 1.0
                y = 0.0
                [[object]]
-               name = "block1"
-               class = "block"
-               x = 1.0
-               y = 0.8"#,
-        )
+               name = "{name}"
+               class = "{class}"
+               x = {x:?}
+               y = {y:?}"#
+        ))
         .expect("scenario")
+    }
+
+    /// A block beside the place, for rapier's pushes.
+    fn go_scenario() -> Scenario {
+        agent_place_and("block1", "block", 1.0, 0.8)
     }
 
     /// The whole action with contacts (slid or through rapier, as the scenario has it), as
@@ -527,28 +533,22 @@ mod tests {
 
     /// An agent among two places that touch each other (a corner to be caught in).
     fn places_scenario() -> Scenario {
-        Scenario::parse(
-            r#"world = "2d"
-               [command]
-               verb = "go"
-               binding = { Robot = "agent", Target = "place1" }
-               [[object]]
-               name = "agent"
-               class = "agent"
-               x = 0.0
-               y = 0.0
-               [[object]]
-               name = "place1"
-               class = "place"
-               x = 1.0
-               y = 0.0
-               [[object]]
-               name = "place2"
-               class = "place"
-               x = 1.0
-               y = 1.0"#,
-        )
-        .expect("scenario")
+        agent_place_and("place2", "place", 1.0, 1.0)
+    }
+
+    /// The scenario's start with the agent `distance` from place1's centre at `bearing`
+    /// (from place1, measured clockwise from the agent's side), facing `heading`.
+    fn agent_around_place1(
+        scenario: &Scenario,
+        distance: f64,
+        bearing: f64,
+        heading: f64,
+    ) -> Vec<f64> {
+        let mut state = reset(scenario, 0);
+        state[X] = 1.0 - distance * libm::cos(bearing);
+        state[Y] = -distance * libm::sin(bearing);
+        state[HEADING] = heading;
+        state
     }
 
     /// Only the agent moves among places: it slides; a block or an enemy brings rapier back.
@@ -600,11 +600,7 @@ mod tests {
             seed in 0u64..1_000_000,
         ) {
             let scenario = go_scenario();
-            let mut state = reset(&scenario, 0);
-            // The agent somewhere around the place, the block beside it.
-            state[X] = 1.0 - distance * libm::cos(bearing);
-            state[Y] = -distance * libm::sin(bearing);
-            state[HEADING] = heading;
+            let mut state = agent_around_place1(&scenario, distance, bearing, heading);
             // Not overlapping the block (the place is kept clear by the distance): a block
             // the agent would start inside of goes just beyond its reach.
             let block = 2 * STRIDE;
@@ -639,11 +635,8 @@ mod tests {
             seed in 0u64..1_000_000,
         ) {
             let scenario = places_scenario();
-            let mut state = reset(&scenario, 0);
-            // The agent somewhere around place1, clear of both places.
-            state[X] = 1.0 - distance * libm::cos(bearing);
-            state[Y] = -distance * libm::sin(bearing);
-            state[HEADING] = heading;
+            let state = agent_around_place1(&scenario, distance, bearing, heading);
+            // Clear of place2 too.
             let place2 = 2 * STRIDE;
             let gap2 = crate::math::hypot(state[X] - state[place2 + X], state[Y] - state[place2 + Y]) - 0.75;
             proptest::prop_assume!(gap2 > 0.01);
