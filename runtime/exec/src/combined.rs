@@ -178,13 +178,23 @@ impl Node {
         state: Vec<f64>,
         fluents: BitSet,
     ) -> Result<Node, ExecError> {
-        let relational = lifting.lift(&fluents);
         let observed = lifting.lift_full(&fluents);
-        // Traces are compressed: a repeated relational state does not move the machine.
-        let (active, outcome, heuristic) = if observed == self.observed {
-            (self.active.clone(), self.outcome, self.heuristic)
+        // Traces are compressed: a repeated relational state does not move the machine. The
+        // verb's relational state is a function of the full one (each proposition has one
+        // number in each), so a repeat repeats it too and need not be lifted again: half the
+        // steps of a UCT search are repeats.
+        let (relational, active, outcome, heuristic) = if observed == self.observed {
+            let relational = self.relational.clone();
+            (
+                relational,
+                self.active.clone(),
+                self.outcome,
+                self.heuristic,
+            )
         } else {
-            verb.advance(&self.active, &relational)?
+            let relational = lifting.lift(&fluents);
+            let (active, outcome, heuristic) = verb.advance(&self.active, &relational)?;
+            (relational, active, outcome, heuristic)
         };
         Ok(Node {
             outcome,

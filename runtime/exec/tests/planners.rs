@@ -175,3 +175,72 @@ fn the_planner_is_chosen_by_world_and_verb_data() {
         .to_string()
         .contains("unknown planner `dijkstra` (astar or uct)"));
 }
+
+/// Along random walks through the combined model, every node's relational states are those its
+/// fluents lift to, whether the step repeated the full relational state (and took the previous
+/// node's verb state) or not: the reuse on repeats is exact.
+#[test]
+fn a_node_carries_the_relational_states_of_its_fluents() {
+    use enact_exec::combined::{Lifting, Node};
+    use enact_exec::{Combined, Relations, VerbMachine};
+    use enact_planning::Mdp;
+    use std::sync::Arc;
+    for (file, verb_name) in [("2d/go/09.toml", "go"), ("2d/go-via/01.toml", "go-via")] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../worlds/scenarios")
+            .join(file);
+        let scenario =
+            Scenario::parse(&std::fs::read_to_string(&path).expect("scenario")).expect("parse");
+        let verb = Arc::new(ground_truth::load(scenario.world, verb_name).expect("ground truth"));
+        let binding = Binding::parse(
+            &scenario.command.binding_pairs().join(","),
+            verb.signature(),
+        )
+        .expect("binding");
+        let vocabulary = enact_worlds::vocabulary(&scenario);
+        let mut relations = NativeRelations::default();
+        let fluents = relations.declare(&vocabulary).expect("declare");
+        let lifting = Arc::new(Lifting::new(&fluents, &vocabulary, verb.as_ref(), &binding));
+        let state = enact_worlds::reset(&scenario, 0);
+        let observed = relations.extract(None, &state).expect("extract");
+        let root = Node::start(verb.as_ref(), &lifting, state, observed).expect("start");
+        let mut combined = Combined::new(
+            Box::new(NativeWorld::unmemoised(scenario.clone())),
+            Box::new(relations),
+            verb.clone() as Arc<dyn VerbMachine>,
+            lifting.clone(),
+            vocabulary.actions.len() as u32,
+            root,
+        );
+        let (mut draw, mut repeats, mut moves) = (0x9E37_79B9_7F4A_7C15u64, 0, 0);
+        for _walk in 0..40 {
+            let mut at = combined.root();
+            for _ in 0..30 {
+                draw = draw
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let action = ((draw >> 33) % u64::from(combined.action_count())) as u32;
+                let step = combined.step(at, action, draw).expect("step");
+                let (before, after) = (
+                    combined.node(at).expect("origin").observed.clone(),
+                    combined.node(step.next).expect("next"),
+                );
+                assert_eq!(after.relational, lifting.lift(&after.fluents), "{file}");
+                assert_eq!(after.observed, lifting.lift_full(&after.fluents), "{file}");
+                if after.observed == before {
+                    repeats += 1;
+                } else {
+                    moves += 1;
+                }
+                if step.terminal {
+                    break;
+                }
+                at = step.next;
+            }
+        }
+        assert!(
+            repeats > 0 && moves > 0,
+            "{file}: {repeats} repeats, {moves} moves"
+        );
+    }
+}
