@@ -159,9 +159,6 @@ struct Motion<'a> {
     turn_total: f64,
     /// Its heading at the start.
     heading0: f64,
-    /// Whether the controlled agent is the only body that can move: then it slides
-    /// ([`Motion::slide_ticks`]) instead of going through rapier.
-    slides: bool,
 }
 
 /// A margin for the engine's contact distance and rounding over a whole action (m).
@@ -187,17 +184,11 @@ impl<'a> Motion<'a> {
             heading_noise = HEADING_NOISE * b;
         }
         let duration = TICKS as f64 * TICK;
-        let slides = controlled.is_some()
-            && (0..scenario.objects.len()).all(|i| {
-                Some(i) == controlled
-                    || matches!(scenario.objects[i].class.as_str(), "place" | "obstacle")
-            });
         Motion {
             scenario,
             state,
             controlled,
             enemies,
-            slides,
             speed: forward * SPEED * speed_factor,
             turn_total: turn * TURN_RATE * duration + heading_noise,
             heading0: controlled.map_or(0.0, |c| state[c * STRIDE + HEADING]),
@@ -316,9 +307,17 @@ impl<'a> Motion<'a> {
     /// otherwise.
     fn contact_ticks(&self, positions: &mut [(Real, Real)], from: usize) {
         match self.controlled {
-            Some(agent) if self.slides => self.slide_ticks(positions, agent, from),
+            Some(agent) if self.only_the_agent_moves() => self.slide_ticks(positions, agent, from),
             _ => self.rapier_ticks(positions, from),
         }
+    }
+
+    /// Whether every object but the controlled agent is fixed (a place or an obstacle): then it
+    /// slides ([`Motion::slide_ticks`]) instead of going through rapier. Asked only of steps
+    /// that meet a contact, a few in a hundred.
+    fn only_the_agent_moves(&self) -> bool {
+        (0..self.scenario.objects.len())
+            .all(|i| Some(i) == self.controlled || matches!(self.class(i), "place" | "obstacle"))
     }
 
     /// Slides the controlled `agent` through ticks `from..TICKS` among fixed bodies: along
@@ -555,9 +554,9 @@ mod tests {
     #[test]
     fn the_agent_slides_only_where_nothing_else_can_move() {
         let places = places_scenario();
-        assert!(Motion::new(&places, &reset(&places, 0), 1, 0).slides);
+        assert!(Motion::new(&places, &reset(&places, 0), 1, 0).only_the_agent_moves());
         let with_block = go_scenario();
-        assert!(!Motion::new(&with_block, &reset(&with_block, 0), 1, 0).slides);
+        assert!(!Motion::new(&with_block, &reset(&with_block, 0), 1, 0).only_the_agent_moves());
     }
 
     /// The enemies found once per step agree with the classes.
