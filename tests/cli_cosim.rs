@@ -722,6 +722,78 @@ fn a_zenoh_run_with_users_refuses_peers_without_credentials() {
     assert_eq!(secured, open);
 }
 
+/// The names of a process's threads (zenoh names its runtimes' workers `app-0`, `rx-1`, ...).
+fn thread_names(pid: u32) -> Vec<String> {
+    let tasks = std::fs::read_dir(format!("/proc/{pid}/task")).unwrap();
+    tasks
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("comm")).ok())
+        .map(|name| name.trim().to_string())
+        .collect()
+}
+
+/// A zenoh run's processes keep every zenoh task on one thread (`ZENOH_THREADS` in
+/// runtime/bus: a lockstep hop then wakes fewer threads), and a layout the user gives in
+/// `ZENOH_RUNTIME` stands.
+#[test]
+fn a_zenoh_run_keeps_zenoh_on_one_thread_unless_the_user_says_otherwise() {
+    let graph = "worlds/graphs/go-2d.toml";
+    for (user_layout, wanted_acceptor_thread) in
+        [(None, false), (Some("(acc: (worker_threads: 1))"), true)]
+    {
+        let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+        let mut c = enact();
+        c.args([
+            "run",
+            graph,
+            "--transport",
+            "zenoh",
+            "--listen",
+            &endpoint,
+            "--external",
+            "planner",
+        ])
+        .args([
+            "--run-id",
+            &format!("threads{}{}", std::process::id(), wanted_acceptor_thread),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+        match user_layout {
+            Some(layout) => c.env("ZENOH_RUNTIME", layout),
+            None => c.env_remove("ZENOH_RUNTIME"),
+        };
+        let mut coordinator = c.spawn().unwrap();
+        wait_listening(&endpoint);
+        // zenoh starts a runtime's threads on its first task: wait for the ones looked for.
+        let start = Instant::now();
+        let mut names = thread_names(coordinator.id());
+        let has = |names: &[String], prefix: &str| names.iter().any(|n| n.starts_with(prefix));
+        while !(has(&names, "app-") && (has(&names, "acc-") || !wanted_acceptor_thread))
+            && start.elapsed() < Duration::from_secs(30)
+        {
+            std::thread::sleep(Duration::from_millis(50));
+            names = thread_names(coordinator.id());
+        }
+        let _ = coordinator.kill();
+        let _ = coordinator.wait();
+        let zenoh_thread = |prefix: &str| has(&names, prefix);
+        assert!(zenoh_thread("app-"), "no zenoh worker among {names:?}");
+        assert_eq!(
+            zenoh_thread("acc-"),
+            wanted_acceptor_thread,
+            "{user_layout:?}: {names:?}"
+        );
+        if user_layout.is_none() {
+            for other in ["rx-", "tx-", "net-"] {
+                assert!(
+                    !zenoh_thread(other),
+                    "a zenoh `{other}` thread among {names:?}"
+                );
+            }
+        }
+    }
+}
+
 /// Garbage and spoofed messages on a live zenoh run (issue 18, item 11) are dropped with a log
 /// line: the run completes with the trace it gives alone.
 #[test]

@@ -9,8 +9,8 @@ pub mod message;
 pub mod transport;
 
 pub use transport::{
-    fresh_run_id, presence_key, Bus, Departures, Mailbox, Outlet, Presence, RunLock, Tls,
-    TransportKind, ZenohSettings,
+    fresh_run_id, prefer_one_zenoh_thread, presence_key, Bus, Departures, Mailbox, Outlet,
+    Presence, RunLock, Tls, TransportKind, ZenohSettings,
 };
 
 use thiserror::Error;

@@ -458,6 +458,26 @@ impl Tls {
     }
 }
 
+/// zenoh's thread layout for a co-simulation process, unless `ZENOH_RUNTIME` names another:
+/// every zenoh task of the process (reading the links, writing them, accepting, the session's
+/// own) on one worker thread. zenoh's default spreads them over six threads in five runtimes, and
+/// a lockstep hop then wakes two or three of them on each side; on one thread a round trip between
+/// two nodes (peers, 32 B, loopback, release build) measured 42–100 µs against 98–148 µs
+/// (README, "Co-simulation"). A node sends one message a step and waits for the answer, so one
+/// thread is never the bottleneck. (rmw_zenoh limits its sessions' threads for the same reason.)
+pub const ZENOH_THREADS: &str = "(app: (worker_threads: 1), rx: (handover: app), \
+     tx: (handover: app), acc: (handover: app), net: (handover: app))";
+
+/// Asks zenoh for [`ZENOH_THREADS`] unless the environment already names a layout in
+/// `ZENOH_RUNTIME` (the user's choice stands). zenoh reads that variable once, when it starts its
+/// first task, so this must run first thing in `main`, before any other thread exists: setting
+/// the environment races with threads that read it.
+pub fn prefer_one_zenoh_thread() {
+    if std::env::var_os("ZENOH_RUNTIME").is_none() {
+        std::env::set_var("ZENOH_RUNTIME", ZENOH_THREADS);
+    }
+}
+
 impl ZenohSettings {
     /// The zenoh configuration.
     pub fn config(&self) -> Result<zenoh::Config, BusError> {
