@@ -731,11 +731,11 @@ fn thread_names(pid: u32) -> Vec<String> {
         .collect()
 }
 
-/// A zenoh run's processes keep every zenoh task on one thread (`ZENOH_THREADS` in
-/// runtime/bus: a lockstep hop then wakes fewer threads), and a layout the user gives in
-/// `ZENOH_RUNTIME` stands.
+/// A zenoh run's processes keep zenoh's tasks on two threads, one of them the links' writer
+/// (`ZENOH_THREADS` in runtime/bus: a lockstep hop then wakes fewer threads), and a layout the
+/// user gives in `ZENOH_RUNTIME` stands.
 #[test]
-fn a_zenoh_run_keeps_zenoh_on_one_thread_unless_the_user_says_otherwise() {
+fn a_zenoh_run_keeps_zenoh_on_two_threads_unless_the_user_says_otherwise() {
     let graph = "worlds/graphs/go-2d.toml";
     for (user_layout, wanted_acceptor_thread) in
         [(None, false), (Some("(acc: (worker_threads: 1))"), true)]
@@ -784,7 +784,7 @@ fn a_zenoh_run_keeps_zenoh_on_one_thread_unless_the_user_says_otherwise() {
             "{user_layout:?}: {names:?}"
         );
         if user_layout.is_none() {
-            for other in ["rx-", "tx-", "net-"] {
+            for other in ["rx-", "net-"] {
                 assert!(
                     !zenoh_thread(other),
                     "a zenoh `{other}` thread among {names:?}"

@@ -9,7 +9,7 @@ pub mod message;
 pub mod transport;
 
 pub use transport::{
-    fresh_run_id, prefer_one_zenoh_thread, presence_key, Bus, Departures, Mailbox, Outlet,
+    fresh_run_id, prefer_two_zenoh_threads, presence_key, Bus, Departures, Mailbox, Outlet,
     Presence, RunLock, Tls, TransportKind, ZenohSettings,
 };
 

@@ -459,20 +459,21 @@ impl Tls {
 }
 
 /// zenoh's thread layout for a co-simulation process, unless `ZENOH_RUNTIME` names another:
-/// every zenoh task of the process (reading the links, writing them, accepting, the session's
-/// own) on one worker thread. zenoh's default spreads them over six threads in five runtimes, and
-/// a lockstep hop then wakes two or three of them on each side; on one thread a round trip between
-/// two nodes (peers, 32 B, loopback, release build) measured 42–100 µs against 98–148 µs
-/// (README, "Co-simulation"). A node sends one message a step and waits for the answer, so one
-/// thread is never the bottleneck. (rmw_zenoh limits its sessions' threads for the same reason.)
+/// reading the links, accepting and the session's own tasks on one worker thread, writing the
+/// links on a second. zenoh's default is six threads in five runtimes, and a lockstep hop woke
+/// two or three of them on each side; so laid out, a round trip between two nodes (peers, 32 B,
+/// loopback, release build) measured 64–85 µs against 116–134 µs (README, "Co-simulation"). The
+/// writer keeps a thread of its own: a task that forwards a message waits, blocking its thread,
+/// until the writer has room, so on one shared thread a flood of messages stalled the router
+/// until zenoh closed the link, and a refused client never finished opening its session.
 pub const ZENOH_THREADS: &str = "(app: (worker_threads: 1), rx: (handover: app), \
-     tx: (handover: app), acc: (handover: app), net: (handover: app))";
+     acc: (handover: app), net: (handover: app))";
 
 /// Asks zenoh for [`ZENOH_THREADS`] unless the environment already names a layout in
 /// `ZENOH_RUNTIME` (the user's choice stands). zenoh reads that variable once, when it starts its
 /// first task, so this must run first thing in `main`, before any other thread exists: setting
 /// the environment races with threads that read it.
-pub fn prefer_one_zenoh_thread() {
+pub fn prefer_two_zenoh_threads() {
     if std::env::var_os("ZENOH_RUNTIME").is_none() {
         std::env::set_var("ZENOH_RUNTIME", ZENOH_THREADS);
     }

@@ -247,7 +247,7 @@ fn throughput() {
 
 fn main() {
     // As the `enact` binary does: the bench measures the layout the nodes run with.
-    enact_cosim::transport::prefer_one_zenoh_thread();
+    enact_cosim::transport::prefer_two_zenoh_threads();
     if let Ok(spec) = std::env::var(PEER) {
         peer_main(&spec);
         return;

@@ -124,7 +124,7 @@ fn end_quietly_when_output_is_closed() {
 
 fn main() -> ExitCode {
     // Before any thread starts (see the function).
-    enact_cosim::transport::prefer_one_zenoh_thread();
+    enact_cosim::transport::prefer_two_zenoh_threads();
     end_quietly_when_output_is_closed();
     // The components inside this binary, where every library that loads one by name finds it.
     enact_builtin_plugins::register();
