@@ -7,6 +7,8 @@
 //! - After them, the UCT decision's cost floor: the world steps, relation extractions and verb
 //!   steps its simulations made, replayed alone, natively and through the world and relation
 //!   components (the least a decision through those components can cost, whatever the planner).
+//! - With `ENACT_BENCH_MONOLITH` naming the built `plugins/experiments/monolithic-uct`: the
+//!   same decision with the planner, world, relations and tracking inside one component.
 //! - At the end, `go-via` taught directly against `go-via` composed from `go`: the machine
 //!   sizes and the planning time of whole executions over the shipped `go-via` scenarios.
 //!
@@ -269,6 +271,16 @@ fn planning(c: &mut Criterion) {
     );
 
     uct_floor(&go2d, &runtime, uct_config, tn, tw);
+    if let Some(path) = std::env::var_os(MONOLITH) {
+        monolith(
+            Path::new(&path),
+            &runtime,
+            &uct_shared,
+            &mut uct_native,
+            &go2d,
+            uct_config,
+        );
+    }
 
     // go-via taught directly (learned from demonstrations, by each learner) against go-via
     // composed from go: the paper's comparison of planning time (80 s against 8 s).
@@ -329,6 +341,66 @@ fn planning(c: &mut Criterion) {
 /// simulations made, replayed alone (no tree, no search nodes), natively and through the world
 /// and relation components, against the decisions' own times (s). Prints each floor per ply,
 /// split into free and contact steps, and what the components' floor is of the native one.
+/// Names the built experiment `plugins/experiments/monolithic-uct` (its Cargo.toml says how to
+/// build it): the UCT decision with the planner, world, relations and tracking in one component.
+const MONOLITH: &str = "ENACT_BENCH_MONOLITH";
+
+/// The UCT decision inside one component against the native one, three times (each the best of
+/// ten, alternated), loaded as the built-in components are (no deadline checks). No boundary is
+/// crossed inside it, so this is the floor of any composition of the planner, world and
+/// extractor components.
+fn monolith(
+    path: &Path,
+    runtime: &Runtime,
+    model: &Arc<Mutex<Combined>>,
+    native: &mut Combined,
+    d: &Decision,
+    config: UctConfig,
+) {
+    let wasm = std::fs::read(path).expect("the monolithic-uct component");
+    let loaded = runtime.load_builtin("monolithic-uct", &wasm).expect("load");
+    let mut planner = Planner::new(&loaded, Sandbox::default(), vec![]).expect("planner");
+    // Never called: the component has its own world and relations.
+    planner.set_combined_model(Box::new(HostCombined(SharedCombined(model.clone()))));
+    let mut decide_native = || {
+        native.forget_steps();
+        native.reroot(d.root.clone());
+        uct(native, config).expect("uct")
+    };
+    let (native_plan, inside) = (
+        decide_native(),
+        planner.recommend(config.seed, 30).expect("monolith"),
+    );
+    assert_eq!(
+        native_plan.actions, inside.actions,
+        "the monolith decides otherwise"
+    );
+    // Alternated, the best of ten each: the machine's load drifts between a run of one and a
+    // run of the other.
+    let timed = |f: &mut dyn FnMut()| {
+        let t = std::time::Instant::now();
+        f();
+        t.elapsed().as_secs_f64()
+    };
+    for _ in 0..3 {
+        let (mut tn, mut tm) = (f64::MAX, f64::MAX);
+        for _ in 0..10 {
+            tn = tn.min(timed(&mut || {
+                black_box(decide_native());
+            }));
+            tm = tm.min(timed(&mut || {
+                black_box(planner.recommend(config.seed, 30).expect("monolith"));
+            }));
+        }
+        println!(
+            "UCT on 2d/go/09 in one component (planner, world, relations, tracking): {:.2} ms, native {:.2} ms ({:.2}x)",
+            tm * 1e3,
+            tn * 1e3,
+            tm / tn
+        );
+    }
+}
+
 fn uct_floor(
     d: &Decision,
     runtime: &Runtime,
