@@ -2,7 +2,9 @@
 //! (small and 64 KiB), and distributed-experiment throughput with 1, 2 and 4 worker processes.
 //!
 //! `cargo bench -p enact --bench cosim` (`-- latency`: the round trips only). The iceoryx2 and
-//! zenoh peers are separate processes (this binary, re-executed as an echo peer).
+//! zenoh peers are separate processes (this binary, re-executed as an echo peer). zenoh runs on
+//! the two threads `enact` gives it (`ZENOH_THREADS`); `ZENOH_RUNTIME='(rx: (worker_threads: 2))'`
+//! measures zenoh's own six-thread layout instead.
 
 use enact_cosim::transport::{Bus, Iceoryx2Bus, InprocBus, Mailbox, Outlet, ZenohBus};
 use enact_cosim::{TransportKind, ZenohSettings};
