@@ -794,6 +794,42 @@ fn a_zenoh_run_keeps_zenoh_on_two_threads_unless_the_user_says_otherwise() {
     }
 }
 
+/// A `ZENOH_RUNTIME` zenoh cannot use (it would panic at its first task) stops a zenoh run and a
+/// hand-started node with a message saying what is wrong, before any session opens.
+#[test]
+fn a_bad_zenoh_runtime_layout_is_refused_with_a_message() {
+    let graph = "worlds/graphs/go-2d.toml";
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    for words in [
+        vec!["run", graph, "--transport", "zenoh"],
+        vec![
+            "node",
+            graph,
+            "--name",
+            "planner",
+            "--transport",
+            "zenoh",
+            "--run",
+            "nothere",
+            "--connect",
+            &endpoint,
+        ],
+    ] {
+        let o = enact()
+            .args(&words)
+            .env("ZENOH_RUNTIME", "(rx: (worker_threads: 0))")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{words:?}: {err}");
+        assert!(
+            err.contains("ZENOH_RUNTIME is not a zenoh runtime layout (a runtime with no threads)"),
+            "{words:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{words:?}: {err}");
+    }
+}
+
 /// Garbage and spoofed messages on a live zenoh run (issue 18, item 11) are dropped with a log
 /// line: the run completes with the trace it gives alone.
 #[test]

@@ -479,6 +479,97 @@ pub fn prefer_two_zenoh_threads() {
     }
 }
 
+/// One runtime's settings in `ZENOH_RUNTIME`, as zenoh-runtime 1.10.2 reads them.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RuntimeParam {
+    worker_threads: Option<usize>,
+    max_blocking_threads: Option<usize>,
+    #[allow(dead_code)] // Read for its validity only.
+    handover: Option<RuntimeName>,
+}
+
+/// A runtime's name in `ZENOH_RUNTIME`.
+#[derive(serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum RuntimeName {
+    App,
+    Acc,
+    Tx,
+    Rx,
+    Net,
+}
+
+/// `ZENOH_RUNTIME` as zenoh-runtime 1.10.2 parses it (the name is its struct's: RON checks a
+/// struct's name where the text gives one).
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AbstractRuntimeParam {
+    app: Option<RuntimeParam>,
+    acc: Option<RuntimeParam>,
+    tx: Option<RuntimeParam>,
+    rx: Option<RuntimeParam>,
+    net: Option<RuntimeParam>,
+}
+
+/// A `ZENOH_RUNTIME` value checked as zenoh-runtime parses it (RON, every runtime and setting
+/// optional, no other key) and as tokio needs it (at least one thread of each kind). zenoh
+/// panics at its first task on a value it cannot use; a session is not opened on one, and the
+/// error says why.
+pub fn check_zenoh_runtime(layout: &str) -> Result<(), BusError> {
+    let parsed: AbstractRuntimeParam = ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .from_str(layout)
+        .map_err(|e| BusError::ZenohRuntime(e.to_string()))?;
+    let runtimes = [parsed.app, parsed.acc, parsed.tx, parsed.rx, parsed.net];
+    if runtimes
+        .iter()
+        .flatten()
+        .any(|p| p.worker_threads == Some(0) || p.max_blocking_threads == Some(0))
+    {
+        return Err(BusError::ZenohRuntime("a runtime with no threads".into()));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod zenoh_runtime_tests {
+    use super::{check_zenoh_runtime, ZENOH_THREADS};
+
+    #[test]
+    fn enact_s_layout_and_zenoh_s_documented_examples_pass() {
+        for layout in [
+            ZENOH_THREADS,
+            "()",
+            "(rx: (worker_threads: 2))",
+            "(rx: (handover: app), acc: (handover: app), app: (worker_threads: 2), \
+             tx: (max_blocking_threads: 1))",
+            "AbstractRuntimeParam(net: (worker_threads: 3, handover: app))",
+        ] {
+            assert!(check_zenoh_runtime(layout).is_ok(), "{layout}");
+        }
+    }
+
+    #[test]
+    fn layouts_zenoh_would_panic_on_are_refused_with_a_reason() {
+        for (layout, reason) in [
+            ("garbage(", "garbage"),
+            ("(rx: (threads: 2))", "threads"),
+            ("(gpu: (worker_threads: 1))", "gpu"),
+            ("(rx: (handover: disk))", "disk"),
+            ("(app: (worker_threads: 0))", "no threads"),
+            ("(rx: (worker_threads: -1))", "1:24"),
+        ] {
+            let e = check_zenoh_runtime(layout).expect_err(layout);
+            let crate::BusError::ZenohRuntime(detail) = &e else {
+                panic!("{layout}: {e}")
+            };
+            assert!(detail.contains(reason), "{layout}: {detail}");
+            assert!(e.to_string().starts_with("ZENOH_RUNTIME is not"), "{e}");
+        }
+    }
+}
+
 impl ZenohSettings {
     /// The zenoh configuration.
     pub fn config(&self) -> Result<zenoh::Config, BusError> {
@@ -540,6 +631,9 @@ impl ZenohSettings {
                     return Err(BusError::PortInUse(endpoint.clone()));
                 }
             }
+        }
+        if let Some(layout) = std::env::var_os("ZENOH_RUNTIME") {
+            check_zenoh_runtime(&layout.to_string_lossy())?;
         }
         zenoh::open(self.config()?).wait().map_err(|e| {
             // zenoh says "Unable to connect" both when nothing listens and when the router
