@@ -830,6 +830,49 @@ fn a_bad_zenoh_runtime_layout_is_refused_with_a_message() {
     }
 }
 
+/// `Go` reaches a node that missed it (seen once over TLS: a node whose subscription had not yet
+/// reached the router when `Go` was sent waited for it while the run waited for the node): a
+/// node still announcing `ready` after the run started is answered with `Go` again. Here the
+/// hand-started planner is the test itself, announcing until it has heard `Go` twice.
+#[test]
+fn a_node_that_missed_go_is_told_again() {
+    use enact_cosim::message::{decode, encode, Control};
+    use enact_cosim::transport::{Bus, ZenohBus};
+    let graph = "worlds/graphs/go-2d.toml";
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let run_id = format!("missedgo{}", std::process::id());
+    let mut coordinator = zenoh_coordinator(
+        graph,
+        &endpoint,
+        &["--external", "planner", "--run-id", &run_id],
+    );
+    let session = enact_cosim::ZenohSettings {
+        connect: vec![endpoint.clone()],
+        ..enact_cosim::ZenohSettings::default()
+    }
+    .open()
+    .unwrap();
+    let mut bus = ZenohBus::new(&run_id, session);
+    let mut control = bus.mailbox(&["control".to_string()]).unwrap();
+    let mut outlet = bus.publisher("control").unwrap();
+    let ready = encode(&Control::Ready {
+        node: "planner".into(),
+    })
+    .unwrap();
+    let (mut gos, start) = (0, Instant::now());
+    while gos < 2 && start.elapsed() < Duration::from_secs(60) {
+        outlet.send(&ready).unwrap();
+        while let Some((_, bytes)) = control.recv(Duration::from_millis(100)).unwrap() {
+            if matches!(decode::<Control>(&bytes, "control"), Ok(Control::Go)) {
+                gos += 1;
+            }
+        }
+    }
+    let _ = coordinator.kill();
+    let _ = coordinator.wait();
+    assert!(gos >= 2, "`Go` heard {gos} times in 60 s of announcing");
+}
+
 /// Garbage and spoofed messages on a live zenoh run (issue 18, item 11) are dropped with a log
 /// line: the run completes with the trace it gives alone.
 #[test]

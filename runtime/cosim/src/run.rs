@@ -298,6 +298,10 @@ pub(crate) struct Coordinator<'g> {
     ports: Vec<(Port, String)>,
     /// Data that came before it was awaited.
     early: Vec<(usize, Vec<u8>)>,
+    /// `Go` has been sent.
+    gone: bool,
+    /// The episode `Start` was last sent for.
+    started_episode: Option<u32>,
     // Kept open for the run: the bus (the inproc nodes share it) and, off-process, the lock
     // that refuses a second run under this id on this host.
     _bus: Box<dyn Bus>,
@@ -453,6 +457,8 @@ impl<'g> Coordinator<'g> {
             topics,
             ports,
             early: Vec::new(),
+            gone: false,
+            started_episode: None,
             _bus: bus,
             _run_lock: run_lock,
         })
@@ -480,6 +486,23 @@ impl<'g> Coordinator<'g> {
     /// A control message naming a node of the graph that failed.
     fn failure(&mut self, message: &Control) -> Option<CosimError> {
         match message {
+            // `Go` and `Start` are sent once, and a node whose subscription had not yet reached
+            // the router missed one (seen once over TLS: the node waited for `Go` while the
+            // run waited for it). It announces until answered, so it is answered again; a node
+            // past that point ignores the repeat.
+            Control::Ready { node } if self.gone && self.graph.nodes.contains_key(node) => {
+                tracing::debug!(%node, "answered a late `ready` with `go` again");
+                let _ = self.control.send(&Control::Go);
+                None
+            }
+            Control::Prepared { node, episode }
+                if self.started_episode == Some(*episode)
+                    && self.graph.nodes.contains_key(node) =>
+            {
+                tracing::debug!(%node, episode, "answered a late `prepared` with `start` again");
+                let _ = self.control.send(&Control::Start { episode: *episode });
+                None
+            }
             Control::Failed { node, error } if self.graph.nodes.contains_key(node) => {
                 Some(self.abort(CosimError::NodeFailed {
                     node: node.clone(),
@@ -526,6 +549,7 @@ impl<'g> Coordinator<'g> {
             }
         }
         self.control.send(&Control::Go)?;
+        self.gone = true;
         tracing::info!(run = %self.run_id, transport = %self.options.transport, nodes = self.graph.nodes.len(), "run started");
         Ok(())
     }
@@ -582,6 +606,7 @@ impl<'g> Coordinator<'g> {
         self.control.send(&Control::Start {
             episode: episode.episode,
         })?;
+        self.started_episode = Some(episode.episode);
         Ok(())
     }
 
