@@ -77,8 +77,8 @@ pub enum BusError {
     #[error(
         "ZENOH_RUNTIME is not a zenoh runtime layout ({0}); it reads like \
          `(rx: (worker_threads: 2), tx: (handover: app))`, runtimes app, acc, tx, rx and net, each \
-         with worker_threads and max_blocking_threads of at least 1 and a handover; unset it \
-         for enact's own"
+         with worker_threads and max_blocking_threads of at least 1 and perhaps a handover; \
+         unset it for enact's own"
     )]
     ZenohRuntime(String),
     /// A router was reached and refused this peer (credentials missing or not accepted).

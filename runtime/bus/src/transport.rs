@@ -462,7 +462,7 @@ impl Tls {
 /// reading the links, accepting and the session's own tasks on one worker thread, writing the
 /// links on a second. zenoh's default is six threads in five runtimes, and a lockstep hop woke
 /// two or three of them on each side; so laid out, a round trip between two nodes (peers, 32 B,
-/// loopback, release build) measured 64–85 µs against 116–134 µs (README, "Co-simulation"). The
+/// loopback, release build) measured 64–98 µs against 116–134 µs (README, "Co-simulation"). The
 /// writer keeps a thread of its own: a task that forwards a message waits, blocking its thread,
 /// until the writer has room, so on one shared thread a flood of messages stalled the router
 /// until zenoh closed the link, and a refused client never finished opening its session.

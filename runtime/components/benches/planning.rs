@@ -337,10 +337,6 @@ fn planning(c: &mut Criterion) {
     );
 }
 
-/// The cost floor of a UCT decision: the world steps, relation extractions and verb steps its
-/// simulations made, replayed alone (no tree, no search nodes), natively and through the world
-/// and relation components, against the decisions' own times (s). Prints each floor per ply,
-/// split into free and contact steps, and what the components' floor is of the native one.
 /// Names the built experiment `plugins/experiments/monolithic-uct` (its Cargo.toml says how to
 /// build it): the UCT decision with the planner, world, relations and tracking in one component.
 const MONOLITH: &str = "ENACT_BENCH_MONOLITH";
@@ -401,6 +397,10 @@ fn monolith(
     }
 }
 
+/// The cost floor of a UCT decision: the world steps, relation extractions and verb steps its
+/// simulations made, replayed alone (no tree, no search nodes), natively and through the world
+/// and relation components, against the decisions' own times (s). Prints each floor per ply,
+/// split into free and contact steps, and what the components' floor is of the native one.
 fn uct_floor(
     d: &Decision,
     runtime: &Runtime,

@@ -483,8 +483,9 @@ impl<'g> Coordinator<'g> {
         }))
     }
 
-    /// A control message naming a node of the graph that failed.
-    fn failure(&mut self, message: &Control) -> Option<CosimError> {
+    /// A control message the waiting loop did not ask for: a node of the graph that failed
+    /// stops the run; a late announcement is answered again (below); the rest is ignored.
+    fn unasked(&mut self, message: &Control) -> Option<CosimError> {
         match message {
             // `Go` and `Start` are sent once, and a node whose subscription had not yet reached
             // the router missed one (seen once over TLS: the node waited for `Go` while the
@@ -529,7 +530,7 @@ impl<'g> Coordinator<'g> {
                         ready.insert(node);
                     }
                     Some(other) => {
-                        if let Some(e) = self.failure(&other) {
+                        if let Some(e) = self.unasked(&other) {
                             return Err(e);
                         }
                     }
@@ -585,7 +586,7 @@ impl<'g> Coordinator<'g> {
                         prepared.insert(node);
                     }
                     Some(other) => {
-                        if let Some(e) = self.failure(&other) {
+                        if let Some(e) = self.unasked(&other) {
                             return Err(e);
                         }
                     }
@@ -679,7 +680,7 @@ impl<'g> Coordinator<'g> {
             match self.mailbox.recv(Duration::from_millis(50))? {
                 Some((0, bytes)) => {
                     if let Some(message) = crate::wire::accept::<Control>(&bytes, CONTROL) {
-                        if let Some(e) = self.failure(&message) {
+                        if let Some(e) = self.unasked(&message) {
                             return Err(e);
                         }
                     }
